@@ -1,0 +1,111 @@
+//! First-order low-pass filter defined by a time constant.
+//!
+//! Model: the discretised RC filter `y_k = y_(k−1) + α (x_k − y_(k−1))` with
+//! `α = dt / (τ + dt)`, where `dt` is the real time since the previous sample
+//! (s) and `τ` the time constant (s). Because α is recomputed from each `dt`,
+//! the filter has the same corner frequency `1/(2πτ)` at any sample rate —
+//! unlike a fixed-α filter, whose smoothing changes with the frame rate.
+//! `τ = 0` passes the input through unchanged.
+
+/// First-order low-pass filter with a time constant in seconds.
+///
+/// # Examples
+///
+/// ```
+/// use looming_core::filter::LowPass;
+///
+/// let mut filter = LowPass::new(0.1);
+/// assert_eq!(filter.update(1.0, 0.1), 1.0); // first sample initialises
+/// let y = filter.update(0.0, 0.1); // α = 0.1 / (0.1 + 0.1) = 0.5
+/// assert!((y - 0.5).abs() < 1e-12);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct LowPass {
+    time_constant_s: f64,
+    output: Option<f64>,
+}
+
+impl LowPass {
+    /// A filter with time constant `time_constant_s` (s). A negative or
+    /// non-finite value is treated as 0 (no filtering).
+    pub fn new(time_constant_s: f64) -> Self {
+        let time_constant_s = if time_constant_s.is_finite() && time_constant_s > 0.0 {
+            time_constant_s
+        } else {
+            0.0
+        };
+        Self {
+            time_constant_s,
+            output: None,
+        }
+    }
+
+    /// The time constant τ (s).
+    pub fn time_constant_s(&self) -> f64 {
+        self.time_constant_s
+    }
+
+    /// Feeds one sample `input` taken `dt_s` seconds after the previous one
+    /// and returns the filtered value. The first sample initialises the
+    /// output. A non-finite `input` is ignored (the previous output is
+    /// returned, or NaN before any valid sample); a non-positive or
+    /// non-finite `dt_s` leaves the output unchanged.
+    pub fn update(&mut self, input: f64, dt_s: f64) -> f64 {
+        if !input.is_finite() {
+            return self.output.unwrap_or(f64::NAN);
+        }
+        let next = match self.output {
+            None => input,
+            Some(previous) if dt_s.is_finite() && dt_s > 0.0 => {
+                let alpha = dt_s / (self.time_constant_s + dt_s);
+                previous + alpha * (input - previous)
+            }
+            Some(previous) => previous,
+        };
+        self.output = Some(next);
+        next
+    }
+
+    /// The last output, if any sample was accepted.
+    pub fn output(&self) -> Option<f64> {
+        self.output
+    }
+
+    /// Forgets the state; the next sample initialises the output again.
+    pub fn reset(&mut self) {
+        self.output = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn step_response_matches_time_constant_at_any_rate() {
+        // After t = τ, a first-order filter reaches 1 − e^(−1) ≈ 63 % of a
+        // step; the discretisation error shrinks with dt.
+        for rate_hz in [30.0, 100.0, 1000.0] {
+            let dt = 1.0 / rate_hz;
+            let mut filter = LowPass::new(0.5);
+            filter.update(0.0, dt);
+            let steps = (0.5 / dt).round() as usize;
+            let mut y = 0.0;
+            for _ in 0..steps {
+                y = filter.update(1.0, dt);
+            }
+            assert_relative_eq!(y, 1.0 - (-1.0f64).exp(), epsilon = 0.02);
+        }
+    }
+
+    #[test]
+    fn zero_time_constant_passes_through_and_nan_is_ignored() {
+        let mut filter = LowPass::new(0.0);
+        assert_eq!(filter.update(2.0, 0.1), 2.0);
+        assert_eq!(filter.update(-3.0, 0.1), -3.0);
+        assert_eq!(filter.update(f64::NAN, 0.1), -3.0);
+        filter.reset();
+        assert!(filter.output().is_none());
+    }
+}

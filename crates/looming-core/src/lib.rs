@@ -1,0 +1,32 @@
+//! # looming-core
+//!
+//! Height and vertical-velocity estimation from optical-flow divergence, and
+//! landing control on those estimates, after Ho, de Croon & Chu (IMAV 2016).
+//!
+//! `no_std` (the default `std` feature only adds `std::error::Error` impls);
+//! no heap is needed anywhere in this crate.
+//!
+//! ## Conventions
+//!
+//! | quantity | symbol | unit | sign |
+//! | --- | --- | --- | --- |
+//! | height above the surface | Z | m | > 0 |
+//! | vertical velocity dZ/dt | Vz | m/s | < 0 descending |
+//! | flow divergence Vz/Z | D | 1/s | < 0 approaching |
+//! | vertical acceleration input | μ | m/s² | > 0 up, gravity compensated |
+//! | time | t | s | from the data's timestamps |
+//!
+//! ## Modules
+//!
+//! - [`estimation`] — the paper's EKF on [Z, Vz] (Eqs. 7–13).
+//! - [`filter`] — low-pass and jump-limit filters for the divergence.
+//! - [`control`] — constant-divergence P/PI (Eq. 2) and the linear PI height
+//!   controller (Eq. 15).
+//! - [`guidance`] — height profiles to track.
+//! - [`model`] — the vertical double integrator (Eq. 3).
+//! - [`rng`] — a seeded `no_std` random generator.
+#![cfg_attr(not(feature = "std"), no_std)]
+#![deny(missing_docs)]
+
+pub mod filter;
+pub mod rng;
