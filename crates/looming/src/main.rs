@@ -1,9 +1,17 @@
 //! `looming`: height and vertical velocity from flow divergence, on the
-//! command line.
+//! command line. Each subcommand lives in its own file under `commands/`;
+//! this file only parses the command line and reports errors.
+//!
+//! Errors are printed once, on one line (`error: <context>: <cause>`), and
+//! the process exits with status 2. Output files are written whole or not
+//! at all (see [`io::atomic`]).
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+mod commands;
+mod io;
 
 /// Height and vertical velocity from a downward camera's flow divergence.
 #[derive(Debug, Parser)]
@@ -16,7 +24,17 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {}
 
+/// Exit status for any failure: bad input, unreadable or unwritable files.
+const EXIT_FAILURE: u8 = 2;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {}
+    let result: anyhow::Result<()> = match cli.command {};
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::from(EXIT_FAILURE)
+        }
+    }
 }

@@ -1,0 +1,1 @@
+//! One file per subcommand: argument struct (clap) and `run` function.

@@ -1,0 +1,3 @@
+//! File formats and safe output.
+
+pub mod atomic;
