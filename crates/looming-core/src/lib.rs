@@ -28,5 +28,9 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 
+pub mod control;
+pub mod estimation;
 pub mod filter;
+pub mod guidance;
+pub mod model;
 pub mod rng;

@@ -1,0 +1,48 @@
+//! Errors of the controllers.
+
+use core::fmt;
+
+/// Why a controller refused an update. A refused update changes nothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ControlError {
+    /// A measurement, estimate or reference was NaN or infinite.
+    NonFiniteInput {
+        /// Which input.
+        input: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The time step was not a positive finite number of seconds.
+    InvalidTimeStep {
+        /// The offending step (s).
+        dt_s: f64,
+    },
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::NonFiniteInput { input, value } => {
+                write!(
+                    f,
+                    "controller input {input} = {value} is not a finite number"
+                )
+            }
+            Self::InvalidTimeStep { dt_s } => {
+                write!(f, "controller time step {dt_s} s is not positive")
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ControlError {}
+
+/// `Ok(value)` when finite.
+pub(crate) fn finite(input: &'static str, value: f64) -> Result<f64, ControlError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(ControlError::NonFiniteInput { input, value })
+    }
+}

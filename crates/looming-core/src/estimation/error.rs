@@ -1,0 +1,98 @@
+//! Errors of the estimators.
+
+use core::fmt;
+
+/// Why an estimator refused a step. A refused step leaves the estimator's
+/// state exactly as it was before the call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EkfError {
+    /// A timestamp was NaN or infinite.
+    NonFiniteTime {
+        /// The offending time (s).
+        t_s: f64,
+    },
+    /// A timestamp was not later than the previous one.
+    NonIncreasingTime {
+        /// Time of the previous step (s).
+        previous_t_s: f64,
+        /// The offending time (s).
+        t_s: f64,
+    },
+    /// The acceleration input was NaN or infinite.
+    NonFiniteInput {
+        /// The offending acceleration (m/s²).
+        accel_mps2: f64,
+    },
+    /// The divergence measurement was NaN or infinite (a missing
+    /// measurement is `None`, not NaN).
+    NonFiniteMeasurement {
+        /// The offending divergence (1/s).
+        divergence_per_s: f64,
+    },
+    /// The height estimate reached zero or below, where `D = Vz/Z` and its
+    /// Jacobian are undefined. Configure [`crate::estimation::EkfConfig::height_floor_m`]
+    /// to clamp instead.
+    HeightNotPositive {
+        /// The offending height estimate (m).
+        height_m: f64,
+    },
+    /// The state covariance is no longer symmetric positive definite (or
+    /// not finite).
+    CovarianceNotPositiveDefinite {
+        /// Height variance (m²).
+        var_height: f64,
+        /// Height–velocity covariance (m²/s).
+        cov_height_velocity: f64,
+        /// Velocity variance (m²/s²).
+        var_velocity: f64,
+    },
+    /// A configuration value is out of its domain.
+    InvalidConfig {
+        /// Name of the offending parameter.
+        parameter: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+impl fmt::Display for EkfError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::NonFiniteTime { t_s } => write!(f, "time {t_s} s is not a finite number"),
+            Self::NonIncreasingTime { previous_t_s, t_s } => write!(
+                f,
+                "time {t_s} s does not increase (previous step at {previous_t_s} s)"
+            ),
+            Self::NonFiniteInput { accel_mps2 } => {
+                write!(
+                    f,
+                    "acceleration input {accel_mps2} m/s² is not a finite number"
+                )
+            }
+            Self::NonFiniteMeasurement { divergence_per_s } => {
+                write!(
+                    f,
+                    "divergence {divergence_per_s} 1/s is not a finite number"
+                )
+            }
+            Self::HeightNotPositive { height_m } => write!(
+                f,
+                "height estimate {height_m} m is not positive: divergence Vz/Z is undefined"
+            ),
+            Self::CovarianceNotPositiveDefinite {
+                var_height,
+                cov_height_velocity,
+                var_velocity,
+            } => write!(
+                f,
+                "covariance [[{var_height}, {cov_height_velocity}], [{cov_height_velocity}, {var_velocity}]] is not positive definite"
+            ),
+            Self::InvalidConfig { parameter, value } => {
+                write!(f, "invalid {parameter}: {value}")
+            }
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for EkfError {}

@@ -1,0 +1,13 @@
+//! Estimators of height and vertical velocity from flow divergence.
+//!
+//! State `x = [Z, Vz]ᵀ` (m, m/s; Vz < 0 descending), input the commanded
+//! vertical acceleration μ (m/s², > 0 up, gravity compensated), measurement
+//! the flow divergence `D = Vz / Z` (1/s, < 0 approaching).
+
+mod ekf;
+mod error;
+mod state;
+
+pub use ekf::{DivergenceEkf, EkfConfig, StepOutput};
+pub use error::EkfError;
+pub use state::{Covariance2, StateAndCovariance};

@@ -1,0 +1,56 @@
+//! Constant-velocity height profile.
+
+use super::HeightProfile;
+
+/// `x*_k = max(x*_(k−1) + v*·dt, floor)`: descends (v* < 0) at constant
+/// velocity to a floor height, then holds it with zero reference velocity.
+///
+/// # Examples
+///
+/// ```
+/// use looming_core::guidance::{HeightProfile, RampProfile};
+///
+/// let mut profile = RampProfile::new(2.0, -0.2, 0.0);
+/// profile.advance(1.0);
+/// assert!((profile.height_m() - 1.8).abs() < 1e-12);
+/// profile.advance(100.0);
+/// assert_eq!(profile.height_m(), 0.0);
+/// assert_eq!(profile.velocity_mps(), 0.0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RampProfile {
+    height_m: f64,
+    velocity_mps: f64,
+    floor_m: f64,
+}
+
+impl RampProfile {
+    /// Starts at `height0_m` moving at `velocity_mps` until `floor_m`.
+    pub fn new(height0_m: f64, velocity_mps: f64, floor_m: f64) -> Self {
+        Self {
+            height_m: height0_m.max(floor_m),
+            velocity_mps,
+            floor_m,
+        }
+    }
+}
+
+impl HeightProfile for RampProfile {
+    fn height_m(&self) -> f64 {
+        self.height_m
+    }
+
+    fn velocity_mps(&self) -> f64 {
+        if self.height_m <= self.floor_m && self.velocity_mps < 0.0 {
+            0.0
+        } else {
+            self.velocity_mps
+        }
+    }
+
+    fn advance(&mut self, dt_s: f64) {
+        if dt_s.is_finite() && dt_s > 0.0 {
+            self.height_m = (self.height_m + self.velocity_mps * dt_s).max(self.floor_m);
+        }
+    }
+}

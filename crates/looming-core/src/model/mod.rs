@@ -1,0 +1,5 @@
+//! Vehicle models.
+
+mod double_integrator;
+
+pub use double_integrator::DoubleIntegrator;
