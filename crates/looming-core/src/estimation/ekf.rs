@@ -86,13 +86,13 @@ impl EkfConfig {
                 value: self.divergence_noise_var,
             });
         }
-        if let Some(floor_m) = self.height_floor_m {
-            if !(floor_m.is_finite() && floor_m > 0.0) {
-                return Err(EkfError::InvalidConfig {
-                    parameter: "height_floor_m",
-                    value: floor_m,
-                });
-            }
+        if let Some(floor_m) = self.height_floor_m
+            && !(floor_m.is_finite() && floor_m > 0.0)
+        {
+            return Err(EkfError::InvalidConfig {
+                parameter: "height_floor_m",
+                value: floor_m,
+            });
         }
         Ok(())
     }
@@ -204,16 +204,17 @@ impl DivergenceEkf {
         if !accel_mps2.is_finite() {
             return Err(EkfError::NonFiniteInput { accel_mps2 });
         }
-        if let Some(divergence_per_s) = divergence_per_s {
-            if !divergence_per_s.is_finite() {
-                return Err(EkfError::NonFiniteMeasurement { divergence_per_s });
-            }
+        if let Some(divergence_per_s) = divergence_per_s
+            && !divergence_per_s.is_finite()
+        {
+            return Err(EkfError::NonFiniteMeasurement { divergence_per_s });
         }
         let prior = match self.last_t_s {
             None => self.state,
             Some(previous_t_s) => {
                 let dt_s = t_s - previous_t_s;
-                if !(dt_s > 0.0) {
+                // Both times are finite here, so `dt_s` is too.
+                if dt_s <= 0.0 {
                     return Err(EkfError::NonIncreasingTime { previous_t_s, t_s });
                 }
                 self.predicted(dt_s, self.held_accel_mps2)?
@@ -315,13 +316,17 @@ impl DivergenceEkf {
     /// Applies the height floor, or refuses a non-positive height.
     fn guard_height(&self, state: StateAndCovariance) -> Result<StateAndCovariance, EkfError> {
         match self.config.height_floor_m {
-            Some(floor_m) if !(state.height_m >= floor_m) => Ok(StateAndCovariance {
-                height_m: floor_m,
-                ..state
-            }),
-            _ if !(state.height_m > 0.0) => Err(EkfError::HeightNotPositive {
-                height_m: state.height_m,
-            }),
+            Some(floor_m) if state.height_m.is_nan() || state.height_m < floor_m => {
+                Ok(StateAndCovariance {
+                    height_m: floor_m,
+                    ..state
+                })
+            }
+            _ if state.height_m.is_nan() || state.height_m <= 0.0 => {
+                Err(EkfError::HeightNotPositive {
+                    height_m: state.height_m,
+                })
+            }
             _ => Ok(state),
         }
     }
