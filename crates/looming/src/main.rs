@@ -22,14 +22,19 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Estimate height and velocity from a measurements log (t,divergence,accel).
+    Estimate(commands::estimate::EstimateArgs),
+}
 
 /// Exit status for any failure: bad input, unreadable or unwritable files.
 const EXIT_FAILURE: u8 = 2;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: anyhow::Result<()> = match cli.command {};
+    let result = match cli.command {
+        Command::Estimate(args) => commands::estimate::run(&args),
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {

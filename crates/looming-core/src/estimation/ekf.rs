@@ -61,12 +61,14 @@ pub struct EkfConfig {
 }
 
 impl Default for EkfConfig {
-    /// `q = 0.01` m²/s⁴, `r = 1e-6` 1/s² (noise std 0.001 1/s, the paper's
-    /// Section 4.1), no height floor.
+    /// `q = 0.01` m²/s⁴ (acceleration noise std 0.1 m/s²), `r = 1e-4`
+    /// 1/s² (divergence noise std 0.01 1/s, typical of a filtered vision
+    /// divergence; the paper's noise-free simulation of Section 4.1 used
+    /// std 0.001 1/s), no height floor.
     fn default() -> Self {
         Self {
             accel_noise_var: 0.01,
-            divergence_noise_var: 1e-6,
+            divergence_noise_var: 1e-4,
             height_floor_m: None,
         }
     }

@@ -1,1 +1,3 @@
 //! One file per subcommand: argument struct (clap) and `run` function.
+
+pub mod estimate;

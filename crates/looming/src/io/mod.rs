@@ -1,3 +1,4 @@
 //! File formats and safe output.
 
 pub mod atomic;
+pub mod measurements;

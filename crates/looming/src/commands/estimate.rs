@@ -1,0 +1,102 @@
+//! `looming estimate`: the paper's EKF over a measurements log.
+//!
+//! Reads a measurements CSV (see [`crate::io::measurements`]) and writes one
+//! row per input row: `t,height,velocity,innovation,var_height,
+//! cov_height_velocity,var_velocity` (m, m/s, 1/s, m², m²/s, m²/s²); the
+//! innovation is empty where there was no measurement.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use looming_core::estimation::{Covariance2, DivergenceEkf, EkfConfig, StateAndCovariance};
+
+use crate::io::atomic::write_atomically;
+use crate::io::measurements::read_measurements;
+
+/// Arguments of `looming estimate`.
+#[derive(Debug, Args)]
+pub struct EstimateArgs {
+    /// Measurements CSV with columns t,divergence,accel.
+    measurements: PathBuf,
+    /// Output CSV; `-` or absent writes to standard output.
+    #[arg(short = 'o', long = "output", default_value = "-")]
+    output: PathBuf,
+    /// Estimator.
+    #[arg(long, value_enum, default_value_t = Filter::Ekf)]
+    filter: Filter,
+    /// Initial height estimate (m, > 0).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2.0)]
+    height0: f64,
+    /// Initial velocity estimate (m/s, < 0 descending).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+    velocity0: f64,
+    /// Initial height variance (m²).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 4.0)]
+    var_height0: f64,
+    /// Initial velocity variance (m²/s²).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
+    var_velocity0: f64,
+    /// Acceleration noise variance q (m²/s⁴).
+    #[arg(long, allow_negative_numbers = true, default_value_t = EkfConfig::default().accel_noise_var)]
+    q: f64,
+    /// Divergence noise variance r (1/s²).
+    #[arg(long, allow_negative_numbers = true, default_value_t = EkfConfig::default().divergence_noise_var)]
+    r: f64,
+    /// Clamp the height estimate to at least this height (m) instead of
+    /// stopping with an error when it reaches zero.
+    #[arg(long)]
+    height_floor: Option<f64>,
+}
+
+/// Available estimators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Filter {
+    /// Exactly the paper's EKF (Eqs. 7–13).
+    Ekf,
+}
+
+/// Runs `looming estimate`.
+pub fn run(args: &EstimateArgs) -> Result<()> {
+    let rows = read_measurements(&args.measurements)?;
+    let config = EkfConfig {
+        accel_noise_var: args.q,
+        divergence_noise_var: args.r,
+        height_floor_m: args.height_floor,
+    };
+    let initial = StateAndCovariance {
+        height_m: args.height0,
+        velocity_mps: args.velocity0,
+        covariance: Covariance2::diagonal(args.var_height0, args.var_velocity0),
+    };
+    let Filter::Ekf = args.filter;
+    let mut ekf = DivergenceEkf::new(config, initial).context("invalid filter settings")?;
+
+    let mut csv = String::with_capacity(rows.len() * 96);
+    csv.push_str("t,height,velocity,innovation,var_height,cov_height_velocity,var_velocity\n");
+    let name = args.measurements.display();
+    for row in &rows {
+        let out = ekf
+            .step(row.t_s, row.accel_mps2, row.divergence_per_s)
+            .with_context(|| format!("{name} line {}", row.line))?;
+        let state = out.state;
+        let innovation = out
+            .innovation_per_s
+            .map(|v| v.to_string())
+            .unwrap_or_default();
+        // Writing to a String cannot fail.
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{}",
+            row.t_s,
+            state.height_m,
+            state.velocity_mps,
+            innovation,
+            state.covariance.var_height,
+            state.covariance.cov_height_velocity,
+            state.covariance.var_velocity
+        );
+    }
+    write_atomically(&args.output, csv.as_bytes())
+}

@@ -1,0 +1,245 @@
+//! End-to-end tests of `looming estimate`: agreement with an independent
+//! implementation of Eqs. 7–13 (general nalgebra matrices, no code shared
+//! with the filter), and bad input.
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::process::{Command, Output};
+
+use looming_core::rng::SplitMix64;
+use nalgebra::{Matrix2, RowVector2, Vector2};
+
+fn looming(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_looming"))
+        .args(args)
+        .output()
+        .expect("run looming")
+}
+
+/// A 3000-row log at 0.05 s with jittered timestamps, an exciting input and
+/// noisy divergence; every 17th divergence cell empty.
+fn write_log(path: &Path) -> Vec<(f64, Option<f64>, f64)> {
+    let mut rng = SplitMix64::new(5);
+    let (mut z, mut v) = (4.0f64, 0.0f64);
+    let mut rows = Vec::new();
+    let mut t = 0.0;
+    for k in 0..3000 {
+        let accel = 0.1 * (std::f64::consts::TAU * t / 25.0).cos()
+            + 0.1 * (std::f64::consts::TAU * t / 7.0).cos();
+        let divergence = (k % 17 != 5).then(|| v / z + 0.001 * rng.next_gaussian());
+        rows.push((t, divergence, accel));
+        let dt = 0.05 + 0.01 * (rng.next_f64() - 0.5);
+        z += v * dt + 0.5 * accel * dt * dt;
+        v += accel * dt;
+        t += dt;
+    }
+    let mut csv = String::from("t,divergence,accel,comment\n");
+    for (t, d, a) in &rows {
+        let d = d.map(|d| format!("{d:e}")).unwrap_or_default();
+        writeln!(csv, "{t},{d},{a},x").unwrap();
+    }
+    std::fs::write(path, csv).unwrap();
+    rows
+}
+
+/// Eqs. 7–13 with general matrices.
+fn reference(
+    rows: &[(f64, Option<f64>, f64)],
+    x0: Vector2<f64>,
+    p0: Matrix2<f64>,
+    q: f64,
+    r: f64,
+) -> Vec<[f64; 7]> {
+    let (mut x, mut p) = (x0, p0);
+    let mut out = Vec::new();
+    for (k, &(t, divergence, _)) in rows.iter().enumerate() {
+        if k > 0 {
+            let (t_prev, _, accel_prev) = rows[k - 1];
+            let dt = t - t_prev;
+            let phi = Matrix2::new(1.0, dt, 0.0, 1.0);
+            let gamma = Vector2::new(dt * dt / 2.0, dt);
+            x = phi * x + gamma * accel_prev;
+            p = phi * p * phi.transpose() + gamma * q * gamma.transpose();
+        }
+        let mut innovation = f64::NAN;
+        if let Some(d) = divergence {
+            let h = RowVector2::new(-x[1] / (x[0] * x[0]), 1.0 / x[0]);
+            let s = (h * p * h.transpose())[(0, 0)] + r;
+            let gain = p * h.transpose() / s;
+            innovation = d - x[1] / x[0];
+            x += gain * innovation;
+            let a = Matrix2::identity() - gain * h;
+            p = a * p * a.transpose() + gain * r * gain.transpose();
+        }
+        out.push([t, x[0], x[1], innovation, p[(0, 0)], p[(0, 1)], p[(1, 1)]]);
+    }
+    out
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-300
+}
+
+#[test]
+fn agrees_with_independent_implementation_on_3000_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    let out = dir.path().join("out.csv");
+    let rows = write_log(&log);
+    let result = looming(&[
+        "estimate",
+        log.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--filter",
+        "ekf",
+        "--height0",
+        "6",
+        "--velocity0",
+        "-0.5",
+        "--var-height0",
+        "9",
+        "--var-velocity0",
+        "1",
+        "--q",
+        "0.001",
+        "--r",
+        "1e-6",
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let expected = reference(
+        &rows,
+        Vector2::new(6.0, -0.5),
+        Matrix2::new(9.0, 0.0, 0.0, 1.0),
+        0.001,
+        1e-6,
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,height,velocity,innovation,var_height,cov_height_velocity,var_velocity"
+    );
+    let mut count = 0;
+    for (line, want) in lines.zip(&expected) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), 7);
+        for (column, (cell, want)) in cells.iter().zip(want).enumerate() {
+            if want.is_nan() {
+                assert_eq!(*cell, "", "row {count} column {column}");
+            } else {
+                let got: f64 = cell.parse().unwrap();
+                assert!(
+                    close(got, *want),
+                    "row {count} column {column}: {got} vs {want}"
+                );
+            }
+        }
+        count += 1;
+    }
+    assert_eq!(count, 3000);
+}
+
+#[test]
+fn writes_to_stdout_without_output_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    std::fs::write(&log, "accel,t,divergence\n0,0,-0.1\n0,0.1,\n0,0.2,-0.1\n").unwrap();
+    let result = looming(&["estimate", log.to_str().unwrap()]);
+    assert!(result.status.success());
+    let text = String::from_utf8(result.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 4);
+    // No measurement on the second row: empty innovation cell.
+    assert_eq!(lines[2].split(',').nth(3), Some(""));
+}
+
+/// Runs `looming estimate` on `content` and returns its stderr, checking
+/// exit status 2, a single line, and no output file.
+fn bad_input(content: Option<&[u8]>) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("bad.csv");
+    if let Some(content) = content {
+        std::fs::write(&log, content).unwrap();
+    }
+    let out = dir.path().join("out.csv");
+    let result = looming(&[
+        "estimate",
+        log.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(result.status.code(), Some(2));
+    let stderr = String::from_utf8(result.stderr).unwrap();
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.contains("bad.csv"), "{stderr}");
+    assert!(!out.exists(), "partial output written");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        usize::from(content.is_some())
+    );
+    stderr
+}
+
+#[test]
+fn bad_input_is_reported_with_file_and_line() {
+    let missing_column = bad_input(Some(b"t,divergence\n0,-0.1\n"));
+    assert!(
+        missing_column.contains("missing column `accel`"),
+        "{missing_column}"
+    );
+
+    let non_numeric = bad_input(Some(b"t,divergence,accel\n0,-0.1,0\n0.1,abc,0\n"));
+    assert!(non_numeric.contains("line 3"), "{non_numeric}");
+    assert!(non_numeric.contains("`divergence`"), "{non_numeric}");
+
+    let non_increasing = bad_input(Some(
+        b"t,divergence,accel\n0,-0.1,0\n0.1,-0.1,0\n0.1,-0.1,0\n",
+    ));
+    assert!(non_increasing.contains("line 4"), "{non_increasing}");
+    assert!(
+        non_increasing.contains("does not increase"),
+        "{non_increasing}"
+    );
+
+    let nan = bad_input(Some(b"t,divergence,accel\n0,NaN,0\n"));
+    assert!(nan.contains("not a finite number"), "{nan}");
+
+    let ragged = bad_input(Some(b"t,divergence,accel\n0,-0.1\n"));
+    assert!(ragged.contains("line 2"), "{ragged}");
+
+    let empty = bad_input(Some(b"t,divergence,accel\n"));
+    assert!(empty.contains("no data rows"), "{empty}");
+
+    let unreadable = bad_input(None);
+    assert!(unreadable.contains("cannot read"), "{unreadable}");
+
+    let not_utf8 = bad_input(Some(b"t,divergence,accel\n0,\xff\xfe,0\n"));
+    assert!(not_utf8.contains("line 2"), "{not_utf8}");
+}
+
+#[test]
+fn filter_failure_is_reported_with_line() {
+    // A height estimate driven below zero stops the run on that line.
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("falls.csv");
+    std::fs::write(&log, "t,divergence,accel\n0,,-50\n1,,0\n2,,0\n").unwrap();
+    let out = dir.path().join("out.csv");
+    let result = looming(&[
+        "estimate",
+        log.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(result.status.code(), Some(2));
+    let stderr = String::from_utf8(result.stderr).unwrap();
+    assert!(stderr.contains("falls.csv line 3"), "{stderr}");
+    assert!(stderr.contains("not positive"), "{stderr}");
+    assert!(!out.exists());
+}
