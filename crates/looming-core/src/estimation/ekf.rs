@@ -190,6 +190,19 @@ impl DivergenceEkf {
         Ok(())
     }
 
+    /// Replaces the acceleration held from the last step until the next
+    /// (m/s²). A closed loop calls [`Self::step`] with the measurement,
+    /// computes its command from the posterior, then holds that command
+    /// here, so that the next prediction integrates what was really
+    /// commanded.
+    pub fn hold_input(&mut self, accel_mps2: f64) -> Result<(), EkfError> {
+        if !accel_mps2.is_finite() {
+            return Err(EkfError::NonFiniteInput { accel_mps2 });
+        }
+        self.held_accel_mps2 = accel_mps2;
+        Ok(())
+    }
+
     /// Processes one sample: time `t_s` (s), acceleration `accel_mps2`
     /// commanded from `t_s` until the next step (m/s²), and the divergence
     /// measured at `t_s` (1/s) if any. See the module docs for the exact

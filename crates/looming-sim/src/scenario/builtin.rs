@@ -1,0 +1,29 @@
+//! The built-in scenarios: the repository's `scenarios/*.toml`, compiled in.
+
+/// Names accepted by [`builtin`].
+pub const BUILTIN_NAMES: &[&str] = &["fig3", "fig5"];
+
+/// The TOML text of a built-in scenario, by name.
+pub fn builtin(name: &str) -> Option<&'static str> {
+    match name {
+        "fig3" => Some(include_str!("../../../../scenarios/fig3.toml")),
+        "fig5" => Some(include_str!("../../../../scenarios/fig5.toml")),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn every_builtin_parses_and_validates() {
+        for name in BUILTIN_NAMES {
+            let text = builtin(name);
+            assert!(text.is_some(), "{name}");
+            let scenario = Scenario::from_toml(text.unwrap_or_default());
+            assert!(scenario.is_ok(), "{name}: {scenario:?}");
+        }
+    }
+}
