@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 
 mod commands;
 mod io;
+mod plot;
 
 /// Height and vertical velocity from a downward camera's flow divergence.
 #[derive(Debug, Parser)]
@@ -25,6 +26,8 @@ struct Cli {
 enum Command {
     /// Estimate height and velocity from a measurements log (t,divergence,accel).
     Estimate(commands::estimate::EstimateArgs),
+    /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
+    Simulate(commands::simulate::SimulateArgs),
 }
 
 /// Exit status for any failure: bad input, unreadable or unwritable files.
@@ -34,6 +37,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Estimate(args) => commands::estimate::run(&args),
+        Command::Simulate(args) => commands::simulate::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

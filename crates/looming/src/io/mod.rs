@@ -2,3 +2,4 @@
 
 pub mod atomic;
 pub mod measurements;
+pub mod trace_csv;

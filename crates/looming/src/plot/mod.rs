@@ -1,0 +1,13 @@
+//! Figures in the paper's layout: panels stacked over a shared time axis.
+//!
+//! Rendered with plotters' pure-Rust bitmap backend and an embedded font
+//! (DejaVu Sans), so no system library is needed; encoded to PNG in memory
+//! and written whole.
+
+mod figure;
+mod landing_figure;
+mod render;
+
+pub use figure::{Figure, Panel, Series};
+pub use landing_figure::landing_figure;
+pub use render::write_png;

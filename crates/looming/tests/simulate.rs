@@ -1,0 +1,103 @@
+//! End-to-end tests of `looming simulate` on the built-in paper scenarios
+//! and on bad scenario files.
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use std::process::{Command, Output};
+
+fn looming(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_looming"))
+        .args(args)
+        .output()
+        .expect("run looming")
+}
+
+#[test]
+fn fig5_writes_trace_summary_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fig5");
+    let result = looming(&["simulate", "fig5", "-o", out.to_str().unwrap()]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let run = &summary["runs"][0];
+    assert_eq!(run["name"], "fig5");
+    assert!(run["touchdown_time_s"].is_null());
+    assert!(run["height_rel_rmse"].as_f64().unwrap() < 0.02);
+    assert!(run["velocity_rmse_mps"].as_f64().is_some());
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert_eq!(trace.lines().count(), 3001);
+    assert!(trace.starts_with("run,t,height,velocity,divergence,divergence_measured,"));
+    let png = std::fs::read(out.join("plot.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let image = image::load_from_memory(&png).unwrap();
+    assert!(image.height() > 1000, "five panels");
+}
+
+#[test]
+fn fig3_scenario_file_runs_like_the_builtin() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/fig3.toml");
+    for (source, folder) in [("fig3", "builtin"), (file, "file")] {
+        let out = dir.path().join(folder);
+        let result = looming(&["simulate", source, "-o", out.to_str().unwrap()]);
+        assert!(
+            result.status.success(),
+            "{}",
+            String::from_utf8_lossy(&result.stderr)
+        );
+    }
+    let builtin = std::fs::read(dir.path().join("builtin/trace.csv")).unwrap();
+    let file = std::fs::read(dir.path().join("file/trace.csv")).unwrap();
+    assert_eq!(builtin, file);
+}
+
+fn refused(toml: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, toml).unwrap();
+    let out = dir.path().join("out");
+    let result = looming(&[
+        "simulate",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(result.status.code(), Some(2));
+    assert!(!out.exists(), "output written for a refused scenario");
+    let stderr = String::from_utf8(result.stderr).unwrap();
+    assert!(stderr.contains("bad.toml"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    stderr
+}
+
+#[test]
+fn bad_scenarios_are_refused_naming_the_key() {
+    let fig3 = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/fig3.toml"
+    ))
+    .unwrap();
+    let unknown = refused(&fig3.replace("[vehicle]", "[vehicle]\nheigth_m = 2.0"));
+    assert!(unknown.contains("heigth_m"), "{unknown}");
+    let missing = refused(&fig3.replace("sample_rate_hz = 100.0", ""));
+    assert!(missing.contains("sample_rate_hz"), "{missing}");
+    let negative = refused(&fig3.replace("height_m = 4.0", "height_m = -4.0"));
+    assert!(negative.contains("vehicle.height_m"), "{negative}");
+    let zero_rate = refused(&fig3.replace("sample_rate_hz = 100.0", "sample_rate_hz = 0.0"));
+    assert!(zero_rate.contains("sample_rate_hz"), "{zero_rate}");
+}
+
+#[test]
+fn unknown_scenario_name_lists_the_builtins() {
+    let result = looming(&["simulate", "fig42"]);
+    assert_eq!(result.status.code(), Some(2));
+    let stderr = String::from_utf8(result.stderr).unwrap();
+    assert!(
+        stderr.contains("fig3") && stderr.contains("fig5"),
+        "{stderr}"
+    );
+}
