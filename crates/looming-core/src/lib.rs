@@ -32,5 +32,6 @@ pub mod control;
 pub mod estimation;
 pub mod filter;
 pub mod guidance;
+pub mod landing;
 pub mod model;
 pub mod rng;

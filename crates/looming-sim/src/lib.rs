@@ -12,4 +12,6 @@
 pub mod metrics;
 pub mod run;
 pub mod scenario;
+pub mod sensor;
 pub mod trace;
+pub mod vehicle;

@@ -27,6 +27,10 @@ pub struct Sample {
     pub height_ref_m: Option<f64>,
     /// Which phase of the strategy produced the command.
     pub phase: &'static str,
+    /// Corners detected by the vision (camera sensor only).
+    pub corners: Option<usize>,
+    /// Corners tracked by the vision (camera sensor only).
+    pub tracked: Option<usize>,
 }
 
 /// Ground contact.

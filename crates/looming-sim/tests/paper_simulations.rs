@@ -7,7 +7,7 @@ use looming_sim::scenario::{Scenario, builtin};
 
 fn run(name: &str) -> (Scenario, looming_sim::trace::RunTrace) {
     let scenario = Scenario::from_toml(builtin(name).unwrap()).unwrap();
-    let mut runs = simulate(&scenario, |_, _| {}).unwrap();
+    let mut runs = simulate(&scenario, &|_| {}).unwrap();
     assert_eq!(runs.len(), 1);
     (scenario, runs.remove(0))
 }

@@ -1,9 +1,10 @@
 //! The scenario's strategy as a running controller.
 
-use looming_core::control::{ControlError, DivergenceController, OutputLimits, PiGains};
+use looming_core::control::{ControlError, HeightGains, PiGains};
 use looming_core::estimation::StateAndCovariance;
+use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownConfig};
 
-use crate::scenario::{CosineInput, Strategy};
+use crate::scenario::{CosineInput, HeightGainsConfig, Scenario, Strategy};
 
 /// A command and what produced it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,24 +21,76 @@ pub(crate) struct Command {
 #[derive(Debug, Clone)]
 pub(crate) enum Controller {
     OpenLoop(Vec<CosineInput>),
-    ConstantDivergence(DivergenceController),
+    Landing(Box<Lander>),
+}
+
+fn height_gains(gains: &HeightGainsConfig) -> HeightGains {
+    HeightGains {
+        kp: gains.kp,
+        ki: gains.ki,
+        kv: gains.kv,
+    }
 }
 
 impl Controller {
-    pub(crate) fn new(strategy: &Strategy) -> Self {
-        match strategy {
-            Strategy::OpenLoop { inputs } => Self::OpenLoop(inputs.clone()),
+    pub(crate) fn new(scenario: &Scenario) -> Self {
+        let (strategy, accel_limit_mps2) = match &scenario.strategy {
+            Strategy::OpenLoop { inputs } => return Self::OpenLoop(inputs.clone()),
             Strategy::ConstantDivergence {
                 setpoint_per_s,
                 kp,
                 ki,
                 accel_limit_mps2,
-            } => Self::ConstantDivergence(DivergenceController::new(
-                *setpoint_per_s,
-                PiGains { kp: *kp, ki: *ki },
-                OutputLimits::symmetric(*accel_limit_mps2),
-            )),
-        }
+            } => (
+                LandingStrategy::ConstantDivergence {
+                    setpoint_per_s: *setpoint_per_s,
+                    gains: PiGains { kp: *kp, ki: *ki },
+                },
+                *accel_limit_mps2,
+            ),
+            Strategy::ExcitationStart {
+                block_accel_mps2,
+                block_duration_s,
+                ramp_velocity_mps,
+                height_gains: gains,
+                accel_limit_mps2,
+            } => (
+                LandingStrategy::ExcitationStart {
+                    block_accel_mps2: *block_accel_mps2,
+                    block_duration_s: *block_duration_s,
+                    ramp_velocity_mps: *ramp_velocity_mps,
+                    gains: height_gains(gains),
+                },
+                *accel_limit_mps2,
+            ),
+            Strategy::DivergenceStart {
+                setpoint_per_s,
+                kp,
+                ki,
+                duration_s,
+                height_gains: gains,
+                accel_limit_mps2,
+            } => (
+                LandingStrategy::DivergenceStart {
+                    setpoint_per_s: *setpoint_per_s,
+                    divergence_gains: PiGains { kp: *kp, ki: *ki },
+                    duration_s: *duration_s,
+                    gains: height_gains(gains),
+                },
+                *accel_limit_mps2,
+            ),
+        };
+        let touchdown = scenario.touchdown.map(|t| TouchdownConfig {
+            height_m: t.height_m,
+            velocity_mps: t.velocity_mps,
+            velocity_gain_per_s: t.velocity_gain_per_s,
+            trim_decrease_rate_mps3: t.trim_decrease_rate_mps3,
+        });
+        Self::Landing(Box::new(Lander::new(LandingConfig {
+            strategy,
+            touchdown,
+            accel_limit_mps2,
+        })))
     }
 
     /// The command at `t_s` from the measurement and the posterior estimate.
@@ -46,7 +99,7 @@ impl Controller {
         t_s: f64,
         dt_s: f64,
         divergence_per_s: Option<f64>,
-        _estimate: &StateAndCovariance,
+        estimate: &StateAndCovariance,
     ) -> Result<Command, ControlError> {
         match self {
             // Sampled at the middle of the hold interval: a cosine held from
@@ -65,16 +118,12 @@ impl Controller {
                 height_ref_m: None,
                 phase: "open-loop",
             }),
-            Self::ConstantDivergence(controller) => {
-                let accel_mps2 = match divergence_per_s {
-                    Some(divergence_per_s) => controller.update(divergence_per_s, dt_s)?,
-                    // No measurement: hold level flight.
-                    None => 0.0,
-                };
+            Self::Landing(lander) => {
+                let command = lander.update(t_s, dt_s, divergence_per_s, estimate)?;
                 Ok(Command {
-                    accel_mps2,
-                    height_ref_m: None,
-                    phase: "constant-divergence",
+                    accel_mps2: command.accel_mps2,
+                    height_ref_m: command.height_ref_m,
+                    phase: command.phase.name(),
                 })
             }
         }

@@ -2,7 +2,10 @@
 
 use serde::{Deserialize, Serialize};
 
-/// One simulation: vehicle, sensor, estimator and strategy.
+pub use crate::vehicle::{GustConfig, VehicleConfig};
+
+/// One simulation: vehicle, sensor, estimator and strategy, and optionally
+/// several runs that vary them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
@@ -13,12 +16,11 @@ pub struct Scenario {
     pub description: String,
     /// Simulated duration (s), unless the vehicle touches down first.
     pub duration_s: f64,
-    /// Rate of the sensor, estimator and controller (Hz).
+    /// Rate of the sensor (camera frames), estimator and controller (Hz).
     pub sample_rate_hz: f64,
-    /// Rate of the physics integration (Hz), a multiple of the sample rate
-    /// is best.
+    /// Rate of the physics integration (Hz), at least the sample rate.
     pub physics_rate_hz: f64,
-    /// The vehicle's true initial state.
+    /// The vehicle: initial state and dynamics.
     pub vehicle: VehicleConfig,
     /// The divergence sensor.
     pub sensor: SensorConfig,
@@ -26,28 +28,29 @@ pub struct Scenario {
     pub estimator: EstimatorConfig,
     /// How the vehicle is flown.
     pub strategy: Strategy,
+    /// Touchdown handling near the ground (none: fly the strategy to the
+    /// end).
+    #[serde(default)]
+    pub touchdown: Option<TouchdownSettings>,
+    /// Several runs of the same scenario, each changing a few settings
+    /// (e.g. Fig. 7's six landings). None: one run named after the
+    /// scenario.
+    #[serde(default)]
+    pub runs: Vec<RunOverride>,
 }
 
-/// The vehicle's true initial state.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct VehicleConfig {
-    /// Initial height (m, > 0).
-    pub height_m: f64,
-    /// Initial vertical velocity (m/s).
-    #[serde(default)]
-    pub velocity_mps: f64,
-}
-
-/// An ideal divergence sensor: `D = Vz/Z` plus white Gaussian noise.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SensorConfig {
-    /// Noise standard deviation (1/s, ≥ 0).
-    pub noise_std_per_s: f64,
-    /// Seed of the noise.
-    #[serde(default)]
-    pub seed: u64,
+/// The divergence sensor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum SensorConfig {
+    /// `D = Vz/Z` plus white Gaussian noise (the paper's Section 4).
+    Ideal {
+        /// Noise standard deviation (1/s, ≥ 0).
+        noise_std_per_s: f64,
+        /// Seed of the noise.
+        #[serde(default)]
+        seed: u64,
+    },
 }
 
 /// The EKF's tuning and initial guess.
@@ -67,6 +70,10 @@ pub struct EstimatorConfig {
     pub accel_noise_var: f64,
     /// Divergence noise variance r (1/s², > 0).
     pub divergence_noise_var: f64,
+    /// Clamp the height estimate to at least this (m, > 0); none: the
+    /// paper's filter, which stops the run if its height reaches 0.
+    #[serde(default)]
+    pub height_floor_m: Option<f64>,
 }
 
 /// How the vehicle is flown.
@@ -94,6 +101,81 @@ pub enum Strategy {
         /// Command limit |μ| (m/s², > 0).
         accel_limit_mps2: f64,
     },
+    /// A block input, then the height controller (Eq. 15) on the EKF
+    /// estimates tracking a ramp from the estimated height (Fig. 8).
+    ExcitationStart {
+        /// Acceleration of the block (m/s²).
+        block_accel_mps2: f64,
+        /// Duration of the block (s, > 0).
+        block_duration_s: f64,
+        /// Ramp velocity (m/s, < 0).
+        ramp_velocity_mps: f64,
+        /// Height controller gains.
+        height_gains: HeightGainsConfig,
+        /// Command limit |μ| (m/s², > 0).
+        accel_limit_mps2: f64,
+    },
+    /// Constant divergence for a while, then the height controller tracking
+    /// a profile made from the estimates at the switch (Fig. 9).
+    DivergenceStart {
+        /// Divergence set-point of the first phase (1/s, < 0).
+        setpoint_per_s: f64,
+        /// Proportional gain on the divergence (m/s).
+        kp: f64,
+        /// Integral gain on the divergence (m).
+        #[serde(default)]
+        ki: f64,
+        /// Duration of the constant-divergence phase (s, > 0).
+        duration_s: f64,
+        /// Height controller gains.
+        height_gains: HeightGainsConfig,
+        /// Command limit |μ| (m/s², > 0).
+        accel_limit_mps2: f64,
+    },
+}
+
+/// Gains of the height controller `μ = kp·e + ki∫e + kv·(Vz* − V̂z)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeightGainsConfig {
+    /// Height error gain (1/s², ≥ 0).
+    pub kp: f64,
+    /// Height error integral gain (1/s³, ≥ 0).
+    #[serde(default)]
+    pub ki: f64,
+    /// Velocity error gain (1/s, ≥ 0).
+    pub kv: f64,
+}
+
+/// Touchdown handling (see `looming_core::landing`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TouchdownSettings {
+    /// Below this estimated height (m, > 0) the touchdown phase starts.
+    pub height_m: f64,
+    /// Velocity the phase damps towards (m/s, ≤ 0).
+    pub velocity_mps: f64,
+    /// Damping gain (1/s, ≥ 0).
+    pub velocity_gain_per_s: f64,
+    /// Rate at which the trim is lowered (m/s³, ≥ 0).
+    pub trim_decrease_rate_mps3: f64,
+}
+
+/// One run of a multi-run scenario: a name and the settings it changes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunOverride {
+    /// Run name.
+    pub name: String,
+    /// True initial height (m).
+    #[serde(default)]
+    pub vehicle_height_m: Option<f64>,
+    /// Divergence set-point (1/s), for the strategies that have one.
+    #[serde(default)]
+    pub setpoint_per_s: Option<f64>,
+    /// Seed for the sensor noise and gusts.
+    #[serde(default)]
+    pub seed: Option<u64>,
 }
 
 /// One cosine term of an open-loop input.

@@ -13,10 +13,14 @@
 
 mod builtin;
 mod config;
+mod runs;
 mod validate;
 
 pub use builtin::{BUILTIN_NAMES, builtin};
-pub use config::{CosineInput, EstimatorConfig, Scenario, SensorConfig, Strategy, VehicleConfig};
+pub use config::{
+    CosineInput, EstimatorConfig, GustConfig, HeightGainsConfig, RunOverride, Scenario,
+    SensorConfig, Strategy, TouchdownSettings, VehicleConfig,
+};
 pub use validate::ScenarioError;
 
 impl Scenario {

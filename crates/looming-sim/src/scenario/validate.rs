@@ -1,6 +1,6 @@
 //! Refusing impossible scenarios, with the key's path.
 
-use super::{Scenario, Strategy};
+use super::{HeightGainsConfig, Scenario, SensorConfig, Strategy};
 
 /// Why a scenario was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -21,40 +21,49 @@ pub enum ScenarioError {
     },
 }
 
-fn positive(key: &'static str, value: f64) -> Result<(), ScenarioError> {
-    if value.is_finite() && value > 0.0 {
+fn check(
+    key: &'static str,
+    value: f64,
+    ok: bool,
+    reason: &'static str,
+) -> Result<(), ScenarioError> {
+    if value.is_finite() && ok {
         Ok(())
     } else {
-        Err(ScenarioError::Invalid {
-            key,
-            value,
-            reason: "must be a finite number above 0",
-        })
+        Err(ScenarioError::Invalid { key, value, reason })
     }
+}
+
+fn positive(key: &'static str, value: f64) -> Result<(), ScenarioError> {
+    check(key, value, value > 0.0, "must be a finite number above 0")
 }
 
 fn non_negative(key: &'static str, value: f64) -> Result<(), ScenarioError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ScenarioError::Invalid {
-            key,
-            value,
-            reason: "must be a finite number, 0 or above",
-        })
-    }
+    check(
+        key,
+        value,
+        value >= 0.0,
+        "must be a finite number, 0 or above",
+    )
+}
+
+fn negative(key: &'static str, value: f64) -> Result<(), ScenarioError> {
+    check(
+        key,
+        value,
+        value < 0.0,
+        "must be below 0 (descending / approaching)",
+    )
 }
 
 fn finite(key: &'static str, value: f64) -> Result<(), ScenarioError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(ScenarioError::Invalid {
-            key,
-            value,
-            reason: "must be a finite number",
-        })
-    }
+    check(key, value, true, "must be a finite number")
+}
+
+fn height_gains(gains: &HeightGainsConfig) -> Result<(), ScenarioError> {
+    non_negative("strategy.height_gains.kp", gains.kp)?;
+    non_negative("strategy.height_gains.ki", gains.ki)?;
+    non_negative("strategy.height_gains.kv", gains.kv)
 }
 
 impl Scenario {
@@ -63,16 +72,30 @@ impl Scenario {
         positive("duration_s", self.duration_s)?;
         positive("sample_rate_hz", self.sample_rate_hz)?;
         positive("physics_rate_hz", self.physics_rate_hz)?;
-        if self.physics_rate_hz < self.sample_rate_hz {
-            return Err(ScenarioError::Invalid {
-                key: "physics_rate_hz",
-                value: self.physics_rate_hz,
-                reason: "must be at least sample_rate_hz",
-            });
+        check(
+            "physics_rate_hz",
+            self.physics_rate_hz,
+            self.physics_rate_hz >= self.sample_rate_hz,
+            "must be at least sample_rate_hz",
+        )?;
+        let vehicle = &self.vehicle;
+        positive("vehicle.height_m", vehicle.height_m)?;
+        finite("vehicle.velocity_mps", vehicle.velocity_mps)?;
+        non_negative(
+            "vehicle.actuator_time_constant_s",
+            vehicle.actuator_time_constant_s,
+        )?;
+        non_negative("vehicle.drag_per_s", vehicle.drag_per_s)?;
+        finite("vehicle.trim_bias_mps2", vehicle.trim_bias_mps2)?;
+        if let Some(gusts) = &vehicle.gusts {
+            non_negative("vehicle.gusts.std_mps2", gusts.std_mps2)?;
+            positive("vehicle.gusts.correlation_time_s", gusts.correlation_time_s)?;
         }
-        positive("vehicle.height_m", self.vehicle.height_m)?;
-        finite("vehicle.velocity_mps", self.vehicle.velocity_mps)?;
-        non_negative("sensor.noise_std_per_s", self.sensor.noise_std_per_s)?;
+        match &self.sensor {
+            SensorConfig::Ideal {
+                noise_std_per_s, ..
+            } => non_negative("sensor.noise_std_per_s", *noise_std_per_s)?,
+        }
         let estimator = &self.estimator;
         positive("estimator.height_m", estimator.height_m)?;
         finite("estimator.velocity_mps", estimator.velocity_mps)?;
@@ -83,6 +106,39 @@ impl Scenario {
             "estimator.divergence_noise_var",
             estimator.divergence_noise_var,
         )?;
+        if let Some(floor_m) = estimator.height_floor_m {
+            positive("estimator.height_floor_m", floor_m)?;
+        }
+        self.validate_strategy()?;
+        if let Some(touchdown) = &self.touchdown {
+            positive("touchdown.height_m", touchdown.height_m)?;
+            check(
+                "touchdown.velocity_mps",
+                touchdown.velocity_mps,
+                touchdown.velocity_mps <= 0.0,
+                "must be 0 or below",
+            )?;
+            non_negative(
+                "touchdown.velocity_gain_per_s",
+                touchdown.velocity_gain_per_s,
+            )?;
+            non_negative(
+                "touchdown.trim_decrease_rate_mps3",
+                touchdown.trim_decrease_rate_mps3,
+            )?;
+        }
+        for run in &self.runs {
+            if let Some(height_m) = run.vehicle_height_m {
+                positive("runs.vehicle_height_m", height_m)?;
+            }
+            if let Some(setpoint_per_s) = run.setpoint_per_s {
+                negative("runs.setpoint_per_s", setpoint_per_s)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_strategy(&self) -> Result<(), ScenarioError> {
         match &self.strategy {
             Strategy::OpenLoop { inputs } => {
                 for input in inputs {
@@ -90,6 +146,7 @@ impl Scenario {
                     positive("strategy.inputs.period_s", input.period_s)?;
                     finite("strategy.inputs.phase_rad", input.phase_rad)?;
                 }
+                Ok(())
             }
             Strategy::ConstantDivergence {
                 setpoint_per_s,
@@ -97,63 +154,76 @@ impl Scenario {
                 ki,
                 accel_limit_mps2,
             } => {
-                finite("strategy.setpoint_per_s", *setpoint_per_s)?;
+                negative("strategy.setpoint_per_s", *setpoint_per_s)?;
                 non_negative("strategy.kp", *kp)?;
                 non_negative("strategy.ki", *ki)?;
-                positive("strategy.accel_limit_mps2", *accel_limit_mps2)?;
+                positive("strategy.accel_limit_mps2", *accel_limit_mps2)
+            }
+            Strategy::ExcitationStart {
+                block_accel_mps2,
+                block_duration_s,
+                ramp_velocity_mps,
+                height_gains: gains,
+                accel_limit_mps2,
+            } => {
+                finite("strategy.block_accel_mps2", *block_accel_mps2)?;
+                positive("strategy.block_duration_s", *block_duration_s)?;
+                negative("strategy.ramp_velocity_mps", *ramp_velocity_mps)?;
+                height_gains(gains)?;
+                positive("strategy.accel_limit_mps2", *accel_limit_mps2)
+            }
+            Strategy::DivergenceStart {
+                setpoint_per_s,
+                kp,
+                ki,
+                duration_s,
+                height_gains: gains,
+                accel_limit_mps2,
+            } => {
+                negative("strategy.setpoint_per_s", *setpoint_per_s)?;
+                non_negative("strategy.kp", *kp)?;
+                non_negative("strategy.ki", *ki)?;
+                positive("strategy.duration_s", *duration_s)?;
+                height_gains(gains)?;
+                positive("strategy.accel_limit_mps2", *accel_limit_mps2)
             }
         }
-        Ok(())
     }
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use crate::scenario::{Scenario, builtin};
 
     fn fig3_with(replace: &str, by: &str) -> String {
-        builtin("fig3").unwrap_or_default().replacen(replace, by, 1)
+        builtin("fig3").unwrap().replacen(replace, by, 1)
     }
 
     #[test]
     fn unknown_key_is_named() {
         let text = fig3_with("[vehicle]", "[vehicle]\nheigth_m = 3.0");
-        let error = Scenario::from_toml(&text).err().map(|e| e.to_string());
-        assert!(
-            error.as_deref().unwrap_or("").contains("heigth_m"),
-            "{error:?}"
-        );
+        let error = Scenario::from_toml(&text).unwrap_err().to_string();
+        assert!(error.contains("heigth_m"), "{error}");
     }
 
     #[test]
     fn missing_value_is_named() {
         let text = fig3_with("duration_s", "# duration_s");
-        let error = Scenario::from_toml(&text).err().map(|e| e.to_string());
-        assert!(
-            error.as_deref().unwrap_or("").contains("duration_s"),
-            "{error:?}"
-        );
+        let error = Scenario::from_toml(&text).unwrap_err().to_string();
+        assert!(error.contains("duration_s"), "{error}");
     }
 
     #[test]
     fn impossible_settings_are_named() {
-        let scenario = Scenario::from_toml(builtin("fig3").unwrap_or_default());
-        let Ok(scenario) = scenario else {
-            unreachable!("fig3 is valid")
-        };
+        let scenario = Scenario::from_toml(builtin("fig3").unwrap()).unwrap();
         let mut negative_height = scenario.clone();
         negative_height.vehicle.height_m = -1.0;
-        let error = negative_height.validate().err().map(|e| e.to_string());
-        assert!(
-            error.as_deref().unwrap_or("").contains("vehicle.height_m"),
-            "{error:?}"
-        );
+        let error = negative_height.validate().unwrap_err().to_string();
+        assert!(error.contains("vehicle.height_m"), "{error}");
         let mut zero_rate = scenario;
         zero_rate.sample_rate_hz = 0.0;
-        let error = zero_rate.validate().err().map(|e| e.to_string());
-        assert!(
-            error.as_deref().unwrap_or("").contains("sample_rate_hz"),
-            "{error:?}"
-        );
+        let error = zero_rate.validate().unwrap_err().to_string();
+        assert!(error.contains("sample_rate_hz"), "{error}");
     }
 }

@@ -1,7 +1,7 @@
 //! `trace.csv`: every sample of every run of a simulation.
 //!
 //! Columns: `run,t,height,velocity,divergence,divergence_measured,
-//! height_est,velocity_est,innovation,accel_cmd,height_ref,phase` — times s,
+//! height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked` — times s,
 //! heights m, velocities m/s, divergences 1/s, acceleration m/s²; empty
 //! cells where a value does not exist (no measurement, no reference).
 
@@ -10,9 +10,13 @@ use std::fmt::Write as _;
 use looming_sim::trace::RunTrace;
 
 /// The header row.
-pub const TRACE_HEADER: &str = "run,t,height,velocity,divergence,divergence_measured,height_est,velocity_est,innovation,accel_cmd,height_ref,phase";
+pub const TRACE_HEADER: &str = "run,t,height,velocity,divergence,divergence_measured,height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked";
 
 fn optional(value: Option<f64>) -> String {
+    value.map(|v| v.to_string()).unwrap_or_default()
+}
+
+fn count(value: Option<usize>) -> String {
     value.map(|v| v.to_string()).unwrap_or_default()
 }
 
@@ -27,7 +31,7 @@ pub fn trace_csv(runs: &[RunTrace]) -> String {
             // Writing to a String cannot fail.
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 run.name,
                 s.t_s,
                 s.height_m,
@@ -39,7 +43,9 @@ pub fn trace_csv(runs: &[RunTrace]) -> String {
                 optional(s.innovation_per_s),
                 s.accel_cmd_mps2,
                 optional(s.height_ref_m),
-                s.phase
+                s.phase,
+                count(s.corners),
+                count(s.tracked)
             );
         }
     }

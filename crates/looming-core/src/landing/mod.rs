@@ -1,0 +1,32 @@
+//! The landing state machine: the paper's landing strategies (Section 5)
+//! with their start-up and touchdown handling.
+//!
+//! Strategies ([`LandingStrategy`]):
+//!
+//! - **constant divergence** (Section 5.1): PI on the measured divergence
+//!   for the whole descent, the EKF running alongside;
+//! - **excitation start** (Section 5.2, Fig. 8): a block input for a short
+//!   time (the paper: 0.5 s) so the EKF can observe the height, then the
+//!   linear height controller of Eq. 15 on the EKF estimates, tracking a
+//!   ramp `x*_k = x*_(k−1) + v*·dt` from the estimated height;
+//! - **divergence start** (Fig. 9): constant divergence for a few seconds
+//!   (the paper: 2 s), then the height controller tracking a profile made
+//!   from the estimates at the switch — a constant-divergence profile
+//!   `Z*(t) = Ẑ_s·e^(D_s t)` with `D_s = V̂z_s/Ẑ_s`, which starts at the
+//!   estimated velocity (the paper: ≈ −0.8 m/s) and slows down to the
+//!   ground.
+//!
+//! Touchdown (Section 5.1): once the estimated height is below
+//! `touchdown_height_m` (the paper: 0.2 m), vision is unreliable; the
+//! controller stops using the divergence and the height reference, damps
+//! the estimated velocity towards `touchdown_velocity_mps`, and lowers the
+//! trim steadily (`trim_decrease_rate_mps3`) until ground contact.
+//!
+//! Commands are vertical accelerations μ (m/s², > 0 up, gravity
+//! compensated), limited to ±`accel_limit_mps2`.
+
+mod config;
+mod lander;
+
+pub use config::{LandingConfig, LandingStrategy, TouchdownConfig};
+pub use lander::{Lander, LandingCommand, Phase};

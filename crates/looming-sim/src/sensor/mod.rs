@@ -1,0 +1,53 @@
+//! Divergence sensors for the closed loop: what the estimator and the
+//! controller are given instead of the truth.
+
+mod ideal;
+
+pub use ideal::IdealSensor;
+
+use crate::run::SimError;
+use crate::scenario::SensorConfig;
+use crate::vehicle::Vehicle;
+
+/// One reading of a divergence sensor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reading {
+    /// The divergence delivered to the estimator and controller (1/s),
+    /// `None` when the sensor could not measure.
+    pub divergence_per_s: Option<f64>,
+    /// Corners detected (vision only).
+    pub corners: Option<usize>,
+    /// Corners tracked (vision only).
+    pub tracked: Option<usize>,
+}
+
+/// A sensor built from a scenario's `[sensor]`.
+#[derive(Debug)]
+pub enum Sensor {
+    /// `D = Vz/Z` plus noise.
+    Ideal(IdealSensor),
+}
+
+impl Sensor {
+    /// The sensor described by `config`.
+    pub fn new(config: &SensorConfig) -> Result<Self, SimError> {
+        Ok(match *config {
+            SensorConfig::Ideal {
+                noise_std_per_s,
+                seed,
+            } => Self::Ideal(IdealSensor::new(noise_std_per_s, seed)),
+        })
+    }
+
+    /// Measures the divergence of `vehicle` at `t_s`.
+    pub fn measure(&mut self, t_s: f64, vehicle: &Vehicle) -> Result<Reading, SimError> {
+        let _ = t_s;
+        match self {
+            Self::Ideal(sensor) => Ok(Reading {
+                divergence_per_s: Some(sensor.measure(vehicle.divergence_per_s())),
+                corners: None,
+                tracked: None,
+            }),
+        }
+    }
+}
