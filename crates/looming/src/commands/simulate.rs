@@ -75,10 +75,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         .with_context(|| format!("cannot create {}", output.display()))?;
 
     let bar = progress_bar(
-        looming_sim::run::sample_count(&scenario) as u64,
+        looming_sim::run::total_sample_count(&scenario) as u64,
         &scenario.name,
     );
-    let runs = looming_sim::run::simulate(&scenario, |done, _| bar.set_position(done as u64))
+    let runs = looming_sim::run::simulate(&scenario, &|done| bar.inc(done))
         .with_context(|| format!("scenario {}", scenario.name))?;
     bar.finish_and_clear();
 
