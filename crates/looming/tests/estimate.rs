@@ -77,8 +77,9 @@ fn reference(
     out
 }
 
-fn close(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-300
+/// Equal to 1e-9 relative to `scale` (at least the values themselves).
+fn close(a: f64, b: f64, scale: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(scale) + 1e-300
 }
 
 #[test]
@@ -134,8 +135,16 @@ fn agrees_with_independent_implementation_on_3000_rows() {
                 assert_eq!(*cell, "", "row {count} column {column}");
             } else {
                 let got: f64 = cell.parse().unwrap();
+                // The innovation D − Vz/Z is a difference of near-equal
+                // numbers: its rounding error is relative to D, not to
+                // itself.
+                let scale = if column == 3 {
+                    rows[count].1.unwrap().abs()
+                } else {
+                    0.0
+                };
                 assert!(
-                    close(got, *want),
+                    close(got, *want, scale),
                     "row {count} column {column}: {got} vs {want}"
                 );
             }

@@ -287,17 +287,26 @@ impl DivergenceEkf {
         let (z, v) = (prior.height_m, prior.velocity_mps);
         let p = prior.covariance.to_matrix();
         let r = self.config.divergence_noise_var;
-        // Eq. 11.
-        let h = [-v / (z * z), 1.0 / z];
-        let p_ht = [
-            p[0][0] * h[0] + p[0][1] * h[1],
-            p[1][0] * h[0] + p[1][1] * h[1],
+        // Eq. 11, H = [−Vz/Z², 1/Z] = u/Z² with u = [−Vz, Z]. Written this
+        // way the gain needs one division that does not wait for another:
+        // K = P Hᵀ / S = P uᵀ · Z² / (u P uᵀ + r Z⁴).
+        let inv_z = 1.0 / z;
+        let z2 = z * z;
+        let u = [-v, z];
+        let p_ut = [
+            p[0][0] * u[0] + p[0][1] * u[1],
+            p[1][0] * u[0] + p[1][1] * u[1],
         ];
-        let innovation_var = h[0] * p_ht[0] + h[1] * p_ht[1] + r;
+        let u_p_ut = u[0] * p_ut[0] + u[1] * p_ut[1];
+        let gain_scale = z2 / (u_p_ut + r * z2 * z2);
         // Eq. 10.
-        let gain = [p_ht[0] / innovation_var, p_ht[1] / innovation_var];
+        let gain = [p_ut[0] * gain_scale, p_ut[1] * gain_scale];
+        let inv_z2 = inv_z * inv_z;
+        let h = [u[0] * inv_z2, u[1] * inv_z2];
+        let innovation_var = u_p_ut * inv_z2 * inv_z2 + r;
+        let predicted_divergence = v * inv_z;
         // Eq. 12.
-        let innovation_per_s = divergence_per_s - v / z;
+        let innovation_per_s = divergence_per_s - predicted_divergence;
         let height_m = z + gain[0] * innovation_per_s;
         let velocity_mps = v + gain[1] * innovation_per_s;
         // Eq. 13, Joseph form: A P Aᵀ + K r Kᵀ with A = I − K H.
