@@ -18,6 +18,10 @@ pub enum LandingStrategy {
         block_accel_mps2: f64,
         /// Duration of the block (s).
         block_duration_s: f64,
+        /// `true`: reverse the block's sign for its second half (a
+        /// doublet), so the excitation ends with the vehicle nearly at rest
+        /// and the ramp starts without a velocity error.
+        doublet: bool,
         /// Ramp velocity v* (m/s, < 0).
         ramp_velocity_mps: f64,
         /// Height controller gains.

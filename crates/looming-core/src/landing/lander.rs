@@ -76,6 +76,7 @@ const PROFILE_DIVERGENCE_RANGE_PER_S: (f64, f64) = (-1.0, -0.05);
 ///     strategy: LandingStrategy::ExcitationStart {
 ///         block_accel_mps2: -0.6,
 ///         block_duration_s: 0.5,
+///         doublet: false,
 ///         ramp_velocity_mps: -0.2,
 ///         gains: HeightGains { kp: 1.5, ki: 0.1, kv: 2.0 },
 ///     },
@@ -216,13 +217,18 @@ impl Lander {
         let command = match self.phase {
             Phase::Excitation => {
                 let LandingStrategy::ExcitationStart {
-                    block_accel_mps2, ..
+                    block_accel_mps2,
+                    block_duration_s,
+                    doublet,
+                    ..
                 } = self.config.strategy
                 else {
                     return Ok(self.hold());
                 };
+                let second_half = in_phase_s >= 0.5 * block_duration_s;
+                let sign = if doublet && second_half { -1.0 } else { 1.0 };
                 LandingCommand {
-                    accel_mps2: block_accel_mps2.clamp(-limit, limit),
+                    accel_mps2: (sign * block_accel_mps2).clamp(-limit, limit),
                     height_ref_m: None,
                     phase: Phase::Excitation,
                 }

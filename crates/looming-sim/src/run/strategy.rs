@@ -51,6 +51,7 @@ impl Controller {
             Strategy::ExcitationStart {
                 block_accel_mps2,
                 block_duration_s,
+                doublet,
                 ramp_velocity_mps,
                 height_gains: gains,
                 accel_limit_mps2,
@@ -58,6 +59,7 @@ impl Controller {
                 LandingStrategy::ExcitationStart {
                     block_accel_mps2: *block_accel_mps2,
                     block_duration_s: *block_duration_s,
+                    doublet: *doublet,
                     ramp_velocity_mps: *ramp_velocity_mps,
                     gains: height_gains(gains),
                 },

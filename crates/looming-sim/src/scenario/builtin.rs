@@ -1,13 +1,17 @@
 //! The built-in scenarios: the repository's `scenarios/*.toml`, compiled in.
 
 /// Names accepted by [`builtin`].
-pub const BUILTIN_NAMES: &[&str] = &["fig3", "fig5"];
+pub const BUILTIN_NAMES: &[&str] = &["fig3", "fig5", "fig6", "fig7", "fig8", "fig9"];
 
 /// The TOML text of a built-in scenario, by name.
 pub fn builtin(name: &str) -> Option<&'static str> {
     match name {
         "fig3" => Some(include_str!("../../../../scenarios/fig3.toml")),
         "fig5" => Some(include_str!("../../../../scenarios/fig5.toml")),
+        "fig6" => Some(include_str!("../../../../scenarios/fig6.toml")),
+        "fig7" => Some(include_str!("../../../../scenarios/fig7.toml")),
+        "fig8" => Some(include_str!("../../../../scenarios/fig8.toml")),
+        "fig9" => Some(include_str!("../../../../scenarios/fig9.toml")),
         _ => None,
     }
 }

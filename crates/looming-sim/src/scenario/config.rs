@@ -108,6 +108,9 @@ pub enum Strategy {
         block_accel_mps2: f64,
         /// Duration of the block (s, > 0).
         block_duration_s: f64,
+        /// Reverse the block for its second half (a doublet).
+        #[serde(default)]
+        doublet: bool,
         /// Ramp velocity (m/s, < 0).
         ramp_velocity_mps: f64,
         /// Height controller gains.

@@ -165,6 +165,7 @@ impl Scenario {
                 ramp_velocity_mps,
                 height_gains: gains,
                 accel_limit_mps2,
+                ..
             } => {
                 finite("strategy.block_accel_mps2", *block_accel_mps2)?;
                 positive("strategy.block_duration_s", *block_duration_s)?;

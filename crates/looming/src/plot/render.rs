@@ -28,22 +28,26 @@ fn register_font() -> Result<()> {
     result
 }
 
-/// Range of the values with a margin; a flat series gets a unit range.
+/// Share of the values left outside the y range at each end, so that a
+/// few extreme samples (the divergence as Z → 0 at touchdown) do not
+/// flatten the rest of a panel.
+const Y_RANGE_OUTLIER_FRACTION: f64 = 0.005;
+
+/// Range of the values without the outermost outliers, with a margin; a
+/// flat series gets a unit range.
 fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (low, high) = values
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    if !low.is_finite() {
+    let mut finite: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    if finite.is_empty() {
         return (-1.0, 1.0);
     }
-    let span = (high - low).max(1e-9);
-    let margin = 0.08 * span;
+    finite.sort_by(f64::total_cmp);
+    let cut = (finite.len() as f64 * Y_RANGE_OUTLIER_FRACTION) as usize;
+    let (low, high) = (finite[cut], finite[finite.len() - 1 - cut]);
+    let span = high - low;
     if span < 1e-6 {
         (low - 0.5, high + 0.5)
     } else {
-        (low - margin, high + margin)
+        (low - 0.08 * span, high + 0.08 * span)
     }
 }
 
