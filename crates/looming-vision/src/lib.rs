@@ -7,3 +7,14 @@
 #![deny(missing_docs)]
 
 extern crate alloc;
+
+mod error;
+pub mod fast;
+mod image;
+pub mod pyramid;
+pub mod synthetic;
+
+pub use error::VisionError;
+pub use fast::{AdaptiveThreshold, Corner, FastConfig, FastDetector};
+pub use image::{GrayBuffer, GrayImage};
+pub use pyramid::Pyramid;
