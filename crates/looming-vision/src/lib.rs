@@ -11,10 +11,12 @@ extern crate alloc;
 mod error;
 pub mod fast;
 mod image;
+pub mod lk;
 pub mod pyramid;
 pub mod synthetic;
 
 pub use error::VisionError;
 pub use fast::{AdaptiveThreshold, Corner, FastConfig, FastDetector};
 pub use image::{GrayBuffer, GrayImage};
+pub use lk::{LkConfig, LkTracker, Track, TrackStatus};
 pub use pyramid::Pyramid;
