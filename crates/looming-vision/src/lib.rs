@@ -8,6 +8,7 @@
 
 extern crate alloc;
 
+pub mod divergence;
 mod error;
 pub mod fast;
 mod image;
@@ -15,6 +16,10 @@ pub mod lk;
 pub mod pyramid;
 pub mod synthetic;
 
+pub use divergence::{
+    DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FlowField, FlowFit, FlowFitConfig,
+    PairSampling, PairsConfig, PairsMean, RobustConfig, RobustPairs, RobustStatistic,
+};
 pub use error::VisionError;
 pub use fast::{AdaptiveThreshold, Corner, FastConfig, FastDetector};
 pub use image::{GrayBuffer, GrayImage};

@@ -1,0 +1,235 @@
+//! Flow divergence `D` (1/s) from point tracks between two frames.
+//!
+//! **Sign and units.** `D = Vz / Z` in 1/s, negative when the camera
+//! approaches the surface (image distances grow), as in the paper. Every
+//! estimator divides by the real frame interval `dt_s`; none has a scale
+//! factor.
+//!
+//! **What is estimated.** For a camera translating along its optical axis
+//! over a fronto-parallel plane, image points (relative to the principal
+//! point) scale by `s = Z_prev / Z_curr` between frames. All three
+//! estimators return `(1 − s) / dt`, which for a constant `Vz` over the
+//! interval equals `Vz / Z_curr`: the divergence at the time of the later
+//! frame.
+//!
+//! Estimators, one per file:
+//! - [`pairs`]: the paper's Eq. 14, the mean over corner pairs of
+//!   `(d_prev − d_curr) / d_prev / dt` (all pairs or seeded random pairs);
+//! - [`robust`]: median or trimmed mean of the same ratios over pairs with a
+//!   minimum baseline;
+//! - [`flow_fit`]: RANSAC least-squares fit of an affine flow field, which
+//!   also gives the ventral flow, the focus of expansion and a fit error.
+//!
+//! [`DivergenceEstimator`] dispatches on a [`DivergenceMethod`] and keeps
+//! the scratch buffers and random generator between frames. The default is
+//! [`DivergenceMethod::FlowFit`], the most accurate on the synthetic
+//! sequences of this crate's tests (see `docs/benchmarks.md` and
+//! `flow_fit`'s tests for the figures).
+
+pub mod flow_fit;
+pub mod pairs;
+pub mod robust;
+
+use alloc::vec::Vec;
+
+use crate::Track;
+pub use flow_fit::{FlowField, FlowFit, FlowFitConfig};
+pub use pairs::{PairSampling, PairsConfig, PairsMean};
+pub use robust::{RobustConfig, RobustPairs, RobustStatistic};
+
+/// Which estimator turns tracks into a divergence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DivergenceMethod {
+    /// The paper's Eq. 14: plain mean over pairs.
+    PairsMean(PairsConfig),
+    /// Median or trimmed mean over pairs with a minimum baseline.
+    Robust(RobustConfig),
+    /// RANSAC affine flow-field fit.
+    FlowFit(FlowFitConfig),
+}
+
+impl Default for DivergenceMethod {
+    fn default() -> Self {
+        Self::FlowFit(FlowFitConfig::default())
+    }
+}
+
+/// A divergence measurement from one frame pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DivergenceEstimate {
+    /// `D` (1/s), negative when approaching.
+    pub divergence_per_s: f64,
+    /// Pairs (pair methods) or inlier points (flow fit) used.
+    pub samples: usize,
+    /// The fitted flow field, for [`DivergenceMethod::FlowFit`].
+    pub flow: Option<FlowField>,
+}
+
+/// Runs the configured estimator, reusing its buffers from frame to frame.
+///
+/// # Examples
+///
+/// ```
+/// use looming_vision::{DivergenceEstimator, DivergenceMethod, Track, TrackStatus};
+///
+/// // A 3 × 3 grid expanding by 1 % about (50, 50) in 1/30 s: D = −0.3 /s.
+/// let tracks: Vec<Track> = (0..9)
+///     .map(|i| [30.0 + 20.0 * (i % 3) as f32, 30.0 + 20.0 * (i / 3) as f32])
+///     .map(|p| Track {
+///         from: p,
+///         to: [50.0 + 1.01 * (p[0] - 50.0), 50.0 + 1.01 * (p[1] - 50.0)],
+///         status: TrackStatus::Converged,
+///         residual: 0.0,
+///     })
+///     .collect();
+/// let mut estimator = DivergenceEstimator::new(DivergenceMethod::default());
+/// let estimate = estimator.estimate(&tracks, [50.0, 50.0], 1.0 / 30.0);
+/// let d = estimate.map(|e| e.divergence_per_s);
+/// assert!(d.is_some_and(|d| (d + 0.3).abs() < 1e-4));
+/// ```
+#[derive(Debug, Clone)]
+pub struct DivergenceEstimator {
+    method: DivergenceMethod,
+    tracked: Vec<Track>,
+    pairs: PairsMean,
+    robust: RobustPairs,
+    flow_fit: FlowFit,
+}
+
+impl DivergenceEstimator {
+    /// An estimator running `method`.
+    pub fn new(method: DivergenceMethod) -> Self {
+        let (pairs, robust, flow_fit) = match method {
+            DivergenceMethod::PairsMean(c) => (
+                PairsMean::new(c),
+                RobustPairs::new(RobustConfig::default()),
+                FlowFit::new(FlowFitConfig::default()),
+            ),
+            DivergenceMethod::Robust(c) => (
+                PairsMean::new(PairsConfig::default()),
+                RobustPairs::new(c),
+                FlowFit::new(FlowFitConfig::default()),
+            ),
+            DivergenceMethod::FlowFit(c) => (
+                PairsMean::new(PairsConfig::default()),
+                RobustPairs::new(RobustConfig::default()),
+                FlowFit::new(c),
+            ),
+        };
+        Self {
+            method,
+            tracked: Vec::new(),
+            pairs,
+            robust,
+            flow_fit,
+        }
+    }
+
+    /// The method in use.
+    pub fn method(&self) -> &DivergenceMethod {
+        &self.method
+    }
+
+    /// Estimates `D` from the tracked entries of `tracks` (others are
+    /// ignored) over `dt_s` seconds; `image_centre_px` is the principal
+    /// point (used by the flow fit). `None` when there are too few usable
+    /// tracks or `dt_s` is not a positive finite number.
+    pub fn estimate(
+        &mut self,
+        tracks: &[Track],
+        image_centre_px: [f32; 2],
+        dt_s: f64,
+    ) -> Option<DivergenceEstimate> {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return None;
+        }
+        self.tracked.clear();
+        self.tracked
+            .extend(tracks.iter().filter(|t| t.is_tracked()).copied());
+        match self.method {
+            DivergenceMethod::PairsMean(_) => self.pairs.estimate(&self.tracked, dt_s),
+            DivergenceMethod::Robust(_) => self.robust.estimate(&self.tracked, dt_s),
+            DivergenceMethod::FlowFit(_) => self
+                .flow_fit
+                .estimate(&self.tracked, image_centre_px, dt_s)
+                .map(|flow| DivergenceEstimate {
+                    divergence_per_s: flow.divergence_per_s,
+                    samples: flow.inliers,
+                    flow: Some(flow),
+                }),
+        }
+    }
+
+    /// Restarts the random generators from their seeds.
+    pub fn reset(&mut self) {
+        self.pairs.reset();
+        self.robust.reset();
+        self.flow_fit.reset();
+    }
+}
+
+/// Relative change of the distance of a pair, `(d_prev − d_curr) / d_prev`,
+/// when `d_prev ≥ min_baseline_px` (and > 0).
+#[inline]
+pub fn pair_ratio(a: &Track, b: &Track, min_baseline_px: f64) -> Option<f64> {
+    let dx0 = f64::from(a.from[0]) - f64::from(b.from[0]);
+    let dy0 = f64::from(a.from[1]) - f64::from(b.from[1]);
+    let dx1 = f64::from(a.to[0]) - f64::from(b.to[0]);
+    let dy1 = f64::from(a.to[1]) - f64::from(b.to[1]);
+    let d_prev = libm::sqrt(dx0 * dx0 + dy0 * dy0);
+    let d_curr = libm::sqrt(dx1 * dx1 + dy1 * dy1);
+    let ratio = (d_prev - d_curr) / d_prev;
+    (d_prev > 0.0 && d_prev >= min_baseline_px && ratio.is_finite()).then_some(ratio)
+}
+
+#[cfg(test)]
+pub(crate) mod test_tracks {
+    //! Synthetic tracks of known motion for the estimator tests.
+    use crate::{Track, TrackStatus};
+    use looming_core::rng::SplitMix64;
+
+    /// Image centre of the synthetic 320×240 frames.
+    pub const CENTRE: [f32; 2] = [159.5, 119.5];
+
+    /// `count` random points in a 320×240 frame, scaled by `scale` about
+    /// the centre and shifted by `shift`, with Gaussian position noise of
+    /// `noise_px` on both ends and `outliers` points moved at random.
+    pub fn scaled_tracks(
+        seed: u64,
+        count: usize,
+        scale: f64,
+        shift: [f64; 2],
+        noise_px: f64,
+        outliers: usize,
+    ) -> Vec<Track> {
+        let mut rng = SplitMix64::new(seed);
+        (0..count)
+            .map(|index| {
+                let x = 10.0 + 300.0 * rng.next_f64();
+                let y = 10.0 + 220.0 * rng.next_f64();
+                let cx = f64::from(CENTRE[0]);
+                let cy = f64::from(CENTRE[1]);
+                let mut to = [
+                    cx + scale * (x - cx) + shift[0],
+                    cy + scale * (y - cy) + shift[1],
+                ];
+                if index < outliers {
+                    to[0] += 5.0 * rng.next_gaussian();
+                    to[1] += 5.0 * rng.next_gaussian();
+                }
+                Track {
+                    from: [
+                        (x + noise_px * rng.next_gaussian()) as f32,
+                        (y + noise_px * rng.next_gaussian()) as f32,
+                    ],
+                    to: [
+                        (to[0] + noise_px * rng.next_gaussian()) as f32,
+                        (to[1] + noise_px * rng.next_gaussian()) as f32,
+                    ],
+                    status: TrackStatus::Converged,
+                    residual: 0.0,
+                }
+            })
+            .collect()
+    }
+}

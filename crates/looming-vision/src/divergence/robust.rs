@@ -1,0 +1,252 @@
+//! Robust Eq. 14: median or trimmed mean of the pair ratios.
+//!
+//! Same ratio as [`super::pairs`], `r_i = (d_prev,i − d_curr,i) / d_prev,i`,
+//! and `D = stat(r) / dt` (1/s, negative when approaching), but only over
+//! pairs at least `min_baseline_px` apart in the previous frame (short
+//! baselines amplify position noise) and with a statistic that ignores a
+//! minority of bad tracks. With more than `max_pairs` pairs, `max_pairs`
+//! random pairs are drawn with a seeded [`SplitMix64`].
+
+use alloc::vec::Vec;
+
+use looming_core::rng::SplitMix64;
+
+use super::{DivergenceEstimate, pair_ratio};
+use crate::Track;
+
+/// Which robust statistic of the ratios.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RobustStatistic {
+    /// The median.
+    Median,
+    /// The mean after dropping `trim_fraction` of the ratios at each end
+    /// (`0.25` is the interquartile mean; clamped to `[0, 0.49]`).
+    TrimmedMean {
+        /// Fraction dropped at each end.
+        trim_fraction: f64,
+    },
+}
+
+/// Settings of [`RobustPairs`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobustConfig {
+    /// The statistic.
+    pub statistic: RobustStatistic,
+    /// Pairs closer than this in the previous frame are skipped (pixels).
+    pub min_baseline_px: f64,
+    /// At most this many pairs (random beyond; at least 1).
+    pub max_pairs: usize,
+    /// Seed of the random pair generator.
+    pub seed: u64,
+}
+
+impl Default for RobustConfig {
+    /// Median over at most 2,000 pairs at least 20 px apart.
+    fn default() -> Self {
+        Self {
+            statistic: RobustStatistic::Median,
+            min_baseline_px: 20.0,
+            max_pairs: 2000,
+            seed: 0x5EED,
+        }
+    }
+}
+
+/// Median / trimmed-mean pair estimator.
+///
+/// # Examples
+///
+/// ```
+/// use looming_vision::divergence::{RobustConfig, RobustPairs};
+/// use looming_vision::{Track, TrackStatus};
+///
+/// let track = |from: [f32; 2], to: [f32; 2]| Track { from, to, status: TrackStatus::Converged, residual: 0.0 };
+/// // Three points expanding 1 % about the origin, and one bad track.
+/// let tracks = [
+///     track([0.0, 0.0], [0.0, 0.0]),
+///     track([100.0, 0.0], [101.0, 0.0]),
+///     track([0.0, 100.0], [0.0, 101.0]),
+///     track([100.0, 100.0], [90.0, 130.0]),
+/// ];
+/// let mut estimator = RobustPairs::new(RobustConfig::default());
+/// let d = estimator.estimate(&tracks, 0.1).map(|e| e.divergence_per_s);
+/// assert!(d.is_some_and(|d| (d + 0.1).abs() < 0.02));
+/// ```
+#[derive(Debug, Clone)]
+pub struct RobustPairs {
+    config: RobustConfig,
+    rng: SplitMix64,
+    ratios: Vec<f64>,
+}
+
+impl RobustPairs {
+    /// An estimator with `config`.
+    pub fn new(config: RobustConfig) -> Self {
+        Self {
+            config,
+            rng: SplitMix64::new(config.seed),
+            ratios: Vec::new(),
+        }
+    }
+
+    /// Restarts the generator from the seed.
+    pub fn reset(&mut self) {
+        self.rng = SplitMix64::new(self.config.seed);
+    }
+
+    /// `D` from `tracks` (all used; filter untracked ones first) over
+    /// `dt_s` seconds. `None` without a usable pair or with a bad `dt_s`.
+    pub fn estimate(&mut self, tracks: &[Track], dt_s: f64) -> Option<DivergenceEstimate> {
+        if !(dt_s.is_finite() && dt_s > 0.0) || tracks.len() < 2 {
+            return None;
+        }
+        let baseline = self.config.min_baseline_px;
+        let max_pairs = self.config.max_pairs.max(1);
+        if self.ratios.capacity() < max_pairs {
+            self.ratios.reserve(max_pairs);
+        }
+        self.ratios.clear();
+        let n = tracks.len();
+        if n * (n - 1) / 2 <= max_pairs {
+            for (i, a) in tracks.iter().enumerate() {
+                for b in &tracks[i + 1..] {
+                    if let Some(r) = pair_ratio(a, b, baseline) {
+                        self.ratios.push(r);
+                    }
+                }
+            }
+        } else {
+            let n = u32::try_from(n).unwrap_or(u32::MAX);
+            for _ in 0..max_pairs {
+                let i = self.rng.next_below(n);
+                let mut j = self.rng.next_below(n - 1);
+                if j >= i {
+                    j += 1;
+                }
+                if let (Some(a), Some(b)) = (tracks.get(i as usize), tracks.get(j as usize))
+                    && let Some(r) = pair_ratio(a, b, baseline)
+                {
+                    self.ratios.push(r);
+                }
+            }
+        }
+        let count = self.ratios.len();
+        let statistic = match self.config.statistic {
+            RobustStatistic::Median => median(&mut self.ratios)?,
+            RobustStatistic::TrimmedMean { trim_fraction } => {
+                trimmed_mean(&mut self.ratios, trim_fraction)?
+            }
+        };
+        Some(DivergenceEstimate {
+            divergence_per_s: statistic / dt_s,
+            samples: count,
+            flow: None,
+        })
+    }
+}
+
+/// Median of `values` (reordered in place; mean of the middle two for an
+/// even count). `None` when empty.
+pub fn median(values: &mut [f64]) -> Option<f64> {
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    let (left, &mut upper, _) = values.select_nth_unstable_by(n / 2, f64::total_cmp);
+    if n % 2 == 1 {
+        return Some(upper);
+    }
+    let lower = left.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Some(0.5 * (lower + upper))
+}
+
+/// Mean after dropping `trim_fraction` (clamped to `[0, 0.49]`) of the
+/// values at each end (sorts in place). `None` when empty.
+pub fn trimmed_mean(values: &mut [f64], trim_fraction: f64) -> Option<f64> {
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    let fraction = if trim_fraction.is_finite() {
+        trim_fraction.clamp(0.0, 0.49)
+    } else {
+        0.0
+    };
+    values.sort_unstable_by(f64::total_cmp);
+    let drop = (fraction * n as f64) as usize;
+    let kept = values.get(drop..n - drop)?;
+    Some(kept.iter().sum::<f64>() / kept.len() as f64)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::divergence::test_tracks::scaled_tracks;
+    use crate::divergence::{PairsConfig, PairsMean};
+
+    const DT: f64 = 1.0 / 30.0;
+
+    #[test]
+    fn exact_on_noise_free_scaling() {
+        let tracks = scaled_tracks(1, 50, 1.015, [1.0, 3.0], 0.0, 0);
+        for statistic in [
+            RobustStatistic::Median,
+            RobustStatistic::TrimmedMean {
+                trim_fraction: 0.25,
+            },
+        ] {
+            let mut estimator = RobustPairs::new(RobustConfig {
+                statistic,
+                ..RobustConfig::default()
+            });
+            let e = estimator.estimate(&tracks, DT).unwrap();
+            assert!((e.divergence_per_s - (1.0 - 1.015) / DT).abs() < 1e-4);
+            assert!(e.samples > 500 && e.samples < 50 * 49 / 2);
+        }
+    }
+
+    #[test]
+    fn survives_outliers_that_ruin_the_plain_mean() {
+        let truth = (1.0 - 1.01) / DT;
+        let tracks = scaled_tracks(2, 50, 1.01, [0.0, 0.0], 0.03, 5);
+        let robust = RobustPairs::new(RobustConfig::default())
+            .estimate(&tracks, DT)
+            .unwrap()
+            .divergence_per_s;
+        let plain = PairsMean::new(PairsConfig::default())
+            .estimate(&tracks, DT)
+            .unwrap()
+            .divergence_per_s;
+        assert!(
+            (robust - truth).abs() < 0.03,
+            "robust {robust}, truth {truth}"
+        );
+        assert!((plain - truth).abs() > (robust - truth).abs());
+    }
+
+    #[test]
+    fn statistics() {
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), Some(2.5));
+        assert_eq!(median(&mut []), None);
+        assert_eq!(
+            trimmed_mean(&mut [100.0, 1.0, 2.0, 3.0, -50.0], 0.2),
+            Some(2.0)
+        );
+        assert_eq!(trimmed_mean(&mut [1.0, 3.0], f64::NAN), Some(2.0));
+    }
+
+    #[test]
+    fn samples_at_most_max_pairs() {
+        let tracks = scaled_tracks(3, 100, 1.01, [0.0, 0.0], 0.0, 0);
+        let config = RobustConfig {
+            max_pairs: 300,
+            min_baseline_px: 0.0,
+            ..RobustConfig::default()
+        };
+        let e = RobustPairs::new(config).estimate(&tracks, DT).unwrap();
+        assert_eq!(e.samples, 300);
+        assert!((e.divergence_per_s - (1.0 - 1.01) / DT).abs() < 1e-4);
+    }
+}
