@@ -13,6 +13,7 @@ mod error;
 pub mod fast;
 mod image;
 pub mod lk;
+mod pipeline;
 pub mod pyramid;
 pub mod synthetic;
 
@@ -24,4 +25,5 @@ pub use error::VisionError;
 pub use fast::{AdaptiveThreshold, Corner, FastConfig, FastDetector};
 pub use image::{GrayBuffer, GrayImage};
 pub use lk::{LkConfig, LkTracker, Track, TrackStatus};
+pub use pipeline::{Measurement, Pipeline, PipelineConfig, Quality};
 pub use pyramid::Pyramid;

@@ -1,0 +1,465 @@
+//! Per-frame driver: pyramid → FAST (adaptive threshold) → Lucas–Kanade from
+//! the previous frame → divergence → low-pass filter.
+//!
+//! For each frame at time `t_s` (seconds, strictly increasing), the corners
+//! detected on the *previous* frame are tracked into this one, the
+//! divergence `D` (1/s, negative when approaching, see
+//! [`crate::divergence`]) is estimated from the surviving tracks over the
+//! real interval `dt_s = t_s − t_prev`, and fed to a
+//! [`LowPass`] with time constant `low_pass_time_constant_s` (its α is
+//! computed from the time since the last accepted measurement). Corners are
+//! then re-detected on this frame, for tracking into the next.
+//!
+//! The pipeline owns every buffer (two pyramids, detector, tracker and
+//! estimator scratch) and swaps the pyramids between frames: once warm (a
+//! few frames at a fixed size), `process` does not allocate.
+
+use looming_core::filter::LowPass;
+
+use crate::{
+    Corner, DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FastConfig, FastDetector,
+    GrayImage, LkConfig, LkTracker, Pyramid, Track, VisionError,
+};
+use alloc::vec::Vec;
+
+/// Settings of the whole chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PipelineConfig {
+    /// Corner detection.
+    pub fast: FastConfig,
+    /// Tracking (its `levels` also sets the pyramid depth).
+    pub lk: LkConfig,
+    /// Divergence estimator.
+    pub divergence: DivergenceMethod,
+    /// Time constant of the low-pass filter on the divergence (s; 0 = none).
+    pub low_pass_time_constant_s: f64,
+    /// Fewer corners than this in the previous frame: no estimate.
+    pub min_corners: usize,
+    /// Fewer surviving tracks than this: no estimate.
+    pub min_tracks: usize,
+}
+
+impl Default for PipelineConfig {
+    /// Default FAST (50 corners, adaptive threshold), 11×11 / 3-level LK
+    /// with a 0.5 px forward–backward check, RANSAC flow-fit divergence,
+    /// 0.1 s low-pass, at least 8 corners and 6 tracks.
+    fn default() -> Self {
+        Self {
+            fast: FastConfig::default(),
+            lk: LkConfig::default(),
+            divergence: DivergenceMethod::default(),
+            low_pass_time_constant_s: 0.1,
+            min_corners: 8,
+            min_tracks: 6,
+        }
+    }
+}
+
+/// How trustworthy a [`Measurement`] is, or why it has no divergence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Quality {
+    /// A divergence was measured.
+    Good,
+    /// First frame of a sequence: nothing to track from yet.
+    FirstFrame,
+    /// The previous frame had too few corners, but the adaptive threshold
+    /// can still go lower.
+    TooFewCorners,
+    /// The previous frame had too few corners even at the lowest threshold
+    /// (or almost no contrast): blank or textureless ground.
+    Textureless,
+    /// Too few corners survived tracking and the forward–backward check.
+    TooFewTracks,
+    /// Enough tracks, but the estimator found no consistent solution
+    /// (degenerate geometry or too few inliers).
+    EstimateFailed,
+}
+
+impl Quality {
+    /// A short human-readable reason.
+    pub fn reason(&self) -> &'static str {
+        match self {
+            Self::Good => "good",
+            Self::FirstFrame => "first frame",
+            Self::TooFewCorners => "too few corners in the previous frame",
+            Self::Textureless => "textureless image",
+            Self::TooFewTracks => "too few corners tracked",
+            Self::EstimateFailed => "no consistent divergence estimate",
+        }
+    }
+}
+
+/// The output of [`Pipeline::process`] for one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Time of this frame (s).
+    pub t_s: f64,
+    /// Time since the previous frame (s); 0 on the first frame.
+    pub dt_s: f64,
+    /// Raw divergence of this frame pair (1/s), if measured.
+    pub divergence_per_s: Option<f64>,
+    /// Low-passed divergence (1/s), when this frame was measured.
+    pub divergence_filtered_per_s: Option<f64>,
+    /// Corners detected in the previous frame (the ones tracked).
+    pub corners: usize,
+    /// Of those, how many survived tracking and the forward–backward check.
+    pub tracked: usize,
+    /// Why there is (or is not) a divergence.
+    pub quality: Quality,
+}
+
+/// The per-frame vision chain.
+///
+/// # Examples
+///
+/// ```
+/// use looming_vision::synthetic::{Texture, render};
+/// use looming_vision::{Pipeline, PipelineConfig, Quality};
+///
+/// let texture = Texture::new(42);
+/// let mut pipeline = Pipeline::new(PipelineConfig::default());
+/// // Descend from 4 m at 1 m/s, 30 frames per second: D = Vz / Z < 0.
+/// let mut last = None;
+/// for k in 0..10 {
+///     let t_s = k as f64 / 30.0;
+///     let height_m = 4.0 - t_s;
+///     let frame = render(&texture, 160, 120, 4.0 / height_m, [0.0, 0.0]);
+///     last = Some(pipeline.process(frame.view(), t_s)?);
+/// }
+/// let m = last.ok_or("no frame")?;
+/// assert_eq!(m.quality, Quality::Good);
+/// let truth = -1.0 / (4.0 - 9.0 / 30.0);
+/// assert!(m.divergence_per_s.is_some_and(|d| (d - truth).abs() < 0.03));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    config: PipelineConfig,
+    previous: Pyramid,
+    current: Pyramid,
+    detector: FastDetector,
+    tracker: LkTracker,
+    estimator: DivergenceEstimator,
+    filter: LowPass,
+    tracks: Vec<Track>,
+    last_estimate: Option<DivergenceEstimate>,
+    previous_t_s: Option<f64>,
+    last_filtered_t_s: Option<f64>,
+    frame_size: Option<(usize, usize)>,
+    previous_textureless: bool,
+}
+
+impl Pipeline {
+    /// A pipeline with `config`; buffers are allocated on the first frames.
+    pub fn new(config: PipelineConfig) -> Self {
+        Self {
+            config,
+            previous: Pyramid::new(),
+            current: Pyramid::new(),
+            detector: FastDetector::new(config.fast),
+            tracker: LkTracker::new(config.lk),
+            estimator: DivergenceEstimator::new(config.divergence),
+            filter: LowPass::new(config.low_pass_time_constant_s),
+            tracks: Vec::with_capacity(config.fast.max_corners),
+            last_estimate: None,
+            previous_t_s: None,
+            last_filtered_t_s: None,
+            frame_size: None,
+            previous_textureless: false,
+        }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &PipelineConfig {
+        &self.config
+    }
+
+    /// Processes one frame taken at `t_s` seconds; `t_s` must increase
+    /// strictly and the frame size must stay the same (else an error, and
+    /// the pipeline state is unchanged). A frame without texture is not an
+    /// error: it gives a measurement without divergence.
+    pub fn process(&mut self, frame: GrayImage<'_>, t_s: f64) -> Result<Measurement, VisionError> {
+        if !t_s.is_finite() {
+            return Err(VisionError::NonFiniteTime { t_s });
+        }
+        if let Some(previous_s) = self.previous_t_s
+            && t_s <= previous_s
+        {
+            return Err(VisionError::NonIncreasingTime { previous_s, t_s });
+        }
+        let size = (frame.width(), frame.height());
+        if let Some(expected) = self.frame_size
+            && expected != size
+        {
+            return Err(VisionError::FrameSizeChanged {
+                expected,
+                got: size,
+            });
+        }
+        self.current.build(frame, self.config.lk.levels);
+
+        let mut measurement = Measurement {
+            t_s,
+            dt_s: 0.0,
+            divergence_per_s: None,
+            divergence_filtered_per_s: None,
+            corners: 0,
+            tracked: 0,
+            quality: Quality::FirstFrame,
+        };
+        self.tracks.clear();
+        self.last_estimate = None;
+        if let Some(previous_s) = self.previous_t_s {
+            let dt_s = t_s - previous_s;
+            measurement.dt_s = dt_s;
+            let corners = self.detector.corners();
+            measurement.corners = corners.len();
+            if corners.len() < self.config.min_corners.max(1) {
+                measurement.quality = if self.previous_textureless {
+                    Quality::Textureless
+                } else {
+                    Quality::TooFewCorners
+                };
+            } else {
+                self.tracker.track(
+                    &self.previous,
+                    &self.current,
+                    corners.iter().map(|c| [c.x as f32, c.y as f32]),
+                    &mut self.tracks,
+                );
+                let tracked = self.tracks.iter().filter(|t| t.is_tracked()).count();
+                measurement.tracked = tracked;
+                if tracked < self.config.min_tracks.max(1) {
+                    measurement.quality = Quality::TooFewTracks;
+                } else {
+                    let centre = [(size.0 as f32 - 1.0) * 0.5, (size.1 as f32 - 1.0) * 0.5];
+                    self.last_estimate = self.estimator.estimate(&self.tracks, centre, dt_s);
+                    match self.last_estimate {
+                        Some(estimate) => {
+                            let d = estimate.divergence_per_s;
+                            let since = self.last_filtered_t_s.map_or(dt_s, |last| t_s - last);
+                            let filtered = self.filter.update(d, since);
+                            self.last_filtered_t_s = Some(t_s);
+                            measurement.divergence_per_s = Some(d);
+                            measurement.divergence_filtered_per_s =
+                                filtered.is_finite().then_some(filtered);
+                            measurement.quality = Quality::Good;
+                        }
+                        None => measurement.quality = Quality::EstimateFailed,
+                    }
+                }
+            }
+        }
+
+        // Detect on this frame, for tracking into the next one.
+        let Some(level0) = self.current.level(0) else {
+            return Ok(measurement);
+        };
+        let found = self.detector.detect(level0).len();
+        self.previous_textureless = found < self.config.min_corners.max(1)
+            && (self.detector.at_min_threshold() || low_contrast(&self.current, &self.config));
+        core::mem::swap(&mut self.previous, &mut self.current);
+        self.previous_t_s = Some(t_s);
+        self.frame_size = Some(size);
+        Ok(measurement)
+    }
+
+    /// Forgets the sequence (time, frame size, previous frame, filter and
+    /// threshold state) but keeps the buffers.
+    pub fn reset(&mut self) {
+        self.detector.reset();
+        self.estimator.reset();
+        self.filter.reset();
+        self.tracks.clear();
+        self.last_estimate = None;
+        self.previous_t_s = None;
+        self.last_filtered_t_s = None;
+        self.frame_size = None;
+        self.previous_textureless = false;
+    }
+
+    /// The tracks of the last frame pair (empty on a first frame).
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+
+    /// The corners detected on the last frame (to be tracked into the
+    /// next).
+    pub fn corners(&self) -> &[Corner] {
+        self.detector.corners()
+    }
+
+    /// The FAST threshold the next frame will use (gray levels).
+    pub fn fast_threshold(&self) -> u8 {
+        self.detector.threshold()
+    }
+
+    /// The full divergence estimate of the last frame pair (with the flow
+    /// field for [`DivergenceMethod::FlowFit`]).
+    pub fn last_estimate(&self) -> Option<&DivergenceEstimate> {
+        self.last_estimate.as_ref()
+    }
+}
+
+/// True when the coarsest level's gray range is at most the lowest FAST
+/// threshold: no segment test can pass anywhere.
+fn low_contrast(pyramid: &Pyramid, config: &PipelineConfig) -> bool {
+    let floor = config
+        .fast
+        .adaptive
+        .map_or(config.fast.threshold, |a| a.min_threshold)
+        .max(1);
+    let Some(level) = pyramid.level(pyramid.levels().saturating_sub(1)) else {
+        return true;
+    };
+    let (min, max) = level
+        .data()
+        .iter()
+        .fold((u8::MAX, u8::MIN), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+    max.saturating_sub(min) <= floor
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::synthetic::{Texture, render};
+    use crate::{GrayBuffer, fast::AdaptiveThreshold};
+
+    const W: usize = 160;
+    const H: usize = 120;
+
+    #[test]
+    fn first_frame_then_measurements() {
+        let texture = Texture::new(1);
+        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+        let m = pipeline.process(a.view(), 10.0).unwrap();
+        assert_eq!(m.quality, Quality::FirstFrame);
+        assert_eq!((m.dt_s, m.corners, m.tracked), (0.0, 0, 0));
+        assert!(m.divergence_per_s.is_none());
+        assert_eq!(pipeline.corners().len(), 50);
+        let b = render(&texture, W, H, 1.01, [0.0, 0.0]);
+        let m = pipeline.process(b.view(), 10.05).unwrap();
+        assert_eq!(m.quality, Quality::Good, "{}", m.quality.reason());
+        assert!((m.dt_s - 0.05).abs() < 1e-12);
+        assert_eq!(m.corners, 50);
+        assert!(m.tracked >= 40, "{m:?}");
+        let d = m.divergence_per_s.unwrap();
+        assert!((d - (1.0 - 1.01) / 0.05).abs() < 0.02, "{d}");
+        assert_eq!(m.divergence_filtered_per_s, Some(d)); // first filtered sample
+        assert!(pipeline.last_estimate().unwrap().flow.is_some());
+    }
+
+    #[test]
+    fn errors_leave_the_state_unchanged() {
+        let texture = Texture::new(2);
+        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+        pipeline.process(a.view(), 1.0).unwrap();
+        assert_eq!(
+            pipeline.process(a.view(), 1.0),
+            Err(VisionError::NonIncreasingTime {
+                previous_s: 1.0,
+                t_s: 1.0
+            })
+        );
+        assert!(matches!(
+            pipeline.process(a.view(), f64::NAN),
+            Err(VisionError::NonFiniteTime { .. })
+        ));
+        let small = render(&texture, 80, 60, 1.0, [0.0, 0.0]);
+        assert_eq!(
+            pipeline.process(small.view(), 2.0),
+            Err(VisionError::FrameSizeChanged {
+                expected: (W, H),
+                got: (80, 60)
+            })
+        );
+        let m = pipeline.process(a.view(), 1.1).unwrap();
+        assert_eq!(m.quality, Quality::Good);
+        assert!(m.divergence_per_s.unwrap().abs() < 0.01);
+        // After a reset a new size is fine.
+        pipeline.reset();
+        let m = pipeline.process(small.view(), 0.5).unwrap();
+        assert_eq!(m.quality, Quality::FirstFrame);
+    }
+
+    #[test]
+    fn blank_frames_are_textureless_not_errors() {
+        let blank = GrayBuffer::new(W, H).unwrap();
+        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        for k in 0..4 {
+            let m = pipeline.process(blank.view(), f64::from(k) * 0.1).unwrap();
+            assert!(m.divergence_per_s.is_none());
+            assert!(m.divergence_filtered_per_s.is_none());
+            if k > 0 {
+                assert_eq!(m.quality, Quality::Textureless, "{}", m.quality.reason());
+                assert_eq!(m.quality.reason(), "textureless image");
+            }
+        }
+    }
+
+    #[test]
+    fn tiny_frames_do_not_panic() {
+        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        for (k, (w, h)) in [(1usize, 1usize), (3, 2), (9, 9)].iter().enumerate() {
+            pipeline.reset();
+            let frame = GrayBuffer::new(*w, *h).unwrap();
+            pipeline.process(frame.view(), k as f64).unwrap();
+            let m = pipeline.process(frame.view(), k as f64 + 1.0).unwrap();
+            assert!(m.divergence_per_s.is_none());
+        }
+    }
+
+    /// Dark, low-contrast ground: a fifth of the usual contrast, around gray 40.
+    #[test]
+    fn adaptive_threshold_finds_corners_on_low_contrast_ground() {
+        let texture = Texture::new(3).with_contrast(40.0, 0.2);
+        let run = |fast: FastConfig| {
+            let mut pipeline = Pipeline::new(PipelineConfig {
+                fast,
+                ..PipelineConfig::default()
+            });
+            let mut last = None;
+            for k in 0..12 {
+                let t = f64::from(k) / 30.0;
+                let frame = render(&texture, W, H, 1.0 + 0.01 * f64::from(k), [0.0, 0.0]);
+                last = Some(pipeline.process(frame.view(), t).unwrap());
+            }
+            last.unwrap()
+        };
+        let adaptive = run(FastConfig::default());
+        let fixed = run(FastConfig {
+            adaptive: None,
+            ..FastConfig::default()
+        });
+        assert_eq!(adaptive.quality, Quality::Good, "{adaptive:?}");
+        assert!(adaptive.corners >= 30, "{adaptive:?}");
+        assert!(fixed.corners < 8, "{fixed:?}");
+        assert_ne!(fixed.quality, Quality::Good);
+        let a = AdaptiveThreshold::default();
+        assert!(a.min_threshold <= 10);
+    }
+
+    #[test]
+    fn low_pass_uses_time_since_last_measurement() {
+        let texture = Texture::new(4);
+        let mut pipeline = Pipeline::new(PipelineConfig {
+            low_pass_time_constant_s: 1.0,
+            ..PipelineConfig::default()
+        });
+        let mut scale = 1.0;
+        let mut values = Vec::new();
+        for k in 0..4 {
+            let frame = render(&texture, W, H, scale, [0.0, 0.0]);
+            scale *= 1.01;
+            values.push(pipeline.process(frame.view(), f64::from(k) * 0.1).unwrap());
+        }
+        // Constant expansion: raw ≈ filtered once initialised.
+        let raw = values[3].divergence_per_s.unwrap();
+        let filtered = values[3].divergence_filtered_per_s.unwrap();
+        assert!((raw - filtered).abs() < 0.02, "{raw} {filtered}");
+        assert!(raw < 0.0);
+    }
+}
