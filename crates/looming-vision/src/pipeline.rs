@@ -41,7 +41,7 @@ pub struct PipelineConfig {
 
 impl Default for PipelineConfig {
     /// Default FAST (50 corners, adaptive threshold), 11×11 / 3-level LK
-    /// with a 0.5 px forward–backward check, RANSAC flow-fit divergence,
+    /// with a 0.5 px forward–backward check, median pair-ratio divergence,
     /// 0.1 s low-pass, at least 8 corners and 6 tracks.
     fn default() -> Self {
         Self {
@@ -348,7 +348,7 @@ mod tests {
         let d = m.divergence_per_s.unwrap();
         assert!((d - (1.0 - 1.01) / 0.05).abs() < 0.02, "{d}");
         assert_eq!(m.divergence_filtered_per_s, Some(d)); // first filtered sample
-        assert!(pipeline.last_estimate().unwrap().flow.is_some());
+        assert!(pipeline.last_estimate().unwrap().samples > 500);
     }
 
     #[test]

@@ -132,16 +132,35 @@ pub fn render_into(
     translation_px: [f64; 2],
     frame: &mut GrayBuffer,
 ) {
+    render_similarity_into(texture, width, height, scale, 0.0, translation_px, frame);
+}
+
+/// Like [`render_into`], with the texture also rotated by `rotation_rad`
+/// about the image centre (positive from `+x` towards `+y`, i.e.
+/// clockwise on screen): `x = c + s·R(θ)·(q − c) + t`.
+pub fn render_similarity_into(
+    texture: &Texture,
+    width: usize,
+    height: usize,
+    scale: f64,
+    rotation_rad: f64,
+    translation_px: [f64; 2],
+    frame: &mut GrayBuffer,
+) {
     if frame.resize(width.max(1), height.max(1)).is_err() {
         return;
     }
     let (width, height) = (frame.width(), frame.height());
     let centre = [(width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0];
     let inverse_scale = if scale.abs() > 0.0 { 1.0 / scale } else { 1.0 };
+    let (sin, cos) = (libm::sin(rotation_rad), libm::cos(rotation_rad));
     for y in 0..height {
-        let v = centre[1] + (y as f64 - centre[1] - translation_px[1]) * inverse_scale;
+        let dy = (y as f64 - centre[1] - translation_px[1]) * inverse_scale;
         for (x, pixel) in frame.row_mut(y).iter_mut().enumerate() {
-            let u = centre[0] + (x as f64 - centre[0] - translation_px[0]) * inverse_scale;
+            let dx = (x as f64 - centre[0] - translation_px[0]) * inverse_scale;
+            // Inverse rotation R(−θ) back to texture coordinates.
+            let u = centre[0] + cos * dx + sin * dy;
+            let v = centre[1] - sin * dx + cos * dy;
             *pixel = libm::round(texture.sample(u, v)).clamp(0.0, 255.0) as u8;
         }
     }

@@ -7,14 +7,19 @@
 //!
 //! **Divergence.** A pure approach over a fronto-parallel plane scales
 //! image points by `s = Z_prev / Z_curr`, so `u = (s − 1)·x`, `v = (s −
-//! 1)·y`: `a = e = s − 1`, `b = d = c = f = 0`. Eq. 14 gives
-//! `D = (1 − s) / dt` for such motion, hence
+//! 1)·y`: `a = e = s − 1`, `b = d = c = f = 0`, and Eq. 14 gives
+//! `D = (1 − s) / dt`. In general the fitted map from previous to current
+//! positions is `M = I + [a b; d e]`; for a scaling by `s` combined with a
+//! rotation (yaw) by `θ`, `M = s·R(θ)` and `det M = s²` whatever `θ`. So
 //!
-//! `D = −(a + e) / (2 dt)` (1/s, negative when approaching),
+//! `D = (1 − √det M) / dt`, with `det M = (1 + a)(1 + e) − b·d` (1/s,
+//! negative when approaching),
 //!
-//! the negative half-trace of the flow gradient per second: exactly Eq. 14
-//! on an exact scaling, with no empirical factor. Rotation about the optical
-//! axis (antisymmetric `b, d`) and sideways motion (`c, f`) do not change it.
+//! which equals Eq. 14 exactly on any similarity (pair distance ratios are
+//! `s` too) and is `−(a + e) / (2 dt)` to first order. The first-order form
+//! alone would be biased by yaw (`a = e = s·cos θ − 1`): at 2° per frame and
+//! 30 fps that is 0.018 /s. No empirical factor is involved. `det M ≤ 0`
+//! (a mirrored or collapsed fit) gives no estimate.
 //!
 //! **Ventral flow** is `(c, f) / dt` (pixels per second at the image
 //! centre); the **focus of expansion** is where the fitted flow vanishes,
@@ -66,7 +71,7 @@ pub struct FlowField {
     pub u_coefficients: [f64; 3],
     /// `[d, e, f]`: `v = d·x + e·y + f` (pixels per frame).
     pub v_coefficients: [f64; 3],
-    /// `D = −(a + e) / (2 dt)` (1/s).
+    /// `D = (1 − √((1 + a)(1 + e) − b·d)) / dt` (1/s).
     pub divergence_per_s: f64,
     /// `(c, f) / dt` (pixels per second).
     pub ventral_flow_px_per_s: [f64; 2],
@@ -219,7 +224,11 @@ impl FlowFit {
             let y = (-a * f + d * c) / determinant;
             [x + cx, y + cy]
         });
-        let divergence_per_s = -(a + e) / (2.0 * dt_s);
+        let area_ratio = (1.0 + a) * (1.0 + e) - b * d;
+        if area_ratio.is_nan() || area_ratio <= 0.0 {
+            return None;
+        }
+        let divergence_per_s = (1.0 - libm::sqrt(area_ratio)) / dt_s;
         divergence_per_s.is_finite().then_some(FlowField {
             u_coefficients: [a, b, c],
             v_coefficients: [d, e, f],
@@ -374,9 +383,12 @@ mod tests {
         let flow = FlowFit::new(FlowFitConfig::default())
             .estimate(&tracks, CENTRE, DT)
             .unwrap();
-        // Half-trace of the rotation-scaling: s·cos θ − 1.
-        let expected = (1.0 - cos) / DT;
-        assert!((flow.divergence_per_s - expected).abs() < 1e-3, "{flow:?}");
+        // Exactly Eq. 14's (1 − s)/dt; the half-trace would give
+        // (1 − s·cos θ)/dt, 0.005 /s off here.
+        let expected = (1.0 - s) / DT;
+        assert!((flow.divergence_per_s - expected).abs() < 1e-4, "{flow:?}");
+        let half_trace = -(flow.u_coefficients[0] + flow.v_coefficients[1]) / (2.0 * DT);
+        assert!((half_trace - (1.0 - cos) / DT).abs() < 1e-4);
     }
 
     #[test]

@@ -21,10 +21,20 @@
 //!   also gives the ventral flow, the focus of expansion and a fit error.
 //!
 //! [`DivergenceEstimator`] dispatches on a [`DivergenceMethod`] and keeps
-//! the scratch buffers and random generator between frames. The default is
-//! [`DivergenceMethod::FlowFit`], the most accurate on the synthetic
-//! sequences of this crate's tests (see `docs/benchmarks.md` and
-//! `flow_fit`'s tests for the figures).
+//! the scratch buffers and random generator between frames.
+//!
+//! **Default: the median ([`robust`]).** On the rendered approach sequences
+//! of `tests/accuracy.rs` (plain descent and climb, drift, 2°/frame yaw,
+//! pixel noise at low contrast, a moving object; 30 and 60 fps) it has the
+//! lowest typical error (median over sequences of the RMS error 0.0015 /s,
+//! against 0.0017–0.0028 /s for the others) and is within 10 % of the best
+//! estimator on every sequence. The plain Eq. 14 mean is as good on clean
+//! frames but doubles the error when a moving object brings coherent
+//! outliers (0.126 against 0.057 /s RMS). The
+//! flow fit is as accurate only when its inlier threshold matches the
+//! tracking noise (0.15 px is best on clean frames, 0.6 px on noisy ones);
+//! use it when the ventral flow or focus of expansion is wanted. Figures in
+//! `docs/benchmarks.md`.
 
 pub mod flow_fit;
 pub mod pairs;
@@ -49,8 +59,11 @@ pub enum DivergenceMethod {
 }
 
 impl Default for DivergenceMethod {
+    /// The median of the pair ratios over pairs at least 20 px apart
+    /// ([`RobustConfig::default`]): the most accurate on most of the
+    /// rendered sequences of `tests/accuracy.rs`.
     fn default() -> Self {
-        Self::FlowFit(FlowFitConfig::default())
+        Self::Robust(RobustConfig::default())
     }
 }
 
