@@ -170,21 +170,88 @@ pub fn corner_score(image: GrayImage<'_>, x: usize, y: usize) -> u8 {
     score_from_diffs(&diffs)
 }
 
-/// Score from the 16 differences `I_k − I_p`.
+/// Score from the 16 differences `I_k − I_p`: the best over the 16 arcs of
+/// 9 of `max(min(d), −max(d))`, minus 1. Sliding minima/maxima by doubling
+/// (runs of 2, 4, 8, then 9) over the circularly extended differences.
 #[inline]
 fn score_from_diffs(diffs: &[i16; 16]) -> u8 {
-    let mut best = 0i16;
-    for start in 0..16 {
-        let mut min = i16::MAX;
-        let mut max = i16::MIN;
-        for offset in 0..ARC_LENGTH {
-            let d = diffs[(start + offset) & 15];
-            min = min.min(d);
-            max = max.max(d);
-        }
-        best = best.max(min).max(-max);
+    let mut extended = [0i16; 32];
+    extended[..16].copy_from_slice(diffs);
+    extended[16..].copy_from_slice(diffs);
+    let mut min2 = [0i16; 31];
+    let mut max2 = [0i16; 31];
+    for i in 0..31 {
+        min2[i] = extended[i].min(extended[i + 1]);
+        max2[i] = extended[i].max(extended[i + 1]);
+    }
+    let mut min4 = [0i16; 29];
+    let mut max4 = [0i16; 29];
+    for i in 0..29 {
+        min4[i] = min2[i].min(min2[i + 2]);
+        max4[i] = max2[i].max(max2[i + 2]);
+    }
+    let mut best = i16::MIN;
+    for i in 0..16 {
+        let min9 = min4[i].min(min4[i + 4]).min(extended[i + 8]);
+        let max9 = max4[i].max(max4[i + 4]).max(extended[i + 8]);
+        best = best.max(min9).max(-max9);
     }
     (best - 1).clamp(0, 255) as u8
+}
+
+/// Vectorisable first test over a row: for each `x` in `border..width −
+/// border`, bit 0 of `flags` says "a bright arc is possible", bit 1 "a dark
+/// arc is possible". A 9-arc contains at least one pixel of each opposite
+/// pair (0, 8), (4, 12), (2, 10), (6, 14), all brighter (or darker) than
+/// the threshold. Comparisons on saturated `u8` are exact: `v > 255` and
+/// `v < 0` are impossible.
+#[inline]
+fn prefilter_row(rows: &[&[u8]; 7], border: usize, threshold: u8, flags: &mut [u8]) {
+    let n = flags.len();
+    let centre = &rows[3][border..][..n];
+    let p0 = &rows[0][border..][..n];
+    let p8 = &rows[6][border..][..n];
+    let p4 = &rows[3][border + 3..][..n];
+    let p12 = &rows[3][border - 3..][..n];
+    let p2 = &rows[1][border + 2..][..n];
+    let p10 = &rows[5][border - 2..][..n];
+    let p6 = &rows[5][border + 2..][..n];
+    let p14 = &rows[1][border - 2..][..n];
+    for i in 0..n {
+        let c = centre[i];
+        let high = c.saturating_add(threshold);
+        let low = c.saturating_sub(threshold);
+        let b = |v: u8| u8::from(v > high);
+        let d = |v: u8| u8::from(v < low);
+        let bright = (b(p0[i]) | b(p8[i]))
+            & (b(p4[i]) | b(p12[i]))
+            & (b(p2[i]) | b(p10[i]))
+            & (b(p6[i]) | b(p14[i]));
+        let dark = (d(p0[i]) | d(p8[i]))
+            & (d(p4[i]) | d(p12[i]))
+            & (d(p2[i]) | d(p10[i]))
+            & (d(p6[i]) | d(p14[i]));
+        flags[i] = bright | (dark << 1);
+    }
+}
+
+/// Full segment test of a prefiltered pixel; its score if a corner.
+#[inline]
+fn full_test(rows: &[&[u8]; 7], x: usize, threshold: u8, flag: u8) -> Option<u8> {
+    let centre = i16::from(rows[3][x]);
+    let t = i16::from(threshold);
+    let mut diffs = [0i16; 16];
+    let mut bright = 0u32;
+    let mut dark = 0u32;
+    for (k, (diff, (dx, dy))) in diffs.iter_mut().zip(CIRCLE).enumerate() {
+        let v = rows[(dy + 3) as usize][(x as isize + dx) as usize];
+        let d = i16::from(v) - centre;
+        *diff = d;
+        bright |= u32::from(d > t) << k;
+        dark |= u32::from(d < -t) << k;
+    }
+    let corner = (flag & 1 != 0 && has_arc(bright)) || (flag & 2 != 0 && has_arc(dark));
+    corner.then(|| score_from_diffs(&diffs).max(1))
 }
 
 /// True when the 16-bit circular `mask` has 9 contiguous set bits.
@@ -222,6 +289,7 @@ pub struct FastDetector {
     last_threshold: u8,
     scores: Vec<u8>,
     row_has_corner: Vec<bool>,
+    row_flags: Vec<u8>,
     width: usize,
     height: usize,
     candidates: Vec<Corner>,
@@ -238,6 +306,7 @@ impl FastDetector {
             last_threshold: 1,
             scores: Vec::new(),
             row_has_corner: Vec::new(),
+            row_flags: Vec::new(),
             width: 0,
             height: 0,
             candidates: Vec::new(),
@@ -379,6 +448,8 @@ impl FastDetector {
             self.scores.resize(width * height, 0);
             self.row_has_corner.clear();
             self.row_has_corner.resize(height, false);
+            self.row_flags.clear();
+            self.row_flags.resize(width, 0);
             // At most one survivor per 2×2 block: no growth later.
             self.candidates
                 .reserve((width.div_ceil(2) + 1) * (height.div_ceil(2) + 1));
@@ -389,14 +460,12 @@ impl FastDetector {
             self.row_has_corner.fill(false);
             return;
         }
-        let t = i16::from(threshold);
-        // Circle offsets within the 7 rows around y.
+        let n = width - 2 * border;
         for y in 0..height {
-            let inside = y >= border && y < height - border;
             let out_row = &mut self.scores[y * width..(y + 1) * width];
-            if !inside {
-                out_row.fill(0);
-                self.row_has_corner[y] = false;
+            out_row.fill(0);
+            self.row_has_corner[y] = false;
+            if y < border || y >= height - border {
                 continue;
             }
             let rows: [&[u8]; 7] = [
@@ -408,45 +477,17 @@ impl FastDetector {
                 image.row(y + 2),
                 image.row(y + 3),
             ];
+            let flags = &mut self.row_flags[..n];
+            prefilter_row(&rows, border, threshold, flags);
             let mut any = false;
-            out_row[..border].fill(0);
-            out_row[width - border..].fill(0);
-            for x in border..width - border {
-                let center = i16::from(rows[3][x]);
-                let high = center + t;
-                let low = center - t;
-                let class = |v: u8| -> u8 {
-                    let v = i16::from(v);
-                    u8::from(v > high) | (u8::from(v < low) << 1)
-                };
-                let mut possible = class(rows[0][x]) | class(rows[6][x]);
-                if possible == 0 {
-                    out_row[x] = 0;
+            for (offset, &flag) in flags.iter().enumerate() {
+                if flag == 0 {
                     continue;
                 }
-                possible &= class(rows[3][x + 3]) | class(rows[3][x - 3]);
-                if possible == 0 {
-                    out_row[x] = 0;
-                    continue;
-                }
-                let mut diffs = [0i16; 16];
-                for (diff, (dx, dy)) in diffs.iter_mut().zip(CIRCLE) {
-                    let v = rows[(dy + 3) as usize][(x as isize + dx) as usize];
-                    *diff = i16::from(v) - center;
-                }
-                let mut bright = 0u32;
-                let mut dark = 0u32;
-                for (k, &d) in diffs.iter().enumerate() {
-                    bright |= u32::from(d > t) << k;
-                    dark |= u32::from(d < -t) << k;
-                }
-                let corner =
-                    (possible & 1 != 0 && has_arc(bright)) || (possible & 2 != 0 && has_arc(dark));
-                if corner {
-                    out_row[x] = score_from_diffs(&diffs).max(1);
+                let x = border + offset;
+                if let Some(score) = full_test(&rows, x, threshold, flag) {
+                    out_row[x] = score;
                     any = true;
-                } else {
-                    out_row[x] = 0;
                 }
             }
             self.row_has_corner[y] = any;

@@ -34,6 +34,10 @@ use alloc::vec::Vec;
 
 use crate::{GrayImage, Pyramid};
 
+/// Independent accumulators in the window sums (lets the compiler use SIMD
+/// without reassociating floating-point additions).
+const LANES: usize = 8;
+
 /// Lucas–Kanade settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LkConfig {
@@ -172,13 +176,16 @@ impl LkTracker {
         config.window_size = (config.window_size.max(3)) | 1;
         config.levels = config.levels.max(1);
         let n = config.window_size;
+        // Window buffers padded with zeros to whole SIMD-friendly chunks:
+        // zero gradients make the padding contribute nothing.
+        let padded = (n * n).div_ceil(LANES) * LANES;
         Self {
             config,
             template: alloc::vec![0.0; (n + 2) * (n + 2)],
-            template_inner: alloc::vec![0.0; n * n],
-            grad_x: alloc::vec![0.0; n * n],
-            grad_y: alloc::vec![0.0; n * n],
-            patch: alloc::vec![0.0; n * n],
+            template_inner: alloc::vec![0.0; padded],
+            grad_x: alloc::vec![0.0; padded],
+            grad_y: alloc::vec![0.0; padded],
+            patch: alloc::vec![0.0; padded],
         }
     }
 
@@ -324,19 +331,12 @@ impl LkTracker {
                     n,
                     &mut self.patch,
                 );
-                let (mut bx, mut by, mut abs_sum) = (0.0f32, 0.0f32, 0.0f32);
-                for (((&t, &p), &gx), &gy) in self
-                    .template_inner
-                    .iter()
-                    .zip(&self.patch)
-                    .zip(&self.grad_x)
-                    .zip(&self.grad_y)
-                {
-                    let difference = t - p;
-                    bx += difference * gx;
-                    by += difference * gy;
-                    abs_sum += difference.abs();
-                }
+                let (bx, by, abs_sum) = mismatch_sums(
+                    &self.template_inner,
+                    &self.patch,
+                    &self.grad_x,
+                    &self.grad_y,
+                );
                 solution.residual = abs_sum / pixels;
                 let step = [
                     (gyy * bx - gxy * by) * inverse_det,
@@ -379,6 +379,33 @@ impl LkTracker {
     }
 }
 
+/// `(Σ (t − p)·gx, Σ (t − p)·gy, Σ |t − p|)` over the padded window, in
+/// [`LANES`] independent partial sums.
+#[inline]
+fn mismatch_sums(
+    template: &[f32],
+    patch: &[f32],
+    grad_x: &[f32],
+    grad_y: &[f32],
+) -> (f32, f32, f32) {
+    let mut sum_x = [0.0f32; LANES];
+    let mut sum_y = [0.0f32; LANES];
+    let mut sum_abs = [0.0f32; LANES];
+    let (template, _) = template.as_chunks::<LANES>();
+    let (patch, _) = patch.as_chunks::<LANES>();
+    let (grad_x, _) = grad_x.as_chunks::<LANES>();
+    let (grad_y, _) = grad_y.as_chunks::<LANES>();
+    for (((t, p), gx), gy) in template.iter().zip(patch).zip(grad_x).zip(grad_y) {
+        for lane in 0..LANES {
+            let difference = t[lane] - p[lane];
+            sum_x[lane] += difference * gx[lane];
+            sum_y[lane] += difference * gy[lane];
+            sum_abs[lane] += difference.abs();
+        }
+    }
+    (sum_x.iter().sum(), sum_y.iter().sum(), sum_abs.iter().sum())
+}
+
 /// Samples the `size × size` grid whose top-left sample is at `(x, y)`
 /// (pixels) by bilinear interpolation, clamping coordinates to the image.
 /// All samples share the same fractional offset, so the four weights are
@@ -401,11 +428,17 @@ pub fn sample_patch(image: GrayImage<'_>, x: f32, y: f32, size: usize, out: &mut
             let start = x0 as usize;
             let top = &image.row(yy as usize)[start..start + size + 1];
             let bottom = &image.row(yy as usize + 1)[start..start + size + 1];
-            for (col, value) in out_row.iter_mut().enumerate() {
-                *value = w00 * f32::from(top[col])
-                    + w01 * f32::from(top[col + 1])
-                    + w10 * f32::from(bottom[col])
-                    + w11 * f32::from(bottom[col + 1]);
+            for ((((value, &a), &b), &c), &d) in out_row
+                .iter_mut()
+                .zip(&top[..size])
+                .zip(&top[1..])
+                .zip(&bottom[..size])
+                .zip(&bottom[1..])
+            {
+                *value = w00 * f32::from(a)
+                    + w01 * f32::from(b)
+                    + w10 * f32::from(c)
+                    + w11 * f32::from(d);
             }
         } else {
             let top = image.row(yy.clamp(0, height - 1) as usize);

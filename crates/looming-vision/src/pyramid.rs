@@ -126,11 +126,17 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
         ];
         // Vertical pass into scratch[2..width + 2], padded by reflection.
         let column = &mut scratch[2..width + 2];
-        for (x, value) in column.iter_mut().enumerate() {
-            let a = u16::from(rows[0][x]) + u16::from(rows[4][x]);
-            let b = u16::from(rows[1][x]) + u16::from(rows[3][x]);
-            let c = u16::from(rows[2][x]);
-            *value = a + 4 * b + 6 * c;
+        for (((((value, &r0), &r1), &r2), &r3), &r4) in column
+            .iter_mut()
+            .zip(rows[0])
+            .zip(rows[1])
+            .zip(rows[2])
+            .zip(rows[3])
+            .zip(rows[4])
+        {
+            let outer = u16::from(r0) + u16::from(r4);
+            let inner = u16::from(r1) + u16::from(r3);
+            *value = outer + 4 * inner + 6 * u16::from(r2);
         }
         for pad in 0..2 {
             scratch[1 - pad] = scratch[2 + reflect101(-(pad as isize) - 1, width)];
@@ -138,9 +144,12 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
         }
         // Horizontal pass at even columns.
         let out = target.row_mut(target_y);
+        let padded = &scratch[..2 * target_width + 3];
         for (target_x, pixel) in out.iter_mut().enumerate().take(target_width) {
             let x = 2 * target_x;
-            let window = &scratch[x..x + 5];
+            let Some(window) = padded.get(x..x + 5) else {
+                break;
+            };
             let sum = u32::from(window[0])
                 + u32::from(window[4])
                 + 4 * (u32::from(window[1]) + u32::from(window[3]))

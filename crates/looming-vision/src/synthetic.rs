@@ -183,3 +183,31 @@ pub fn map_point(
         centre[1] + ratio * (point[1] - centre[1] - translation_from[1]) + translation_to[1],
     ]
 }
+
+/// Frame rate of [`approach_sequence`] (frames per second).
+pub const APPROACH_FPS: f64 = 30.0;
+
+/// The benchmark sequence: `count` frames of `texture` seen by a camera
+/// descending from 5 m at 1 m/s at [`APPROACH_FPS`] (per-frame scale
+/// `Z_prev / Z_curr ≈ 1.007`), drifting (0.3, 0.1) px per frame. Frame `k`
+/// is at `t = k / APPROACH_FPS` s with true divergence `−1 / (5 − t)` 1/s.
+pub fn approach_sequence(
+    texture: &Texture,
+    width: usize,
+    height: usize,
+    count: usize,
+) -> alloc::vec::Vec<GrayBuffer> {
+    (0..count)
+        .map(|k| {
+            let t = k as f64 / APPROACH_FPS;
+            let height_m = 5.0 - t;
+            render(
+                texture,
+                width,
+                height,
+                5.0 / height_m,
+                [0.3 * k as f64, 0.1 * k as f64],
+            )
+        })
+        .collect()
+}

@@ -1,0 +1,101 @@
+//! Criterion benches of the vision chain on rendered textured frames
+//! ([`looming_vision::synthetic::approach_sequence`]), at 320×240 and
+//! 640×480, with the default settings (50 corners, 11×11 window, 3 levels,
+//! 10 iterations, forward–backward check, median divergence).
+//!
+//! `cargo bench -p looming-vision --bench vision`
+
+#![allow(missing_docs)] // criterion_group! generates an undocumented pub fn
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use looming_vision::synthetic::{APPROACH_FPS, Texture, approach_sequence};
+use looming_vision::{
+    FastConfig, FastDetector, GrayBuffer, LkConfig, LkTracker, Pipeline, PipelineConfig, Pyramid,
+    Track,
+};
+
+const SIZES: [(usize, usize); 2] = [(320, 240), (640, 480)];
+const FRAMES: usize = 30;
+
+fn frames(width: usize, height: usize) -> Vec<GrayBuffer> {
+    approach_sequence(&Texture::new(1), width, height, FRAMES)
+}
+
+fn label(width: usize, height: usize) -> String {
+    format!("{width}x{height}")
+}
+
+fn benches(c: &mut Criterion) {
+    for (width, height) in SIZES {
+        let frames = frames(width, height);
+        let id = label(width, height);
+
+        c.bench_with_input(BenchmarkId::new("pyramid", &id), &frames, |b, frames| {
+            let mut pyramid = Pyramid::new();
+            b.iter(|| pyramid.build(black_box(frames[0].view()), 3));
+        });
+
+        c.bench_with_input(BenchmarkId::new("fast", &id), &frames, |b, frames| {
+            let mut detector = FastDetector::new(FastConfig::default());
+            for _ in 0..20 {
+                detector.detect(frames[0].view()); // let the threshold settle
+            }
+            b.iter(|| black_box(detector.detect(black_box(frames[0].view())).len()));
+        });
+
+        c.bench_with_input(BenchmarkId::new("lk", &id), &frames, |b, frames| {
+            let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
+            previous.build(frames[0].view(), 3);
+            current.build(frames[1].view(), 3);
+            let mut detector = FastDetector::new(FastConfig::default());
+            for _ in 0..20 {
+                detector.detect(frames[0].view());
+            }
+            let points: Vec<[f32; 2]> = detector
+                .corners()
+                .iter()
+                .map(|c| [c.x as f32, c.y as f32])
+                .collect();
+            let mut tracker = LkTracker::new(LkConfig::default());
+            let mut tracks: Vec<Track> = Vec::with_capacity(points.len());
+            b.iter(|| {
+                tracker.track(&previous, &current, points.iter().copied(), &mut tracks);
+                black_box(tracks.len())
+            });
+        });
+
+        c.bench_with_input(BenchmarkId::new("pipeline", &id), &frames, |b, frames| {
+            let mut pipeline = Pipeline::new(PipelineConfig::default());
+            // Ping-pong through the sequence so consecutive frames are
+            // always neighbours.
+            let order: Vec<usize> = (0..FRAMES).chain((1..FRAMES - 1).rev()).collect();
+            let mut step = 0usize;
+            let mut next = move || {
+                let index = order[step % order.len()];
+                step += 1;
+                (index, step as f64 / APPROACH_FPS)
+            };
+            for _ in 0..10 {
+                let (index, t) = next();
+                let _ = pipeline.process(frames[index].view(), t);
+            }
+            b.iter(|| {
+                let (index, t) = next();
+                black_box(pipeline.process(frames[index].view(), t).ok())
+            });
+        });
+    }
+}
+
+criterion_group! {
+    name = vision;
+    config = Criterion::default()
+        .sample_size(60)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3));
+    targets = benches
+}
+criterion_main!(vision);
