@@ -1,0 +1,351 @@
+//! Built-in procedural ground textures, deterministic from a seed.
+//!
+//! All kinds tile seamlessly (their lattices wrap at the tile edge) and
+//! are generated once into a [`Texture`] of `size_px × size_px` texels:
+//!
+//! - [`TextureKind::Fine`]: multi-octave value noise, features from a
+//!   quarter of the tile down to two texels, high contrast (mean 128, std
+//!   ≈ 45 gray levels) — dense detail at every height, like asphalt or
+//!   sand.
+//! - [`TextureKind::Coarse`]: gravel — stones of about 1/48 of the tile,
+//!   each its own shade, with dark gaps and faint grain; few, large
+//!   features.
+//! - [`TextureKind::LowContrast`]: the structure of `Fine`, squeezed into
+//!   ±8 gray levels around 100 (darker than mid-gray): hard for a fixed
+//!   corner threshold.
+//! - [`TextureKind::Checker`]: 32×32 squares of gray 40 and 215 per tile.
+//!
+//! Gray values are 0..=255.
+
+use core::str::FromStr;
+
+use looming_core::rng::SplitMix64;
+
+use super::error::RenderError;
+use super::texture::Texture;
+
+/// Default resolution of a procedural texture, texels per side.
+pub const DEFAULT_PROCEDURAL_SIZE_PX: usize = 2048;
+/// Default tile width of a procedural texture, metres: 4 m over 2048 texels
+/// gives ≈ 2 mm texels, about the pixel footprint of the default camera at
+/// 0.5 m; the mip-map takes over above.
+pub const DEFAULT_TEXTURE_WIDTH_M: f64 = 4.0;
+/// Smallest procedural texture, texels per side.
+pub const MIN_PROCEDURAL_SIZE_PX: usize = 16;
+
+/// Coarsest octave of the fine noise: lattice cells per tile side.
+const FINE_COARSEST_CELLS: usize = 4;
+/// Amplitude ratio between successive octaves of the fine noise (1 would
+/// be white, 0.5 the usual 1/f "pink" look; in between keeps contrast at
+/// small scales).
+const FINE_PERSISTENCE: f64 = 0.75;
+/// Target standard deviation of the fine noise, gray levels.
+const FINE_STD_GRAY: f64 = 45.0;
+/// Gravel stones per tile side.
+const GRAVEL_STONES_PER_SIDE: usize = 48;
+/// Low-contrast texture: mean gray and maximum deviation, gray levels.
+const LOW_CONTRAST_MEAN_GRAY: f64 = 100.0;
+const LOW_CONTRAST_SPAN_GRAY: f64 = 8.0;
+/// Checker squares per tile side and their two gray values.
+const CHECKER_SQUARES_PER_SIDE: usize = 32;
+const CHECKER_DARK_GRAY: f32 = 40.0;
+const CHECKER_LIGHT_GRAY: f32 = 215.0;
+
+/// The built-in procedural textures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TextureKind {
+    /// Dense multi-octave value noise, high contrast.
+    Fine,
+    /// Gravel: large stones with dark gaps.
+    Coarse,
+    /// The fine noise within ±8 gray levels around 100.
+    LowContrast,
+    /// A checkerboard, 32 squares per tile side.
+    Checker,
+}
+
+impl TextureKind {
+    /// Every kind, in documentation order.
+    pub const ALL: [Self; 4] = [Self::Fine, Self::Coarse, Self::LowContrast, Self::Checker];
+
+    /// The name used on the command line (`fine`, `coarse`, `low-contrast`,
+    /// `checker`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fine => "fine",
+            Self::Coarse => "coarse",
+            Self::LowContrast => "low-contrast",
+            Self::Checker => "checker",
+        }
+    }
+}
+
+impl FromStr for TextureKind {
+    type Err = ();
+
+    /// Parses a kind from its [`TextureKind::name`].
+    fn from_str(name: &str) -> Result<Self, ()> {
+        Self::ALL
+            .into_iter()
+            .find(|kind| kind.name() == name)
+            .ok_or(())
+    }
+}
+
+impl Texture {
+    /// A procedural texture of `size_px × size_px` texels covering
+    /// `width_m` metres, the same for the same `seed`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use looming_sim::camera::{Texture, TextureKind};
+    ///
+    /// let a = Texture::procedural(TextureKind::Fine, 64, 1.0, 7)?;
+    /// let b = Texture::procedural(TextureKind::Fine, 64, 1.0, 7)?;
+    /// assert_eq!(a.sample(0.2, 0.3, 0.0), b.sample(0.2, 0.3, 0.0));
+    /// # Ok::<(), looming_sim::camera::RenderError>(())
+    /// ```
+    pub fn procedural(
+        kind: TextureKind,
+        size_px: usize,
+        width_m: f64,
+        seed: u64,
+    ) -> Result<Self, RenderError> {
+        if !(MIN_PROCEDURAL_SIZE_PX..=1 << 14).contains(&size_px) {
+            return Err(RenderError::InvalidOption {
+                name: "procedural texture size (texels, 16..=16384)",
+                value: size_px as f64,
+            });
+        }
+        let values = match kind {
+            TextureKind::Fine => to_gray(
+                standardized(fine_noise(size_px, seed)),
+                128.0,
+                FINE_STD_GRAY,
+            ),
+            TextureKind::LowContrast => {
+                let mut values = standardized(fine_noise(size_px, seed));
+                for value in &mut values {
+                    // ±2.5 std → ±8 gray levels, the rare tails clipped.
+                    let squeezed = (f64::from(*value) / 2.5).clamp(-1.0, 1.0);
+                    *value = (LOW_CONTRAST_MEAN_GRAY + LOW_CONTRAST_SPAN_GRAY * squeezed) as f32;
+                }
+                values
+            }
+            TextureKind::Coarse => gravel(size_px, seed),
+            TextureKind::Checker => checker(size_px),
+        };
+        Self::from_values(values, size_px, size_px, width_m)
+    }
+}
+
+/// Uniform value in [−1, 1] at a lattice point, from a hash of its key.
+fn lattice_value(seed: u64, octave: u64, ix: usize, iy: usize) -> f64 {
+    let key = seed
+        ^ octave.wrapping_mul(0xA24B_AED4_963E_E407)
+        ^ (ix as u64).wrapping_mul(0x9FB2_1C65_1E98_DF25)
+        ^ (iy as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    2.0 * SplitMix64::new(key).next_f64() - 1.0
+}
+
+/// Quintic fade 6t⁵ − 15t⁴ + 10t³: smooth value noise without grid creases.
+fn fade(t: f64) -> f64 {
+    t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
+
+/// Tiling multi-octave value noise on a `size × size` grid (unnormalized).
+fn fine_noise(size: usize, seed: u64) -> Vec<f32> {
+    let mut sum = vec![0.0f32; size * size];
+    let mut cells = FINE_COARSEST_CELLS;
+    let mut amplitude = 1.0;
+    let mut octave = 0u64;
+    let mut lattice = Vec::new();
+    let mut taps = Vec::with_capacity(size);
+    // Finest octave: lattice cells of two texels.
+    while cells <= size / 2 {
+        lattice.clear();
+        for iy in 0..cells {
+            for ix in 0..cells {
+                lattice.push(lattice_value(seed, octave, ix, iy));
+            }
+        }
+        // Lattice cell and fade weight of each texel row/column (same for both axes).
+        taps.clear();
+        for i in 0..size {
+            let position = (i as f64 + 0.5) * cells as f64 / size as f64;
+            let cell = (position.floor() as usize) % cells;
+            taps.push((cell, (cell + 1) % cells, fade(position - position.floor())));
+        }
+        for (j, &(r0, r1, wy)) in taps.iter().enumerate() {
+            let row = &mut sum[j * size..(j + 1) * size];
+            for (value, &(c0, c1, wx)) in row.iter_mut().zip(&taps) {
+                let top = lattice[r0 * cells + c0]
+                    + (lattice[r0 * cells + c1] - lattice[r0 * cells + c0]) * wx;
+                let bottom = lattice[r1 * cells + c0]
+                    + (lattice[r1 * cells + c1] - lattice[r1 * cells + c0]) * wx;
+                *value += (amplitude * (top + (bottom - top) * wy)) as f32;
+            }
+        }
+        cells *= 2;
+        amplitude *= FINE_PERSISTENCE;
+        octave += 1;
+    }
+    sum
+}
+
+/// Rescales values to mean 0 and standard deviation 1 (a constant input stays 0).
+fn standardized(mut values: Vec<f32>) -> Vec<f32> {
+    let count = values.len().max(1) as f64;
+    let mean = values.iter().map(|&v| f64::from(v)).sum::<f64>() / count;
+    let variance = values
+        .iter()
+        .map(|&v| (f64::from(v) - mean).powi(2))
+        .sum::<f64>()
+        / count;
+    let scale = if variance > 0.0 {
+        1.0 / variance.sqrt()
+    } else {
+        0.0
+    };
+    for value in &mut values {
+        *value = ((f64::from(*value) - mean) * scale) as f32;
+    }
+    values
+}
+
+/// Maps standardized values to `mean_gray + std_gray · z`, clamped to 0..=255.
+fn to_gray(mut values: Vec<f32>, mean_gray: f64, std_gray: f64) -> Vec<f32> {
+    for value in &mut values {
+        *value = (mean_gray + std_gray * f64::from(*value)).clamp(0.0, 255.0) as f32;
+    }
+    values
+}
+
+/// Gravel: a jittered grid of stones (Worley cells), each its own shade,
+/// darker towards its rim, dark gaps between stones, and a faint grain.
+fn gravel(size: usize, seed: u64) -> Vec<f32> {
+    let stones = GRAVEL_STONES_PER_SIDE.min(size / 4).max(1);
+    // Feature point and shade of each stone.
+    let mut rng = SplitMix64::new(seed ^ 0x5EED_6A7E_1000_0001);
+    let features: Vec<(f64, f64, f64)> = (0..stones * stones)
+        .map(|_| {
+            (
+                0.15 + 0.7 * rng.next_f64(),
+                0.15 + 0.7 * rng.next_f64(),
+                70.0 + 130.0 * rng.next_f64(),
+            )
+        })
+        .collect();
+    let grain = standardized(fine_noise(size, seed ^ 0x6AA1_0000));
+    let cell_texels = size as f64 / stones as f64;
+    let mut values = Vec::with_capacity(size * size);
+    for j in 0..size {
+        let y = (j as f64 + 0.5) / cell_texels;
+        for i in 0..size {
+            let x = (i as f64 + 0.5) / cell_texels;
+            let (cx, cy) = (x.floor() as isize, y.floor() as isize);
+            let (mut nearest, mut second, mut shade) = (f64::MAX, f64::MAX, 0.0);
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let (ix, iy) = (cx + dx, cy + dy);
+                    let wrapped = |index: isize| index.rem_euclid(stones as isize) as usize;
+                    let (fx, fy, stone_shade) = features[wrapped(iy) * stones + wrapped(ix)];
+                    let distance =
+                        ((ix as f64 + fx - x).powi(2) + (iy as f64 + fy - y).powi(2)).sqrt();
+                    if distance < nearest {
+                        second = nearest;
+                        nearest = distance;
+                        shade = stone_shade;
+                    } else if distance < second {
+                        second = distance;
+                    }
+                }
+            }
+            // Gap: where the two nearest stones are about equally near.
+            let edge = ((second - nearest) / 0.12).clamp(0.0, 1.0);
+            let rim = 1.0 - 0.35 * nearest.min(1.0);
+            let gap_gray = 30.0;
+            let stone = shade * rim;
+            let value =
+                gap_gray + (stone - gap_gray) * fade(edge) + 6.0 * f64::from(grain[j * size + i]);
+            values.push(value.clamp(0.0, 255.0) as f32);
+        }
+    }
+    values
+}
+
+/// Checkerboard of `CHECKER_SQUARES_PER_SIDE` squares per side.
+fn checker(size: usize) -> Vec<f32> {
+    let squares = CHECKER_SQUARES_PER_SIDE.min(size / 2).max(1);
+    (0..size * size)
+        .map(|index| {
+            let (i, j) = (index % size, index / size);
+            let (si, sj) = (i * squares / size, j * squares / size);
+            if (si + sj) % 2 == 0 {
+                CHECKER_DARK_GRAY
+            } else {
+                CHECKER_LIGHT_GRAY
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn stats(texture: &Texture) -> (f64, f64) {
+        let n = 4000;
+        let mut rng = SplitMix64::new(3);
+        let samples: Vec<f64> = (0..n)
+            .map(|_| {
+                texture.sample(
+                    rng.next_f64() * texture.width_m(),
+                    rng.next_f64() * texture.height_m(),
+                    0.0,
+                )
+            })
+            .collect();
+        let mean = samples.iter().sum::<f64>() / n as f64;
+        let std = (samples.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+        (mean, std)
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for kind in TextureKind::ALL {
+            assert_eq!(kind.name().parse::<TextureKind>(), Ok(kind));
+        }
+        assert!("marble".parse::<TextureKind>().is_err());
+    }
+
+    #[test]
+    fn kinds_have_their_documented_contrast() {
+        let fine = Texture::procedural(TextureKind::Fine, 256, 1.0, 1).unwrap();
+        let (mean, std) = stats(&fine);
+        assert!(
+            (mean - 128.0).abs() < 5.0 && (std - 45.0).abs() < 5.0,
+            "fine {mean} {std}"
+        );
+        let low = Texture::procedural(TextureKind::LowContrast, 256, 1.0, 1).unwrap();
+        let (mean, std) = stats(&low);
+        assert!(
+            (mean - 100.0).abs() < 1.0 && std < 5.0 && std > 2.0,
+            "low {mean} {std}"
+        );
+        for kind in [TextureKind::Coarse, TextureKind::Checker] {
+            let (_, std) = stats(&Texture::procedural(kind, 256, 1.0, 1).unwrap());
+            assert!(std > 30.0, "{kind:?} {std}");
+        }
+    }
+
+    #[test]
+    fn seeds_change_the_noise_and_sizes_are_checked() {
+        let a = Texture::procedural(TextureKind::Fine, 64, 1.0, 1).unwrap();
+        let b = Texture::procedural(TextureKind::Fine, 64, 1.0, 2).unwrap();
+        assert_ne!(a.sample(0.5, 0.5, 0.0), b.sample(0.5, 0.5, 0.0));
+        assert!(Texture::procedural(TextureKind::Fine, 8, 1.0, 1).is_err());
+    }
+}

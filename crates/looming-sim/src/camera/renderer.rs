@@ -1,0 +1,534 @@
+//! Renders what the downward camera sees of a textured ground plane.
+//!
+//! The renderer owns all its scratch buffers, sized once in
+//! [`Renderer::new`]; [`Renderer::render`] writes into a caller-provided
+//! `&mut [u8]` of `width_px · height_px` bytes (row-major, stride =
+//! width) and allocates nothing, so a closed-loop simulator can call it
+//! every frame. Geometry: [`PinholeCamera`]; anti-aliasing: the texture's
+//! mip-map level is chosen from the ground footprint of one (sub)pixel,
+//! `Z / (f · supersampling)` metres; sensor effects: [`RenderOptions`].
+
+use looming_core::rng::SplitMix64;
+
+use super::error::RenderError;
+use super::options::RenderOptions;
+use super::pinhole::PinholeCamera;
+use super::pose::CameraPose;
+use super::texture::{MipLevel, Tap, Texture};
+
+/// Blur kernels are cut at this many standard deviations.
+const BLUR_RADIUS_SIGMAS: f64 = 3.0;
+
+/// A camera with its sensor options and reusable buffers.
+///
+/// # Examples
+///
+/// ```
+/// use looming_sim::camera::{CameraPose, PinholeCamera, RenderOptions, Renderer, Texture, TextureKind};
+///
+/// let texture = Texture::procedural(TextureKind::Fine, 256, 2.0, 1)?;
+/// let mut renderer = Renderer::new(PinholeCamera::default(), RenderOptions::default())?;
+/// let mut frame = vec![0u8; renderer.camera().pixel_count()];
+/// for (frame_index, height_m) in [2.0, 1.9, 1.8].into_iter().enumerate() {
+///     let t_s = frame_index as f64 / 30.0;
+///     renderer.render(&texture, CameraPose::at_height(height_m), t_s, frame_index as u64, &mut frame)?;
+/// }
+/// # Ok::<(), looming_sim::camera::RenderError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Renderer {
+    camera: PinholeCamera,
+    options: RenderOptions,
+    /// Per-subpixel column and row taps, for the two blended mip levels.
+    column_taps: [Vec<Tap>; 2],
+    row_taps: [Vec<Tap>; 2],
+    /// Linear image before rounding, and a second buffer for the blur.
+    image: Vec<f32>,
+    blur_scratch: Vec<f32>,
+    /// Normalized Gaussian kernel, taps −radius..=radius (empty: no blur).
+    blur_kernel: Vec<f32>,
+}
+
+impl Renderer {
+    /// A renderer for `camera` with `options`, both checked.
+    pub fn new(camera: PinholeCamera, options: RenderOptions) -> Result<Self, RenderError> {
+        camera.validate()?;
+        options.validate()?;
+        let columns = camera.width_px * options.supersampling;
+        let rows = camera.height_px * options.supersampling;
+        let pixels = camera.pixel_count();
+        let blur_kernel = gaussian_kernel(options.blur_sigma_px);
+        let blur_scratch = if blur_kernel.is_empty() {
+            Vec::new()
+        } else {
+            vec![0.0; pixels]
+        };
+        Ok(Self {
+            camera,
+            options,
+            column_taps: [vec![Tap::default(); columns], vec![Tap::default(); columns]],
+            row_taps: [vec![Tap::default(); rows], vec![Tap::default(); rows]],
+            image: vec![0.0; pixels],
+            blur_scratch,
+            blur_kernel,
+        })
+    }
+
+    /// The camera this renderer draws for.
+    pub fn camera(&self) -> &PinholeCamera {
+        &self.camera
+    }
+
+    /// The sensor options.
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// Renders the view from `pose` at time `t_s` (seconds; drives the
+    /// brightness change) into `out` (`width_px · height_px` bytes,
+    /// row-major). `frame_index` seeds this frame's noise, with
+    /// [`RenderOptions::seed`]: the same arguments give the same image.
+    pub fn render(
+        &mut self,
+        texture: &Texture,
+        pose: CameraPose,
+        t_s: f64,
+        frame_index: u64,
+        out: &mut [u8],
+    ) -> Result<(), RenderError> {
+        if out.len() != self.camera.pixel_count() {
+            return Err(RenderError::BufferSize {
+                expected: self.camera.pixel_count(),
+                actual: out.len(),
+            });
+        }
+        if !pose.is_valid() {
+            return Err(RenderError::InvalidPose {
+                x_m: pose.x_m,
+                y_m: pose.y_m,
+                height_m: pose.height_m,
+            });
+        }
+        if !t_s.is_finite() {
+            return Err(RenderError::InvalidTime { t_s });
+        }
+        self.sample_texture(texture, &pose);
+        if !self.blur_kernel.is_empty() {
+            self.blur();
+        }
+        self.expose(t_s, frame_index, out);
+        Ok(())
+    }
+
+    /// Integrates the texture over each pixel into `self.image`.
+    fn sample_texture(&mut self, texture: &Texture, pose: &CameraPose) {
+        let samples = self.options.supersampling;
+        let footprint_m = self.camera.pixel_footprint_m(pose.height_m) / samples as f64;
+        let blend = texture.level_blend(footprint_m);
+        let levels = [texture.level(blend.fine), texture.level(blend.coarse)];
+        let level_count = if blend.coarse_weight > 0.0 { 2 } else { 1 };
+        let f = self.camera.focal_length_px();
+        let (cx, cy) = self.camera.principal_point_px();
+        // Subpixel k of pixel i sits at u = i + (k + 0.5) / samples − 0.5.
+        let subpixel = |index: usize| {
+            (index / samples) as f64 + ((index % samples) as f64 + 0.5) / samples as f64 - 0.5
+        };
+        for (level, (columns, rows)) in levels
+            .iter()
+            .zip(self.column_taps.iter_mut().zip(self.row_taps.iter_mut()))
+            .take(level_count)
+        {
+            for (index, tap) in columns.iter_mut().enumerate() {
+                let x_m = pose.x_m + pose.height_m * (subpixel(index) - cx) / f;
+                *tap = MipLevel::tap(x_m, level.texel_w_m, level.width);
+            }
+            for (index, tap) in rows.iter_mut().enumerate() {
+                let y_m = pose.y_m + pose.height_m * (subpixel(index) - cy) / f;
+                *tap = MipLevel::tap(y_m, level.texel_h_m, level.height);
+            }
+        }
+        let width = self.camera.width_px;
+        let normalization = 1.0 / (samples * samples) as f32;
+        for (v, image_row) in self.image.chunks_exact_mut(width).enumerate() {
+            for (u, value) in image_row.iter_mut().enumerate() {
+                let mut sum = [0.0f32; 2];
+                let lookups = levels.iter().zip(&self.column_taps).zip(&self.row_taps);
+                for (slot, ((level, columns), rows)) in
+                    sum.iter_mut().zip(lookups).take(level_count)
+                {
+                    for row in &rows[v * samples..(v + 1) * samples] {
+                        for column in &columns[u * samples..(u + 1) * samples] {
+                            *slot += level.bilinear(*column, *row);
+                        }
+                    }
+                }
+                let fine = sum[0] * normalization;
+                *value = if level_count == 2 {
+                    fine + (sum[1] * normalization - fine) * blend.coarse_weight
+                } else {
+                    fine
+                };
+            }
+        }
+    }
+
+    /// Separable Gaussian blur of `self.image`, edges replicated.
+    fn blur(&mut self) {
+        let (width, height) = (self.camera.width_px, self.camera.height_px);
+        let radius = (self.blur_kernel.len() / 2) as isize;
+        let kernel = &self.blur_kernel;
+        let clamp = |index: isize, count: usize| index.clamp(0, count as isize - 1) as usize;
+        // Horizontal pass: image → scratch.
+        for (row_in, row_out) in self
+            .image
+            .chunks_exact(width)
+            .zip(self.blur_scratch.chunks_exact_mut(width))
+        {
+            for (u, out) in row_out.iter_mut().enumerate() {
+                *out = kernel
+                    .iter()
+                    .enumerate()
+                    .map(|(k, weight)| {
+                        weight * row_in[clamp(u as isize + k as isize - radius, width)]
+                    })
+                    .sum();
+            }
+        }
+        // Vertical pass: scratch → image.
+        for v in 0..height {
+            for u in 0..width {
+                self.image[v * width + u] = kernel
+                    .iter()
+                    .enumerate()
+                    .map(|(k, weight)| {
+                        weight
+                            * self.blur_scratch
+                                [clamp(v as isize + k as isize - radius, height) * width + u]
+                    })
+                    .sum();
+            }
+        }
+    }
+
+    /// Brightness change, noise, rounding into `out`.
+    fn expose(&self, t_s: f64, frame_index: u64, out: &mut [u8]) {
+        let (gain, offset) = self.options.brightness.at(t_s);
+        let noise_std = self.options.noise_std_gray;
+        let mut rng = SplitMix64::new(frame_seed(self.options.seed, frame_index));
+        for (pixel, &value) in out.iter_mut().zip(&self.image) {
+            let mut gray = f64::from(value) * gain + offset;
+            if noise_std > 0.0 {
+                gray += noise_std * rng.next_gaussian();
+            }
+            // `as u8` saturates and maps NaN to 0; the clamp documents intent.
+            *pixel = gray.round().clamp(0.0, 255.0) as u8;
+        }
+    }
+}
+
+/// Seed of one frame's noise: the options' seed mixed with the frame index.
+fn frame_seed(seed: u64, frame_index: u64) -> u64 {
+    let mut mixer = SplitMix64::new(seed ^ frame_index.wrapping_mul(0xD1B5_4A32_D192_ED03));
+    mixer.next_u64()
+}
+
+/// Normalized Gaussian taps for `sigma_px`, empty when there is no blur.
+fn gaussian_kernel(sigma_px: f64) -> Vec<f32> {
+    if sigma_px <= 0.0 {
+        return Vec::new();
+    }
+    let radius = (BLUR_RADIUS_SIGMAS * sigma_px).ceil().max(1.0) as isize;
+    let weights: Vec<f64> = (-radius..=radius)
+        .map(|offset| (-(offset as f64).powi(2) / (2.0 * sigma_px * sigma_px)).exp())
+        .collect();
+    let total: f64 = weights.iter().sum();
+    weights
+        .iter()
+        .map(|weight| (weight / total) as f32)
+        .collect()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::super::options::BrightnessChange;
+    use super::super::procedural::TextureKind;
+    use super::*;
+
+    fn stats(frame: &[u8]) -> (f64, f64) {
+        let n = frame.len() as f64;
+        let mean = frame.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+        let variance = frame
+            .iter()
+            .map(|&v| (f64::from(v) - mean).powi(2))
+            .sum::<f64>()
+            / n;
+        (mean, variance.sqrt())
+    }
+
+    fn uniform(gray: u8) -> Texture {
+        Texture::from_gray(&[gray; 16], 4, 4, 1.0).unwrap()
+    }
+
+    /// Dark ground with two bright Gaussian spots at known ground points.
+    fn spots(centres_m: &[(f64, f64)], tile_m: f64, size: usize, sigma_m: f64) -> Texture {
+        let texel_m = tile_m / size as f64;
+        let mut data = vec![0u8; size * size];
+        for (index, value) in data.iter_mut().enumerate() {
+            let x = ((index % size) as f64 + 0.5) * texel_m;
+            let y = ((index / size) as f64 + 0.5) * texel_m;
+            let brightness: f64 = centres_m
+                .iter()
+                .map(|(cx, cy)| {
+                    250.0
+                        * (-((x - cx).powi(2) + (y - cy).powi(2)) / (2.0 * sigma_m * sigma_m)).exp()
+                })
+                .sum();
+            *value = brightness.round().min(255.0) as u8;
+        }
+        Texture::from_gray(&data, size, size, tile_m).unwrap()
+    }
+
+    /// Intensity centroid within `radius` pixels of `(u0, v0)`.
+    fn centroid(frame: &[u8], width: usize, (u0, v0): (f64, f64), radius: f64) -> (f64, f64) {
+        let (mut sum, mut su, mut sv) = (0.0, 0.0, 0.0);
+        for (index, &value) in frame.iter().enumerate() {
+            let (u, v) = ((index % width) as f64, (index / width) as f64);
+            if (u - u0).powi(2) + (v - v0).powi(2) <= radius * radius {
+                sum += f64::from(value);
+                su += f64::from(value) * u;
+                sv += f64::from(value) * v;
+            }
+        }
+        (su / sum, sv / sum)
+    }
+
+    #[test]
+    fn rendered_distances_scale_as_the_height_ratio() {
+        let camera = PinholeCamera::default();
+        let centres = [(1.85, 2.0), (2.17, 2.08)];
+        let texture = spots(&centres, 4.0, 1024, 0.015);
+        let mut renderer = Renderer::new(camera, RenderOptions::default()).unwrap();
+        let mut frame = vec![0u8; camera.pixel_count()];
+        let mut distance_at = |height_m: f64| {
+            let pose = CameraPose {
+                x_m: 2.0,
+                y_m: 2.0,
+                height_m,
+            };
+            renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
+            let found: Vec<(f64, f64)> = centres
+                .iter()
+                .map(|&(x, y)| {
+                    let predicted = camera.ground_to_pixel(&pose, x, y);
+                    let measured = centroid(&frame, camera.width_px, predicted, 20.0);
+                    // The spot is where the pinhole model puts it.
+                    assert!(
+                        (measured.0 - predicted.0).abs() < 0.05,
+                        "{measured:?} vs {predicted:?}"
+                    );
+                    assert!(
+                        (measured.1 - predicted.1).abs() < 0.05,
+                        "{measured:?} vs {predicted:?}"
+                    );
+                    measured
+                })
+                .collect();
+            ((found[0].0 - found[1].0).powi(2) + (found[0].1 - found[1].1).powi(2)).sqrt()
+        };
+        let (z_prev, z_curr) = (1.0, 0.8);
+        let ratio = distance_at(z_curr) / distance_at(z_prev);
+        assert!(
+            (ratio / (z_prev / z_curr) - 1.0).abs() < 5e-4,
+            "ratio {ratio}"
+        );
+    }
+
+    #[test]
+    fn extreme_heights_render_without_error() {
+        let texture = Texture::procedural(TextureKind::Fine, 512, 4.0, 3).unwrap();
+        let options = RenderOptions {
+            supersampling: 2,
+            blur_sigma_px: 1.0,
+            noise_std_gray: 3.0,
+            ..RenderOptions::default()
+        };
+        let mut renderer = Renderer::new(PinholeCamera::default(), options).unwrap();
+        let mut frame = vec![0u8; renderer.camera().pixel_count()];
+        for height_m in [0.05, 0.3, 5.0, 100.0, 1e6] {
+            let pose = CameraPose {
+                x_m: -1e5,
+                y_m: 3.3,
+                height_m,
+            };
+            renderer
+                .render(&texture, pose, 10.0, 7, &mut frame)
+                .unwrap();
+            let (mean, _) = stats(&frame);
+            assert!(
+                (20.0..236.0).contains(&mean),
+                "height {height_m}: mean {mean}"
+            );
+        }
+    }
+
+    #[test]
+    fn mip_mapping_removes_aliasing_from_high_up() {
+        // 32×32 squares of 12.5 cm; at 100 m one pixel covers 36 cm.
+        let texture = Texture::procedural(TextureKind::Checker, 512, 4.0, 0).unwrap();
+        let mut renderer =
+            Renderer::new(PinholeCamera::default(), RenderOptions::default()).unwrap();
+        let mut frame = vec![0u8; renderer.camera().pixel_count()];
+        renderer
+            .render(&texture, CameraPose::at_height(100.0), 0.0, 0, &mut frame)
+            .unwrap();
+        let (mean, std) = stats(&frame);
+        assert!(
+            (mean - 127.5).abs() < 2.0 && std < 3.0,
+            "mean {mean} std {std}"
+        );
+        // Low down the squares are sharp: two gray values.
+        renderer
+            .render(&texture, CameraPose::at_height(0.5), 0.0, 0, &mut frame)
+            .unwrap();
+        let (_, std) = stats(&frame);
+        assert!(std > 80.0, "std {std}");
+    }
+
+    #[test]
+    fn noise_has_its_standard_deviation_and_is_reproducible() {
+        let options = RenderOptions {
+            noise_std_gray: 5.0,
+            seed: 11,
+            ..RenderOptions::default()
+        };
+        let mut renderer = Renderer::new(PinholeCamera::default(), options).unwrap();
+        let pixels = renderer.camera().pixel_count();
+        let (mut a, mut b, mut c) = (vec![0u8; pixels], vec![0u8; pixels], vec![0u8; pixels]);
+        let texture = uniform(128);
+        let pose = CameraPose::at_height(1.0);
+        renderer.render(&texture, pose, 0.0, 3, &mut a).unwrap();
+        renderer.render(&texture, pose, 0.0, 4, &mut c).unwrap();
+        renderer.render(&texture, pose, 0.0, 3, &mut b).unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        let (mean, std) = stats(&a);
+        // Rounding adds a variance of 1/12.
+        assert!((mean - 128.0).abs() < 0.1, "mean {mean}");
+        assert!(
+            (std - (25.0f64 + 1.0 / 12.0).sqrt()).abs() < 0.1,
+            "std {std}"
+        );
+    }
+
+    #[test]
+    fn brightness_changes_with_time() {
+        let options = RenderOptions {
+            brightness: BrightnessChange {
+                gain_rate_per_s: 0.1,
+                offset_rate_gray_per_s: -2.0,
+                ..BrightnessChange::default()
+            },
+            ..RenderOptions::default()
+        };
+        let mut renderer = Renderer::new(PinholeCamera::default(), options).unwrap();
+        let mut frame = vec![0u8; renderer.camera().pixel_count()];
+        renderer
+            .render(
+                &uniform(100),
+                CameraPose::at_height(1.0),
+                2.0,
+                0,
+                &mut frame,
+            )
+            .unwrap();
+        // 100 · 1.2 − 4 = 116.
+        assert!(frame.iter().all(|&v| v == 116));
+    }
+
+    /// Mean absolute difference between horizontal neighbours: detail.
+    fn detail(frame: &[u8]) -> f64 {
+        let pairs = frame
+            .windows(2)
+            .map(|pair| (f64::from(pair[0]) - f64::from(pair[1])).abs());
+        pairs.sum::<f64>() / (frame.len() - 1) as f64
+    }
+
+    #[test]
+    fn blur_and_supersampling_smooth_but_keep_the_mean() {
+        let texture = Texture::procedural(TextureKind::Fine, 512, 1.0, 5).unwrap();
+        let pose = CameraPose::at_height(0.4);
+        let render = |options: RenderOptions| {
+            let mut renderer = Renderer::new(PinholeCamera::default(), options).unwrap();
+            let mut frame = vec![0u8; renderer.camera().pixel_count()];
+            renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
+            (stats(&frame).0, detail(&frame))
+        };
+        let (sharp_mean, sharp_detail) = render(RenderOptions::default());
+        let (blur_mean, blur_detail) = render(RenderOptions {
+            blur_sigma_px: 3.0,
+            ..RenderOptions::default()
+        });
+        let (super_mean, super_detail) = render(RenderOptions {
+            supersampling: 3,
+            ..RenderOptions::default()
+        });
+        assert!(
+            blur_detail < 0.5 * sharp_detail,
+            "{blur_detail} vs {sharp_detail}"
+        );
+        assert!(
+            super_detail <= sharp_detail,
+            "{super_detail} vs {sharp_detail}"
+        );
+        assert!((blur_mean - sharp_mean).abs() < 1.0);
+        assert!((super_mean - sharp_mean).abs() < 1.0);
+    }
+
+    #[test]
+    fn refuses_bad_requests() {
+        let mut renderer =
+            Renderer::new(PinholeCamera::default(), RenderOptions::default()).unwrap();
+        let texture = uniform(9);
+        let mut short = vec![0u8; 10];
+        assert!(matches!(
+            renderer.render(&texture, CameraPose::at_height(1.0), 0.0, 0, &mut short),
+            Err(RenderError::BufferSize { .. })
+        ));
+        let mut frame = vec![0u8; renderer.camera().pixel_count()];
+        for height_m in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(
+                renderer
+                    .render(
+                        &texture,
+                        CameraPose::at_height(height_m),
+                        0.0,
+                        0,
+                        &mut frame
+                    )
+                    .is_err()
+            );
+        }
+        assert!(
+            renderer
+                .render(
+                    &texture,
+                    CameraPose::at_height(1.0),
+                    f64::NAN,
+                    0,
+                    &mut frame
+                )
+                .is_err()
+        );
+        let bad = RenderOptions {
+            noise_std_gray: -1.0,
+            ..RenderOptions::default()
+        };
+        assert!(Renderer::new(PinholeCamera::default(), bad).is_err());
+        let bad = RenderOptions {
+            supersampling: 0,
+            ..RenderOptions::default()
+        };
+        assert!(Renderer::new(PinholeCamera::default(), bad).is_err());
+    }
+}
