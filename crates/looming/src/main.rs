@@ -25,6 +25,8 @@ struct Cli {
 enum Command {
     /// Estimate height and velocity from a measurements log (t,divergence,accel).
     Estimate(commands::estimate::EstimateArgs),
+    /// Render a synthetic downward-camera sequence with ground truth.
+    Render(commands::render::RenderArgs),
 }
 
 /// Exit status for any failure: bad input, unreadable or unwritable files.
@@ -34,6 +36,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Estimate(args) => commands::estimate::run(&args),
+        Command::Render(args) => commands::render::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

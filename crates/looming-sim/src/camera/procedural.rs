@@ -34,11 +34,11 @@ pub const DEFAULT_TEXTURE_WIDTH_M: f64 = 4.0;
 pub const MIN_PROCEDURAL_SIZE_PX: usize = 16;
 
 /// Coarsest octave of the fine noise: lattice cells per tile side.
-const FINE_COARSEST_CELLS: usize = 4;
+const FINE_COARSEST_CELLS: usize = 8;
 /// Amplitude ratio between successive octaves of the fine noise (1 would
 /// be white, 0.5 the usual 1/f "pink" look; in between keeps contrast at
 /// small scales).
-const FINE_PERSISTENCE: f64 = 0.75;
+const FINE_PERSISTENCE: f64 = 0.9;
 /// Target standard deviation of the fine noise, gray levels.
 const FINE_STD_GRAY: f64 = 45.0;
 /// Gravel stones per tile side.

@@ -1,3 +1,4 @@
 //! One file per subcommand: argument struct (clap) and `run` function.
 
 pub mod estimate;
+pub mod render;
