@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 
 mod commands;
 mod io;
+mod plot;
 
 /// Height and vertical velocity from a downward camera's flow divergence.
 #[derive(Debug, Parser)]
@@ -27,6 +28,8 @@ enum Command {
     Estimate(commands::estimate::EstimateArgs),
     /// Render a synthetic downward-camera sequence with ground truth.
     Render(commands::render::RenderArgs),
+    /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
+    Simulate(commands::simulate::SimulateArgs),
 }
 
 /// Exit status for any failure: bad input, unreadable or unwritable files.
@@ -37,6 +40,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Estimate(args) => commands::estimate::run(&args),
         Command::Render(args) => commands::render::run(&args),
+        Command::Simulate(args) => commands::simulate::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,3 +2,4 @@
 
 pub mod estimate;
 pub mod render;
+pub mod simulate;

@@ -6,3 +6,4 @@ pub mod measurements;
 // pipeline; until then only its unit tests use it.
 #[allow(dead_code)]
 pub mod sequence;
+pub mod trace_csv;

@@ -1,0 +1,131 @@
+//! The scenario's strategy as a running controller.
+
+use looming_core::control::{ControlError, HeightGains, PiGains};
+use looming_core::estimation::StateAndCovariance;
+use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownConfig};
+
+use crate::scenario::{CosineInput, HeightGainsConfig, Scenario, Strategy};
+
+/// A command and what produced it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Command {
+    /// Commanded acceleration (m/s²).
+    pub accel_mps2: f64,
+    /// Height reference tracked, if any (m).
+    pub height_ref_m: Option<f64>,
+    /// Phase name for the trace.
+    pub phase: &'static str,
+}
+
+/// A strategy with its running state.
+#[derive(Debug, Clone)]
+pub(crate) enum Controller {
+    OpenLoop(Vec<CosineInput>),
+    Landing(Box<Lander>),
+}
+
+fn height_gains(gains: &HeightGainsConfig) -> HeightGains {
+    HeightGains {
+        kp: gains.kp,
+        ki: gains.ki,
+        kv: gains.kv,
+    }
+}
+
+impl Controller {
+    pub(crate) fn new(scenario: &Scenario) -> Self {
+        let (strategy, accel_limit_mps2) = match &scenario.strategy {
+            Strategy::OpenLoop { inputs } => return Self::OpenLoop(inputs.clone()),
+            Strategy::ConstantDivergence {
+                setpoint_per_s,
+                kp,
+                ki,
+                accel_limit_mps2,
+            } => (
+                LandingStrategy::ConstantDivergence {
+                    setpoint_per_s: *setpoint_per_s,
+                    gains: PiGains { kp: *kp, ki: *ki },
+                },
+                *accel_limit_mps2,
+            ),
+            Strategy::ExcitationStart {
+                block_accel_mps2,
+                block_duration_s,
+                ramp_velocity_mps,
+                height_gains: gains,
+                accel_limit_mps2,
+            } => (
+                LandingStrategy::ExcitationStart {
+                    block_accel_mps2: *block_accel_mps2,
+                    block_duration_s: *block_duration_s,
+                    ramp_velocity_mps: *ramp_velocity_mps,
+                    gains: height_gains(gains),
+                },
+                *accel_limit_mps2,
+            ),
+            Strategy::DivergenceStart {
+                setpoint_per_s,
+                kp,
+                ki,
+                duration_s,
+                height_gains: gains,
+                accel_limit_mps2,
+            } => (
+                LandingStrategy::DivergenceStart {
+                    setpoint_per_s: *setpoint_per_s,
+                    divergence_gains: PiGains { kp: *kp, ki: *ki },
+                    duration_s: *duration_s,
+                    gains: height_gains(gains),
+                },
+                *accel_limit_mps2,
+            ),
+        };
+        let touchdown = scenario.touchdown.map(|t| TouchdownConfig {
+            height_m: t.height_m,
+            velocity_mps: t.velocity_mps,
+            velocity_gain_per_s: t.velocity_gain_per_s,
+            trim_decrease_rate_mps3: t.trim_decrease_rate_mps3,
+        });
+        Self::Landing(Box::new(Lander::new(LandingConfig {
+            strategy,
+            touchdown,
+            accel_limit_mps2,
+        })))
+    }
+
+    /// The command at `t_s` from the measurement and the posterior estimate.
+    pub(crate) fn command(
+        &mut self,
+        t_s: f64,
+        dt_s: f64,
+        divergence_per_s: Option<f64>,
+        estimate: &StateAndCovariance,
+    ) -> Result<Command, ControlError> {
+        match self {
+            // Sampled at the middle of the hold interval: a cosine held from
+            // its value at the interval's start would carry a mean offset of
+            // amplitude·dt/2 into the velocity and make the vehicle drift.
+            Self::OpenLoop(inputs) => Ok(Command {
+                accel_mps2: inputs
+                    .iter()
+                    .map(|input| {
+                        input.amplitude_mps2
+                            * (core::f64::consts::TAU * (t_s + 0.5 * dt_s) / input.period_s
+                                + input.phase_rad)
+                                .cos()
+                    })
+                    .sum(),
+                height_ref_m: None,
+                phase: "open-loop",
+            }),
+            Self::Landing(lander) => {
+                let command = lander.update(t_s, dt_s, divergence_per_s, estimate)?;
+                Ok(Command {
+                    accel_mps2: command.accel_mps2,
+                    height_ref_m: command.height_ref_m,
+                    phase: command.phase.name(),
+                })
+            }
+        }
+    }
+}
