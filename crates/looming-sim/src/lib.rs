@@ -2,16 +2,26 @@
 //!
 //! Closed-loop simulation of vertical landings on flow divergence: the
 //! paper's experiments as [`scenario`]s, run by [`run::simulate`] into
-//! [`trace`]s, summarised by [`metrics`].
+//! [`trace`]s, summarised by [`metrics`]; and a downward [`camera`] that
+//! renders what the vehicle sees, over prescribed [`trajectory`]s or the
+//! simulated flight.
 //!
 //! Conventions: heights m (> 0), velocities m/s (< 0 descending),
 //! divergence 1/s (< 0 approaching), accelerations m/s² (> 0 up, gravity
 //! compensated), times s from the start of a run.
+//!
+//! - [`camera`] — downward pinhole camera, tiled ground textures with
+//!   mip-mapping, and an allocation-free per-frame renderer with seeded
+//!   sensor noise.
+//! - [`trajectory`] — prescribed height profiles (constant divergence,
+//!   constant velocity, oscillation) with their exact Z, Vz and D.
 #![deny(missing_docs)]
 
+pub mod camera;
 pub mod metrics;
 pub mod run;
 pub mod scenario;
 pub mod sensor;
 pub mod trace;
+pub mod trajectory;
 pub mod vehicle;

@@ -26,6 +26,8 @@ struct Cli {
 enum Command {
     /// Estimate height and velocity from a measurements log (t,divergence,accel).
     Estimate(commands::estimate::EstimateArgs),
+    /// Render a synthetic downward-camera sequence with ground truth.
+    Render(commands::render::RenderArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
     Simulate(commands::simulate::SimulateArgs),
 }
@@ -37,6 +39,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Estimate(args) => commands::estimate::run(&args),
+        Command::Render(args) => commands::render::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
     };
     match result {

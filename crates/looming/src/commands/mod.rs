@@ -1,4 +1,5 @@
 //! One file per subcommand: argument struct (clap) and `run` function.
 
 pub mod estimate;
+pub mod render;
 pub mod simulate;
