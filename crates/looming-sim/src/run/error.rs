@@ -3,6 +3,9 @@
 use looming_core::control::ControlError;
 use looming_core::estimation::EkfError;
 
+use looming_vision::VisionError;
+
+use crate::camera::RenderError;
 use crate::scenario::ScenarioError;
 
 /// Why a simulation stopped.
@@ -18,6 +21,20 @@ pub enum SimError {
         t_s: f64,
         /// The estimator's error.
         source: EkfError,
+    },
+    /// The camera could not be built or render.
+    #[error("camera: {0}")]
+    Render(#[from] RenderError),
+    /// The texture name is unknown.
+    #[error("unknown texture {0:?}")]
+    UnknownTexture(String),
+    /// The vision pipeline refused a frame.
+    #[error("vision at t = {t_s:.3} s: {source}")]
+    Vision {
+        /// Simulation time (s).
+        t_s: f64,
+        /// The pipeline's error.
+        source: VisionError,
     },
     /// The controller refused an update.
     #[error("controller at t = {t_s:.3} s: {source}")]

@@ -51,6 +51,82 @@ pub enum SensorConfig {
         #[serde(default)]
         seed: u64,
     },
+    /// A downward camera rendering the textured ground, through the vision
+    /// pipeline (the camera in the loop).
+    Camera(CameraSensorConfig),
+}
+
+/// The camera in the loop. Frames are rendered at `sample_rate_hz`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSensorConfig {
+    /// Image width (pixels).
+    #[serde(default = "default_width_px")]
+    pub width_px: usize,
+    /// Image height (pixels).
+    #[serde(default = "default_height_px")]
+    pub height_px: usize,
+    /// Horizontal field of view (degrees, 0 < fov < 180).
+    #[serde(default = "default_fov_deg")]
+    pub horizontal_fov_deg: f64,
+    /// Built-in ground texture: `fine`, `coarse`, `low-contrast`, `checker`.
+    pub texture: String,
+    /// Width of one texture tile on the ground (m, > 0).
+    #[serde(default = "default_texture_width_m")]
+    pub texture_width_m: f64,
+    /// Texels per tile side.
+    #[serde(default = "default_texture_size_px")]
+    pub texture_size_px: usize,
+    /// Seed of the procedural texture.
+    #[serde(default)]
+    pub texture_seed: u64,
+    /// Pixel noise standard deviation (gray levels, ≥ 0).
+    #[serde(default)]
+    pub noise_std_gray: f64,
+    /// Gaussian blur (pixels, ≥ 0).
+    #[serde(default)]
+    pub blur_sigma_px: f64,
+    /// Samples per pixel side (1..=8).
+    #[serde(default = "default_supersampling")]
+    pub supersampling: usize,
+    /// Seed of the pixel noise.
+    #[serde(default)]
+    pub seed: u64,
+    /// Time constant of the vision's low-pass filter (s, ≥ 0).
+    #[serde(default = "default_low_pass_s")]
+    pub low_pass_time_constant_s: f64,
+    /// Deliver the low-passed divergence (the paper) rather than the raw.
+    #[serde(default = "default_true")]
+    pub use_filtered: bool,
+}
+
+fn default_width_px() -> usize {
+    crate::camera::DEFAULT_WIDTH_PX
+}
+fn default_height_px() -> usize {
+    crate::camera::DEFAULT_HEIGHT_PX
+}
+fn default_fov_deg() -> f64 {
+    crate::camera::DEFAULT_HORIZONTAL_FOV_RAD.to_degrees()
+}
+fn default_texture_width_m() -> f64 {
+    crate::camera::DEFAULT_TEXTURE_WIDTH_M
+}
+fn default_texture_size_px() -> usize {
+    crate::camera::DEFAULT_PROCEDURAL_SIZE_PX
+}
+fn default_supersampling() -> usize {
+    1
+}
+/// A short time constant: the EKF is the main filter, and a low-pass in
+/// front of it adds a lag its model does not know. Measured on fig8 with
+/// the camera on the fine texture: 0.1 s gives 9.8 % height error, 0.03 s
+/// 0.9 %.
+fn default_low_pass_s() -> f64 {
+    0.03
+}
+fn default_true() -> bool {
+    true
 }
 
 /// The EKF's tuning and initial guess.

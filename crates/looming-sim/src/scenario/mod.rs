@@ -18,8 +18,8 @@ mod validate;
 
 pub use builtin::{BUILTIN_NAMES, builtin};
 pub use config::{
-    CosineInput, EstimatorConfig, GustConfig, HeightGainsConfig, RunOverride, Scenario,
-    SensorConfig, Strategy, TouchdownSettings, VehicleConfig,
+    CameraSensorConfig, CosineInput, EstimatorConfig, GustConfig, HeightGainsConfig, RunOverride,
+    Scenario, SensorConfig, Strategy, TouchdownSettings, VehicleConfig,
 };
 pub use validate::ScenarioError;
 

@@ -9,6 +9,11 @@ pub enum ScenarioError {
     /// of the wrong type (the message names the key and the line).
     #[error("{0}")]
     Parse(String),
+    /// `sensor.texture` names no built-in texture.
+    #[error(
+        "`sensor.texture` = {0:?} is not a built-in texture (fine, coarse, low-contrast, checker)"
+    )]
+    UnknownTexture(String),
     /// A value is out of its domain.
     #[error("`{key}` = {value} is impossible: {reason}")]
     Invalid {
@@ -95,6 +100,30 @@ impl Scenario {
             SensorConfig::Ideal {
                 noise_std_per_s, ..
             } => non_negative("sensor.noise_std_per_s", *noise_std_per_s)?,
+            SensorConfig::Camera(camera) => {
+                positive("sensor.width_px", camera.width_px as f64)?;
+                positive("sensor.height_px", camera.height_px as f64)?;
+                check(
+                    "sensor.horizontal_fov_deg",
+                    camera.horizontal_fov_deg,
+                    camera.horizontal_fov_deg > 0.0 && camera.horizontal_fov_deg < 180.0,
+                    "must be between 0 and 180 degrees",
+                )?;
+                positive("sensor.texture_width_m", camera.texture_width_m)?;
+                non_negative("sensor.noise_std_gray", camera.noise_std_gray)?;
+                non_negative("sensor.blur_sigma_px", camera.blur_sigma_px)?;
+                non_negative(
+                    "sensor.low_pass_time_constant_s",
+                    camera.low_pass_time_constant_s,
+                )?;
+                if camera
+                    .texture
+                    .parse::<crate::camera::TextureKind>()
+                    .is_err()
+                {
+                    return Err(ScenarioError::UnknownTexture(camera.texture.clone()));
+                }
+            }
         }
         let estimator = &self.estimator;
         positive("estimator.height_m", estimator.height_m)?;

@@ -1,8 +1,10 @@
 //! Divergence sensors for the closed loop: what the estimator and the
 //! controller are given instead of the truth.
 
+mod camera;
 mod ideal;
 
+pub use camera::{CameraSensor, MIN_RENDER_HEIGHT_M};
 pub use ideal::IdealSensor;
 
 use crate::run::SimError;
@@ -26,28 +28,31 @@ pub struct Reading {
 pub enum Sensor {
     /// `D = Vz/Z` plus noise.
     Ideal(IdealSensor),
+    /// A rendered camera through the vision pipeline.
+    Camera(Box<CameraSensor>),
 }
 
 impl Sensor {
     /// The sensor described by `config`.
     pub fn new(config: &SensorConfig) -> Result<Self, SimError> {
-        Ok(match *config {
+        Ok(match config {
             SensorConfig::Ideal {
                 noise_std_per_s,
                 seed,
-            } => Self::Ideal(IdealSensor::new(noise_std_per_s, seed)),
+            } => Self::Ideal(IdealSensor::new(*noise_std_per_s, *seed)),
+            SensorConfig::Camera(camera) => Self::Camera(Box::new(CameraSensor::new(camera)?)),
         })
     }
 
     /// Measures the divergence of `vehicle` at `t_s`.
     pub fn measure(&mut self, t_s: f64, vehicle: &Vehicle) -> Result<Reading, SimError> {
-        let _ = t_s;
         match self {
             Self::Ideal(sensor) => Ok(Reading {
                 divergence_per_s: Some(sensor.measure(vehicle.divergence_per_s())),
                 corners: None,
                 tracked: None,
             }),
+            Self::Camera(camera) => camera.measure(t_s, vehicle.height_m),
         }
     }
 }
