@@ -24,6 +24,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The main job: a camera-in-the-loop landing (the paper's Fig. 8) with plots.
+    Demo(commands::demo::DemoArgs),
     /// Estimate height and velocity from a measurements log (t,divergence,accel).
     Estimate(commands::estimate::EstimateArgs),
     /// Render a synthetic downward-camera sequence with ground truth.
@@ -38,6 +40,7 @@ const EXIT_FAILURE: u8 = 2;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Demo(args) => commands::demo::run(&args),
         Command::Estimate(args) => commands::estimate::run(&args),
         Command::Render(args) => commands::render::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),

@@ -101,3 +101,36 @@ fn unknown_scenario_name_lists_the_builtins() {
         "{stderr}"
     );
 }
+
+#[test]
+fn demo_lands_with_the_camera_in_the_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let result = looming(&["demo", "-o", out.to_str().unwrap()]);
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    let stdout = String::from_utf8(result.stdout).unwrap();
+    assert!(stdout.contains("touchdown at"), "{stdout}");
+    assert!(stdout.contains("plot.png"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let run = &summary["runs"][0];
+    assert!(run["touchdown_speed_mps"].as_f64().unwrap() < 0.5);
+    assert!(run["height_rel_rmse"].as_f64().unwrap() < 0.10);
+    // The trace has the vision's corner counts.
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let second: Vec<&str> = trace.lines().nth(2).unwrap().split(',').collect();
+    let corners: usize = second[12].parse().unwrap();
+    let tracked: usize = second[13].parse().unwrap();
+    assert!(corners >= 20 && tracked >= 20 && tracked <= corners, "{second:?}");
+}
+
+#[test]
+fn demo_refuses_an_unknown_texture() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let result = looming(&["demo", "--texture", "marble", "-o", out.to_str().unwrap()]);
+    assert_eq!(result.status.code(), Some(2));
+    let stderr = String::from_utf8(result.stderr).unwrap();
+    assert!(stderr.contains("marble"), "{stderr}");
+    assert!(!out.exists());
+}

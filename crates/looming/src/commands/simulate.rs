@@ -71,14 +71,24 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scenario.name));
-    std::fs::create_dir_all(&output)
-        .with_context(|| format!("cannot create {}", output.display()))?;
+    let summaries = run_scenario(&scenario, &output)?;
+    for run in &summaries {
+        println!("{}", describe(run));
+    }
+    println!("wrote {}", output.display());
+    Ok(())
+}
 
+/// Simulates `scenario` and writes `trace.csv`, `summary.json` and
+/// `plot.png` into `output`; returns the runs' summaries.
+pub fn run_scenario(scenario: &Scenario, output: &Path) -> Result<Vec<RunSummary>> {
+    std::fs::create_dir_all(output)
+        .with_context(|| format!("cannot create {}", output.display()))?;
     let bar = progress_bar(
-        looming_sim::run::total_sample_count(&scenario) as u64,
+        looming_sim::run::total_sample_count(scenario) as u64,
         &scenario.name,
     );
-    let runs = looming_sim::run::simulate(&scenario, &|done| bar.inc(done))
+    let runs = looming_sim::run::simulate(scenario, &|done| bar.inc(done))
         .with_context(|| format!("scenario {}", scenario.name))?;
     bar.finish_and_clear();
 
@@ -96,25 +106,25 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         scenario.description.clone()
     };
     write_png(&landing_figure(&title, &runs), &output.join("plot.png"))?;
+    Ok(summary.runs)
+}
 
-    for run in &summary.runs {
-        let touchdown = match (run.touchdown_time_s, run.touchdown_speed_mps) {
-            (Some(time_s), Some(speed_mps)) => {
-                format!("touchdown at {time_s:.2} s, {speed_mps:.3} m/s")
-            }
-            _ => format!(
-                "no touchdown (final height {:.3} m)",
-                run.final_height_m.unwrap_or(f64::NAN)
-            ),
-        };
-        let height = run
-            .height_rel_rmse
-            .map_or_else(|| "n/a".to_owned(), |e| format!("{:.2} %", 100.0 * e));
-        println!(
-            "{}: {touchdown}; height error (rel. RMS) {height}",
-            run.name
-        );
-    }
-    println!("wrote {}", output.display());
-    Ok(())
+/// One line about a run: touchdown and height error.
+pub fn describe(run: &RunSummary) -> String {
+    let touchdown = match (run.touchdown_time_s, run.touchdown_speed_mps) {
+        (Some(time_s), Some(speed_mps)) => {
+            format!("touchdown at {time_s:.2} s, {speed_mps:.3} m/s")
+        }
+        _ => format!(
+            "no touchdown (final height {:.3} m)",
+            run.final_height_m.unwrap_or(f64::NAN)
+        ),
+    };
+    let height = run
+        .height_rel_rmse
+        .map_or_else(|| "n/a".to_owned(), |e| format!("{:.2} %", 100.0 * e));
+    format!(
+        "{}: {touchdown}; height error (rel. RMS) {height}",
+        run.name
+    )
 }
