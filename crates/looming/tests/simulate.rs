@@ -107,7 +107,11 @@ fn demo_lands_with_the_camera_in_the_loop() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo");
     let result = looming(&["demo", "-o", out.to_str().unwrap()]);
-    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
     let stdout = String::from_utf8(result.stdout).unwrap();
     assert!(stdout.contains("touchdown at"), "{stdout}");
     assert!(stdout.contains("plot.png"), "{stdout}");
@@ -121,7 +125,10 @@ fn demo_lands_with_the_camera_in_the_loop() {
     let second: Vec<&str> = trace.lines().nth(2).unwrap().split(',').collect();
     let corners: usize = second[12].parse().unwrap();
     let tracked: usize = second[13].parse().unwrap();
-    assert!(corners >= 20 && tracked >= 20 && tracked <= corners, "{second:?}");
+    assert!(
+        corners >= 20 && tracked >= 20 && tracked <= corners,
+        "{second:?}"
+    );
 }
 
 #[test]

@@ -31,6 +31,9 @@ pub struct Panel {
     pub y_label: String,
     /// The lines.
     pub series: Vec<Series>,
+    /// Values that must fit in the y range; `None`: all the lines'
+    /// values. Lines outside are clipped.
+    pub y_fit: Option<Vec<f64>>,
 }
 
 /// Panels stacked vertically, sharing the time axis.

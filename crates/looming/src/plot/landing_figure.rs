@@ -3,6 +3,7 @@
 //! (d) divergence measured vs true, (e) control input. Several runs (Fig. 7)
 //! are overlaid, estimates in blue and truth in red.
 
+use looming_sim::metrics::METRIC_MIN_HEIGHT_M;
 use looming_sim::trace::RunTrace;
 
 use super::figure::{ESTIMATE, MEASUREMENT, REFERENCE, TRUTH};
@@ -58,18 +59,40 @@ pub fn landing_figure(title: &str, runs: &[RunTrace]) -> Figure {
         }));
         accel.push(series("", REFERENCE, run, |s| Some(s.accel_cmd_mps2)));
     }
+    // Close to the ground D = Vz/Z grows without bound and vision fails:
+    // scale the divergence and innovation panels to the flight above the
+    // metric height, as the paper's figures do.
+    let above = |value: fn(&looming_sim::trace::Sample) -> Option<f64>| -> Vec<f64> {
+        runs.iter()
+            .flat_map(|run| run.samples.iter())
+            .filter(|s| s.height_m > METRIC_MIN_HEIGHT_M)
+            .filter_map(value)
+            .collect()
+    };
+    let divergence_fit: Vec<f64> = above(|s| s.divergence_measured_per_s)
+        .into_iter()
+        .chain(above(|s| Some(s.divergence_per_s)))
+        .collect();
+    let innovation_fit = above(|s| s.innovation_per_s);
     let panel = |caption: &str, y_label: &str, series: Vec<Series>| Panel {
         caption: caption.to_owned(),
         y_label: y_label.to_owned(),
         series,
+        y_fit: None,
     };
     Figure {
         title: title.to_owned(),
         panels: vec![
             panel("(a) height", "Z (m)", height),
             panel("(b) vertical velocity", "Vz (m/s)", velocity),
-            panel("(c) EKF innovation", "innovation (1/s)", innovation),
-            panel("(d) flow divergence", "D (1/s)", divergence),
+            Panel {
+                y_fit: Some(innovation_fit),
+                ..panel("(c) EKF innovation", "innovation (1/s)", innovation)
+            },
+            Panel {
+                y_fit: Some(divergence_fit),
+                ..panel("(d) flow divergence", "D (1/s)", divergence)
+            },
             panel("(e) control input", "μ (m/s²)", accel),
         ],
     }

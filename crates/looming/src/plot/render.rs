@@ -93,12 +93,15 @@ fn draw(
     };
     let last_panel = figure.panels.len().saturating_sub(1);
     for (index, (panel, area)) in figure.panels.iter().zip(areas.iter()).enumerate() {
-        let (y_min, y_max) = padded_range(
-            panel
-                .series
-                .iter()
-                .flat_map(|s| s.points.iter().map(|&(_, y)| y)),
-        );
+        let (y_min, y_max) = match &panel.y_fit {
+            Some(values) => padded_range(values.iter().copied()),
+            None => padded_range(
+                panel
+                    .series
+                    .iter()
+                    .flat_map(|s| s.points.iter().map(|&(_, y)| y)),
+            ),
+        };
         let mut chart = ChartBuilder::on(area)
             .caption(&panel.caption, (FONT_FAMILY, 14))
             .margin_left(10)
@@ -118,7 +121,12 @@ fn draw(
         for series in &panel.series {
             let color = series.color;
             let drawn = chart.draw_series(LineSeries::new(
-                series.points.iter().copied().filter(|(_, y)| y.is_finite()),
+                // Clamped to the panel: plotters does not clip lines.
+                series
+                    .points
+                    .iter()
+                    .filter(|(_, y)| y.is_finite())
+                    .map(|&(t, y)| (t, y.clamp(y_min, y_max))),
                 color.stroke_width(2),
             ))?;
             if !series.label.is_empty() {
