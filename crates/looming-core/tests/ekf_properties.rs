@@ -62,3 +62,46 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    #[test]
+    fn bias_filter_covariance_stays_positive_definite_and_state_finite(
+        height0 in 0.2..20.0f64,
+        velocity0 in -3.0..3.0f64,
+        q in 0.0..10.0f64,
+        r in 1e-8..1.0f64,
+        var_bias0 in 1e-6..1.0f64,
+        bias_noise_density in 0.0..1e-2f64,
+        rows in proptest::collection::vec(row(), 1..300),
+    ) {
+        use looming_core::estimation::{BiasConfig, BiasEkf};
+        let config = EkfConfig { accel_noise_var: q, divergence_noise_var: r, height_floor_m: Some(0.05) };
+        let initial = StateAndCovariance {
+            height_m: height0,
+            velocity_mps: velocity0,
+            covariance: Covariance2::diagonal(1.0, 1.0),
+        };
+        let bias = BiasConfig { bias0_mps2: 0.0, var_bias0, bias_noise_density };
+        let mut ekf = BiasEkf::new(config, bias, initial).unwrap();
+        let mut t_s = 0.0;
+        for (dt_s, accel, divergence) in rows {
+            t_s += dt_s;
+            let before = ekf.clone();
+            match ekf.step(t_s, accel, divergence) {
+                Ok(out) => {
+                    prop_assert!(out.state.height_m.is_finite() && out.state.height_m > 0.0);
+                    prop_assert!(out.state.velocity_mps.is_finite());
+                    prop_assert!(out.state.covariance.is_positive_definite());
+                    let (bias, var_bias) = ekf.accel_bias();
+                    prop_assert!(bias.is_finite() && var_bias > 0.0);
+                }
+                Err(_) => {
+                    prop_assert_eq!(&ekf, &before);
+                    break;
+                }
+            }
+        }
+    }
+}

@@ -19,6 +19,8 @@ pub struct Sample {
     pub height_est_m: f64,
     /// EKF velocity estimate after this sample (m/s).
     pub velocity_est_mps: f64,
+    /// Acceleration-bias estimate (m/s²), for the three-state filter.
+    pub accel_bias_est_mps2: Option<f64>,
     /// EKF innovation at this sample (1/s).
     pub innovation_per_s: Option<f64>,
     /// Commanded acceleration from this sample to the next (m/s²).

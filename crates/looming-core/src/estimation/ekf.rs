@@ -109,6 +109,9 @@ pub struct StepOutput {
     pub innovation_per_s: Option<f64>,
     /// Its predicted variance `S = H P Hᵀ + r` (1/s²).
     pub innovation_var: Option<f64>,
+    /// The acceleration-bias estimate (m/s²), for filters that have one
+    /// ([`super::BiasEkf`]).
+    pub accel_bias_mps2: Option<f64>,
 }
 
 /// The paper's EKF on [Z, Vz] with the commanded acceleration as input.
@@ -240,6 +243,7 @@ impl DivergenceEkf {
                 state: prior,
                 innovation_per_s: None,
                 innovation_var: None,
+                accel_bias_mps2: None,
             },
             Some(divergence_per_s) => self.updated(&prior, divergence_per_s)?,
         };
@@ -334,6 +338,7 @@ impl DivergenceEkf {
             state,
             innovation_per_s: Some(innovation_per_s),
             innovation_var: Some(innovation_var),
+            accel_bias_mps2: None,
         })
     }
 

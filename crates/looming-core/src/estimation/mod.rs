@@ -4,10 +4,12 @@
 //! vertical acceleration μ (m/s², > 0 up, gravity compensated), measurement
 //! the flow divergence `D = Vz / Z` (1/s, < 0 approaching).
 
+mod bias_ekf;
 mod ekf;
 mod error;
 mod state;
 
+pub use bias_ekf::{BiasConfig, BiasEkf};
 pub use ekf::{DivergenceEkf, EkfConfig, StepOutput};
 pub use error::EkfError;
 pub use state::{Covariance2, StateAndCovariance};

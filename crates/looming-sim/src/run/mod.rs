@@ -14,17 +14,18 @@
 //! A scenario with several runs runs them in parallel (rayon).
 
 mod error;
+mod estimator;
 mod strategy;
 
 pub use error::SimError;
 
-use looming_core::estimation::{Covariance2, DivergenceEkf, EkfConfig, StateAndCovariance};
 use rayon::prelude::*;
 
 use crate::scenario::Scenario;
 use crate::sensor::Sensor;
 use crate::trace::{RunTrace, Sample, Touchdown};
 use crate::vehicle::Vehicle;
+use estimator::Estimator;
 use strategy::Controller;
 
 /// Runs every run of `scenario`; `on_samples(n)` is called as samples are
@@ -79,20 +80,8 @@ fn simulate_run(
 
     let mut vehicle = Vehicle::new(&scenario.vehicle);
     let mut sensor = Sensor::new(&scenario.sensor)?;
-    let estimator = &scenario.estimator;
-    let mut ekf = DivergenceEkf::new(
-        EkfConfig {
-            accel_noise_var: estimator.accel_noise_var,
-            divergence_noise_var: estimator.divergence_noise_var,
-            height_floor_m: estimator.height_floor_m,
-        },
-        StateAndCovariance {
-            height_m: estimator.height_m,
-            velocity_mps: estimator.velocity_mps,
-            covariance: Covariance2::diagonal(estimator.var_height, estimator.var_velocity),
-        },
-    )
-    .map_err(|source| SimError::Estimator { t_s: 0.0, source })?;
+    let mut ekf = Estimator::new(&scenario.estimator)
+        .map_err(|source| SimError::Estimator { t_s: 0.0, source })?;
     let mut controller = Controller::new(scenario);
 
     let mut samples = Vec::with_capacity(total);
@@ -102,7 +91,7 @@ fn simulate_run(
         let t_s = sample_index as f64 * sample_dt_s;
         let reading = sensor.measure(t_s, &vehicle)?;
         let estimate = ekf
-            .step(t_s, 0.0, reading.divergence_per_s)
+            .step(t_s, reading.divergence_per_s)
             .map_err(|source| SimError::Estimator { t_s, source })?;
         let command = controller
             .command(t_s, sample_dt_s, reading.divergence_per_s, &estimate.state)
@@ -117,6 +106,7 @@ fn simulate_run(
             divergence_measured_per_s: reading.divergence_per_s,
             height_est_m: estimate.state.height_m,
             velocity_est_mps: estimate.state.velocity_mps,
+            accel_bias_est_mps2: estimate.accel_bias_mps2,
             innovation_per_s: estimate.innovation_per_s,
             accel_cmd_mps2: command.accel_mps2,
             height_ref_m: command.height_ref_m,

@@ -150,6 +150,20 @@ pub struct EstimatorConfig {
     /// paper's filter, which stops the run if its height reaches 0.
     #[serde(default)]
     pub height_floor_m: Option<f64>,
+    /// Also estimate an acceleration bias (trim error, drag) with
+    /// `looming_core::estimation::BiasEkf`; none: the paper's EKF.
+    #[serde(default)]
+    pub accel_bias: Option<AccelBiasConfig>,
+}
+
+/// The bias state of the three-state filter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AccelBiasConfig {
+    /// Initial bias variance (m²/s⁴, > 0).
+    pub var_bias: f64,
+    /// Random-walk spectral density of the bias (m²/s⁵, ≥ 0).
+    pub noise_density: f64,
 }
 
 /// How the vehicle is flown.

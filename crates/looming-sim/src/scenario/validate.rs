@@ -138,6 +138,10 @@ impl Scenario {
         if let Some(floor_m) = estimator.height_floor_m {
             positive("estimator.height_floor_m", floor_m)?;
         }
+        if let Some(bias) = &estimator.accel_bias {
+            positive("estimator.accel_bias.var_bias", bias.var_bias)?;
+            non_negative("estimator.accel_bias.noise_density", bias.noise_density)?;
+        }
         self.validate_strategy()?;
         if let Some(touchdown) = &self.touchdown {
             positive("touchdown.height_m", touchdown.height_m)?;

@@ -1,7 +1,7 @@
 //! `trace.csv`: every sample of every run of a simulation.
 //!
 //! Columns: `run,t,height,velocity,divergence,divergence_measured,
-//! height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked` — times s,
+//! height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked,accel_bias_est` — times s,
 //! heights m, velocities m/s, divergences 1/s, acceleration m/s²; empty
 //! cells where a value does not exist (no measurement, no reference).
 
@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use looming_sim::trace::RunTrace;
 
 /// The header row.
-pub const TRACE_HEADER: &str = "run,t,height,velocity,divergence,divergence_measured,height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked";
+pub const TRACE_HEADER: &str = "run,t,height,velocity,divergence,divergence_measured,height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked,accel_bias_est";
 
 fn optional(value: Option<f64>) -> String {
     value.map(|v| v.to_string()).unwrap_or_default()
@@ -31,7 +31,7 @@ pub fn trace_csv(runs: &[RunTrace]) -> String {
             // Writing to a String cannot fail.
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 run.name,
                 s.t_s,
                 s.height_m,
@@ -45,7 +45,8 @@ pub fn trace_csv(runs: &[RunTrace]) -> String {
                 optional(s.height_ref_m),
                 s.phase,
                 count(s.corners),
-                count(s.tracked)
+                count(s.tracked),
+                optional(s.accel_bias_est_mps2)
             );
         }
     }

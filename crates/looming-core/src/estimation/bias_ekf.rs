@@ -1,0 +1,320 @@
+//! An EKF that also estimates the acceleration bias: [Z, Vz, b].
+//!
+//! The paper's filter ([`super::DivergenceEkf`]) trusts the commanded
+//! acceleration. On a real vehicle the hover trim is never exact and drag
+//! acts: the real acceleration is `μ + b` with an unknown, slowly varying
+//! `b` (m/s²). In a slow constant-divergence landing the braking input
+//! `μ = D²Z` is as small as such a bias (0.02 m/s² at D = −0.1 1/s, 2 m),
+//! and the paper's filter then misjudges the height by tens of percent.
+//! This filter adds `b` to the state as a random walk:
+//!
+//! ```text
+//! Ż = Vz,  V̇z = μ + b + w,  ḃ = w_b,      D = Vz/Z + v
+//! ```
+//!
+//! with `w` of variance `q` (m²/s⁴), `w_b` of spectral density `q_b`
+//! (m²/s⁵) and `v` of variance `r` (1/s²). Discretised over the real `dt`
+//! with the input held:
+//!
+//! ```text
+//! Φ = [[1, dt, dt²/2], [0, 1, dt], [0, 0, 1]],  Γ = [dt²/2, dt, 0]ᵀ
+//! x = Φ x + Γ μ,   P = Φ P Φᵀ + Γ q Γᵀ + diag(0, 0, q_b·dt)
+//! ```
+//!
+//! The update is Eqs. 10–13 with `H = [−Vz/Z², 1/Z, 0]` (Joseph form). Step
+//! order, guards and the height floor are those of the paper's filter; the
+//! step API is the same ([`super::DivergenceEkf::step`]), so either filter
+//! can run in the same place.
+
+use nalgebra::{Matrix3, RowVector3, Vector3};
+
+use super::{Covariance2, EkfConfig, EkfError, StateAndCovariance, StepOutput};
+
+/// Tuning of the bias state of [`BiasEkf`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BiasConfig {
+    /// Initial bias estimate (m/s²).
+    pub bias0_mps2: f64,
+    /// Initial bias variance (m²/s⁴, > 0).
+    pub var_bias0: f64,
+    /// Spectral density of the bias random walk q_b (m²/s⁵, ≥ 0).
+    pub bias_noise_density: f64,
+}
+
+impl Default for BiasConfig {
+    /// No initial bias, std 0.1 m/s², random walk 1e-4 m²/s⁵ (the bias can
+    /// drift by about 0.01 m/s² per second).
+    fn default() -> Self {
+        Self {
+            bias0_mps2: 0.0,
+            var_bias0: 0.01,
+            bias_noise_density: 1e-4,
+        }
+    }
+}
+
+/// EKF on [Z, Vz, b] with the commanded acceleration as input.
+///
+/// # Examples
+///
+/// ```
+/// use looming_core::estimation::{BiasConfig, BiasEkf, Covariance2, EkfConfig, StateAndCovariance};
+///
+/// let initial = StateAndCovariance {
+///     height_m: 3.0,
+///     velocity_mps: 0.0,
+///     covariance: Covariance2::diagonal(1.0, 0.1),
+/// };
+/// let mut ekf = BiasEkf::new(EkfConfig::default(), BiasConfig::default(), initial)?;
+/// let out = ekf.step(0.0, 0.0, Some(-0.1))?;
+/// assert!(out.accel_bias_mps2.is_some());
+/// # Ok::<(), looming_core::estimation::EkfError>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct BiasEkf {
+    config: EkfConfig,
+    bias_noise_density: f64,
+    x: Vector3<f64>,
+    p: Matrix3<f64>,
+    last_t_s: Option<f64>,
+    held_accel_mps2: f64,
+}
+
+impl BiasEkf {
+    /// A filter started from `initial` and `bias.bias0_mps2`.
+    pub fn new(
+        config: EkfConfig,
+        bias: BiasConfig,
+        initial: StateAndCovariance,
+    ) -> Result<Self, EkfError> {
+        // The two-state filter validates everything it shares with us.
+        super::DivergenceEkf::new(config, initial)?;
+        let invalid = |parameter, value| EkfError::InvalidConfig { parameter, value };
+        if !(bias.bias0_mps2.is_finite()) {
+            return Err(invalid("bias0_mps2", bias.bias0_mps2));
+        }
+        if !(bias.var_bias0.is_finite() && bias.var_bias0 > 0.0) {
+            return Err(invalid("var_bias0", bias.var_bias0));
+        }
+        if !(bias.bias_noise_density.is_finite() && bias.bias_noise_density >= 0.0) {
+            return Err(invalid("bias_noise_density", bias.bias_noise_density));
+        }
+        let c = initial.covariance;
+        Ok(Self {
+            config,
+            bias_noise_density: bias.bias_noise_density,
+            x: Vector3::new(initial.height_m, initial.velocity_mps, bias.bias0_mps2),
+            p: Matrix3::new(
+                c.var_height,
+                c.cov_height_velocity,
+                0.0,
+                c.cov_height_velocity,
+                c.var_velocity,
+                0.0,
+                0.0,
+                0.0,
+                bias.var_bias0,
+            ),
+            last_t_s: None,
+            held_accel_mps2: 0.0,
+        })
+    }
+
+    /// The estimate of [Z, Vz] with its marginal covariance.
+    pub fn state(&self) -> StateAndCovariance {
+        StateAndCovariance {
+            height_m: self.x[0],
+            velocity_mps: self.x[1],
+            covariance: Covariance2 {
+                var_height: self.p[(0, 0)],
+                cov_height_velocity: self.p[(0, 1)],
+                var_velocity: self.p[(1, 1)],
+            },
+        }
+    }
+
+    /// The bias estimate b (m/s²) and its variance (m²/s⁴).
+    pub fn accel_bias(&self) -> (f64, f64) {
+        (self.x[2], self.p[(2, 2)])
+    }
+
+    /// See [`super::DivergenceEkf::hold_input`].
+    pub fn hold_input(&mut self, accel_mps2: f64) -> Result<(), EkfError> {
+        if !accel_mps2.is_finite() {
+            return Err(EkfError::NonFiniteInput { accel_mps2 });
+        }
+        self.held_accel_mps2 = accel_mps2;
+        Ok(())
+    }
+
+    /// See [`super::DivergenceEkf::step`]: the same order of operations
+    /// and guards; on error nothing changes.
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        accel_mps2: f64,
+        divergence_per_s: Option<f64>,
+    ) -> Result<StepOutput, EkfError> {
+        if !t_s.is_finite() {
+            return Err(EkfError::NonFiniteTime { t_s });
+        }
+        if !accel_mps2.is_finite() {
+            return Err(EkfError::NonFiniteInput { accel_mps2 });
+        }
+        if let Some(divergence_per_s) = divergence_per_s
+            && !divergence_per_s.is_finite()
+        {
+            return Err(EkfError::NonFiniteMeasurement { divergence_per_s });
+        }
+        let (mut x, mut p) = (self.x, self.p);
+        if let Some(previous_t_s) = self.last_t_s {
+            let dt = t_s - previous_t_s;
+            if dt <= 0.0 {
+                return Err(EkfError::NonIncreasingTime { previous_t_s, t_s });
+            }
+            let phi = Matrix3::new(1.0, dt, 0.5 * dt * dt, 0.0, 1.0, dt, 0.0, 0.0, 1.0);
+            let gamma = Vector3::new(0.5 * dt * dt, dt, 0.0);
+            x = phi * x + gamma * self.held_accel_mps2;
+            p = phi * p * phi.transpose() + gamma * self.config.accel_noise_var * gamma.transpose();
+            p[(2, 2)] += self.bias_noise_density * dt;
+            x[0] = self.guard_height(x[0])?;
+        }
+        let mut innovation_per_s = None;
+        let mut innovation_var = None;
+        if let Some(divergence_per_s) = divergence_per_s {
+            let (z, v) = (x[0], x[1]);
+            let r = self.config.divergence_noise_var;
+            let h = RowVector3::new(-v / (z * z), 1.0 / z, 0.0);
+            let p_ht = p * h.transpose();
+            let s = (h * p_ht)[(0, 0)] + r;
+            let gain = p_ht / s;
+            let innovation = divergence_per_s - v / z;
+            x += gain * innovation;
+            let a = Matrix3::identity() - gain * h;
+            p = a * p * a.transpose() + gain * r * gain.transpose();
+            x[0] = self.guard_height(x[0])?;
+            innovation_per_s = Some(innovation);
+            innovation_var = Some(s);
+        }
+        p = 0.5 * (p + p.transpose());
+        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite()))
+            || p.cholesky().is_none()
+        {
+            return Err(EkfError::CovarianceNotPositiveDefinite {
+                var_height: p[(0, 0)],
+                cov_height_velocity: p[(0, 1)],
+                var_velocity: p[(1, 1)],
+            });
+        }
+        self.x = x;
+        self.p = p;
+        self.last_t_s = Some(t_s);
+        self.held_accel_mps2 = accel_mps2;
+        Ok(StepOutput {
+            state: self.state(),
+            innovation_per_s,
+            innovation_var,
+            accel_bias_mps2: Some(self.x[2]),
+        })
+    }
+
+    fn guard_height(&self, height_m: f64) -> Result<f64, EkfError> {
+        match self.config.height_floor_m {
+            Some(floor_m) if height_m.is_nan() || height_m < floor_m => Ok(floor_m),
+            _ if height_m.is_nan() || height_m <= 0.0 => {
+                Err(EkfError::HeightNotPositive { height_m })
+            }
+            _ => Ok(height_m),
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::estimation::DivergenceEkf;
+    use crate::model::DoubleIntegrator;
+    use crate::rng::SplitMix64;
+
+    /// A vehicle near 2 m excited by a small command, whose real
+    /// acceleration is the command plus a bias the filters are not told
+    /// about. Returns the RMS relative height errors of the paper's filter
+    /// and of this one after 20 s, and this one's final bias estimate.
+    fn relative_errors(bias_mps2: f64) -> (f64, f64, f64) {
+        let config = EkfConfig {
+            accel_noise_var: 1e-4,
+            divergence_noise_var: 1e-4,
+            height_floor_m: Some(0.05),
+        };
+        let initial = StateAndCovariance {
+            height_m: 3.0,
+            velocity_mps: 0.0,
+            covariance: Covariance2::diagonal(4.0, 1.0),
+        };
+        let bias = BiasConfig {
+            bias_noise_density: 1e-5,
+            ..BiasConfig::default()
+        };
+        let mut paper = DivergenceEkf::new(config, initial).unwrap();
+        let mut biased = BiasEkf::new(config, bias, initial).unwrap();
+        let mut vehicle = DoubleIntegrator::new(2.0, 0.0);
+        let mut noise = SplitMix64::new(3);
+        let dt = 1.0 / 30.0;
+        let (mut sum_paper, mut sum_biased, mut count) = (0.0, 0.0, 0);
+        for k in 0..1800 {
+            let t = k as f64 * dt;
+            // Cancel the bias in the command so that the vehicle's real
+            // motion is the same small oscillation in both cases.
+            let accel = -0.1 * (core::f64::consts::TAU * t / 6.0).cos() - bias_mps2;
+            let measured = vehicle.divergence_per_s() + 0.01 * noise.next_gaussian();
+            let a = paper.step(t, accel, Some(measured)).unwrap().state;
+            let b = biased.step(t, accel, Some(measured)).unwrap().state;
+            if t > 20.0 {
+                sum_paper += ((a.height_m - vehicle.height_m) / vehicle.height_m).powi(2);
+                sum_biased += ((b.height_m - vehicle.height_m) / vehicle.height_m).powi(2);
+                count += 1;
+            }
+            vehicle.step(accel + bias_mps2, dt);
+        }
+        (
+            (sum_paper / count as f64).sqrt(),
+            (sum_biased / count as f64).sqrt(),
+            biased.accel_bias().0,
+        )
+    }
+
+    #[test]
+    fn estimates_an_unknown_trim_bias() {
+        let (paper, biased, bias) = relative_errors(0.05);
+        assert!(biased < 0.02, "bias EKF height error {biased}");
+        assert!(
+            paper > 2.0 * biased,
+            "paper EKF {paper} vs bias EKF {biased}"
+        );
+        assert!((bias - 0.05).abs() < 0.01, "bias estimate {bias}");
+    }
+
+    #[test]
+    fn matches_the_paper_filter_without_bias() {
+        let (paper, biased, bias) = relative_errors(0.0);
+        assert!(paper < 0.02 && biased < 0.02, "{paper} {biased}");
+        assert!(bias.abs() < 0.01, "bias estimate {bias}");
+    }
+
+    #[test]
+    fn refused_steps_leave_the_filter_unchanged() {
+        let initial = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: -0.3,
+            covariance: Covariance2::diagonal(1.0, 1.0),
+        };
+        let mut ekf = BiasEkf::new(EkfConfig::default(), BiasConfig::default(), initial).unwrap();
+        ekf.step(0.0, 0.0, Some(-0.15)).unwrap();
+        let before = ekf.clone();
+        assert!(ekf.step(0.0, 0.0, None).is_err());
+        assert!(ekf.step(0.1, f64::NAN, None).is_err());
+        assert!(ekf.step(100.0, 0.0, None).is_err());
+        assert_eq!(ekf, before);
+    }
+}
