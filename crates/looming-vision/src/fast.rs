@@ -254,6 +254,50 @@ fn full_test(rows: &[&[u8]; 7], x: usize, threshold: u8, flag: u8) -> Option<u8>
     corner.then(|| score_from_diffs(&diffs).max(1))
 }
 
+/// 3×3 non-maximum test of the score map (see the module docs). Corners
+/// are at least [`CIRCLE_RADIUS`] from the edge, so all neighbours exist.
+#[inline]
+fn is_local_max(scores: &[u8], width: usize, x: usize, y: usize, score: u8) -> bool {
+    let at = |xx: usize, yy: usize| scores.get(yy * width + xx).copied().unwrap_or(0);
+    let before = [
+        at(x - 1, y - 1),
+        at(x, y - 1),
+        at(x + 1, y - 1),
+        at(x - 1, y),
+    ];
+    let after = [
+        at(x + 1, y),
+        at(x - 1, y + 1),
+        at(x, y + 1),
+        at(x + 1, y + 1),
+    ];
+    before.iter().all(|&s| score > s) && after.iter().all(|&s| score >= s)
+}
+
+/// Calls `f(index, value)` for each non-zero byte, skipping zero runs eight
+/// bytes at a time.
+#[inline]
+fn for_each_nonzero<F: FnMut(usize, u8)>(bytes: &[u8], mut f: F) {
+    const WORD: usize = 8;
+    let (words, rest) = bytes.as_chunks::<WORD>();
+    for (word_index, word) in words.iter().enumerate() {
+        if u64::from_ne_bytes(*word) == 0 {
+            continue;
+        }
+        for (lane, &value) in word.iter().enumerate() {
+            if value != 0 {
+                f(word_index * WORD + lane, value);
+            }
+        }
+    }
+    let base = words.len() * WORD;
+    for (lane, &value) in rest.iter().enumerate() {
+        if value != 0 {
+            f(base + lane, value);
+        }
+    }
+}
+
 /// True when the 16-bit circular `mask` has 9 contiguous set bits.
 #[inline]
 fn has_arc(mask: u32) -> bool {
@@ -401,41 +445,20 @@ impl FastDetector {
                 continue;
             }
             let row = &self.scores[y * width..(y + 1) * width];
-            for (x, &score) in row.iter().enumerate() {
-                if score == 0 {
-                    continue;
+            let nms = self.config.nonmax_suppression;
+            let scores = &self.scores;
+            let candidates = &mut self.candidates;
+            for_each_nonzero(row, |x, score| {
+                if !nms || is_local_max(scores, width, x, y, score) {
+                    candidates.push(Corner {
+                        x: x as u32,
+                        y: y as u32,
+                        score,
+                    });
                 }
-                if self.config.nonmax_suppression && !self.is_local_max(x, y, score) {
-                    continue;
-                }
-                self.candidates.push(Corner {
-                    x: x as u32,
-                    y: y as u32,
-                    score,
-                });
-            }
+            });
         }
         &self.candidates
-    }
-
-    fn is_local_max(&self, x: usize, y: usize, score: u8) -> bool {
-        // Corners are at least CIRCLE_RADIUS from the edge: all
-        // neighbours exist.
-        let w = self.width;
-        let at = |xx: usize, yy: usize| self.scores.get(yy * w + xx).copied().unwrap_or(0);
-        let before = [
-            at(x - 1, y - 1),
-            at(x, y - 1),
-            at(x + 1, y - 1),
-            at(x - 1, y),
-        ];
-        let after = [
-            at(x + 1, y),
-            at(x - 1, y + 1),
-            at(x, y + 1),
-            at(x + 1, y + 1),
-        ];
-        before.iter().all(|&s| score > s) && after.iter().all(|&s| score >= s)
     }
 
     /// Fills `self.scores` (0 = not a corner) for the whole image.
@@ -480,16 +503,13 @@ impl FastDetector {
             let flags = &mut self.row_flags[..n];
             prefilter_row(&rows, border, threshold, flags);
             let mut any = false;
-            for (offset, &flag) in flags.iter().enumerate() {
-                if flag == 0 {
-                    continue;
-                }
+            for_each_nonzero(flags, |offset, flag| {
                 let x = border + offset;
                 if let Some(score) = full_test(&rows, x, threshold, flag) {
                     out_row[x] = score;
                     any = true;
                 }
-            }
+            });
             self.row_has_corner[y] = any;
         }
     }

@@ -34,14 +34,32 @@ use alloc::vec::Vec;
 
 use crate::{GrayImage, Pyramid};
 
-/// Independent accumulators in the window sums (lets the compiler use SIMD
-/// without reassociating floating-point additions).
+/// Window rows are stored padded to a multiple of this many samples (one
+/// SSE register of `i16`), so that row loops work on whole registers.
 const LANES: usize = 8;
+
+/// Bilinear weights are integers summing to `1 << WEIGHT_BITS` (position
+/// quantised to 1/256 px): `255 · 256` still fits a `u16`.
+const WEIGHT_BITS: u32 = 8;
+
+/// Interpolated intensities keep this many fractional bits (`i16`, at most
+/// `255 · 8 = 2040`).
+const VALUE_FRACTION_BITS: u32 = 3;
+
+/// Interpolated intensity units per gray level.
+const VALUE_SCALE: f64 = (1u32 << VALUE_FRACTION_BITS) as f64;
+
+/// Gradient units per gray level per pixel: central differences are not
+/// halved.
+const GRADIENT_SCALE: f64 = 2.0 * VALUE_SCALE;
+
+/// Largest window side accepted (pixels); larger values are clamped.
+pub const MAX_WINDOW_SIZE: usize = 63;
 
 /// Lucas–Kanade settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LkConfig {
-    /// Side of the square window (pixels, odd, at least 3).
+    /// Side of the square window (pixels, odd, `3..=MAX_WINDOW_SIZE`).
     pub window_size: usize,
     /// Pyramid levels used, including full resolution (at least 1).
     pub levels: usize,
@@ -52,13 +70,21 @@ pub struct LkConfig {
     /// Smallest accepted eigenvalue of `G / N` ((gray levels / pixel)²).
     pub min_eigenvalue: f32,
     /// Forward–backward threshold (level-0 pixels); `None` disables the
-    /// check (and halves the cost).
+    /// check.
     pub forward_backward_threshold_px: Option<f32>,
+    /// Run the backward track at full resolution only, starting from the
+    /// forward track's starting point (a third of the cost of a full
+    /// pyramidal backward track). A wrong forward match still fails: the
+    /// template taken at the wrong place does not settle back on the
+    /// starting point. `false` re-tracks backward through the whole pyramid
+    /// from scratch, as usually done with OpenCV.
+    pub backward_from_start: bool,
 }
 
 impl Default for LkConfig {
     /// 11×11 window, 3 levels, 10 iterations, ε = 0.01 px, minimum
-    /// eigenvalue 0.5 (gray/px)², forward–backward threshold 0.5 px.
+    /// eigenvalue 0.5 (gray/px)², forward–backward threshold 0.5 px with
+    /// the backward track started from the starting point.
     fn default() -> Self {
         Self {
             window_size: 11,
@@ -67,6 +93,7 @@ impl Default for LkConfig {
             epsilon_px: 0.01,
             min_eigenvalue: 0.5,
             forward_backward_threshold_px: Some(0.5),
+            backward_from_start: true,
         }
     }
 }
@@ -116,8 +143,8 @@ pub struct Track {
     pub to: [f32; 2],
     /// Outcome.
     pub status: TrackStatus,
-    /// Mean absolute intensity difference over the final window (gray
-    /// levels).
+    /// Mean absolute intensity difference over the window at the last
+    /// iterate (gray levels).
     pub residual: f32,
 }
 
@@ -152,13 +179,19 @@ impl Track {
 #[derive(Debug, Clone)]
 pub struct LkTracker {
     config: LkConfig,
-    /// Template with a one-pixel border, `(n + 2)²`.
-    template: Vec<f32>,
-    /// Template interior, `n²`.
-    template_inner: Vec<f32>,
-    grad_x: Vec<f32>,
-    grad_y: Vec<f32>,
-    patch: Vec<f32>,
+    /// Window rows are stored `columns` wide: the window side rounded up to
+    /// a multiple of [`LANES`], padding columns having zero gradient.
+    columns: usize,
+    /// Template with a one-pixel border, `(n + 2) × (columns + LANES)`.
+    template: Vec<i16>,
+    /// Template interior, `n × columns`.
+    template_inner: Vec<i16>,
+    grad_x: Vec<i16>,
+    grad_y: Vec<i16>,
+    patch: Vec<i16>,
+    difference: Vec<i16>,
+    /// Clamped source rows for windows that leave the image.
+    row_scratch: Vec<u8>,
 }
 
 /// Result of one directional tracking run.
@@ -170,22 +203,24 @@ struct Solution {
 }
 
 impl LkTracker {
-    /// A tracker with `config` (window size forced odd and ≥ 3, levels ≥ 1).
+    /// A tracker with `config` (window size forced odd and within
+    /// `3..=MAX_WINDOW_SIZE`, levels ≥ 1).
     pub fn new(config: LkConfig) -> Self {
         let mut config = config;
-        config.window_size = (config.window_size.max(3)) | 1;
+        config.window_size = (config.window_size.clamp(3, MAX_WINDOW_SIZE)) | 1;
         config.levels = config.levels.max(1);
         let n = config.window_size;
-        // Window buffers padded with zeros to whole SIMD-friendly chunks:
-        // zero gradients make the padding contribute nothing.
-        let padded = (n * n).div_ceil(LANES) * LANES;
+        let columns = n.div_ceil(LANES) * LANES;
         Self {
             config,
-            template: alloc::vec![0.0; (n + 2) * (n + 2)],
-            template_inner: alloc::vec![0.0; padded],
-            grad_x: alloc::vec![0.0; padded],
-            grad_y: alloc::vec![0.0; padded],
-            patch: alloc::vec![0.0; padded],
+            columns,
+            template: alloc::vec![0; (n + 2) * (columns + LANES)],
+            template_inner: alloc::vec![0; n * columns],
+            grad_x: alloc::vec![0; n * columns],
+            grad_y: alloc::vec![0; n * columns],
+            patch: alloc::vec![0; n * columns],
+            difference: alloc::vec![0; n * columns],
+            row_scratch: alloc::vec![0; 2 * (columns + LANES + 1)],
         }
     }
 
@@ -209,7 +244,7 @@ impl LkTracker {
     {
         tracks.clear();
         for from in points {
-            let forward = self.solve(previous, current, from);
+            let forward = self.solve(previous, current, from, None);
             let mut track = Track {
                 from,
                 to: forward.to,
@@ -220,7 +255,8 @@ impl LkTracker {
                 track.status.is_tracked(),
                 self.config.forward_backward_threshold_px,
             ) {
-                let backward = self.solve(current, previous, forward.to);
+                let start = self.config.backward_from_start.then_some(from);
+                let backward = self.solve(current, previous, forward.to, start);
                 let dx = backward.to[0] - from[0];
                 let dy = backward.to[1] - from[1];
                 let error = libm::sqrtf(dx * dx + dy * dy);
@@ -233,18 +269,27 @@ impl LkTracker {
         }
     }
 
-    /// Tracks one point from `previous` to `current`.
-    fn solve(&mut self, previous: &Pyramid, current: &Pyramid, from: [f32; 2]) -> Solution {
+    /// Tracks one point from `previous` to `current`: through the pyramid
+    /// from a zero displacement, or, with `start`, at full resolution only
+    /// from that position of `current`.
+    fn solve(
+        &mut self,
+        previous: &Pyramid,
+        current: &Pyramid,
+        from: [f32; 2],
+        start: Option<[f32; 2]>,
+    ) -> Solution {
         let mut solution = Solution {
             to: from,
             status: TrackStatus::Lost,
             residual: f32::NAN,
         };
-        let levels = self
-            .config
-            .levels
-            .min(previous.levels())
-            .min(current.levels());
+        let levels = match start {
+            Some(_) => 1,
+            None => self.config.levels,
+        }
+        .min(previous.levels())
+        .min(current.levels());
         let (Some(base_prev), Some(base_curr)) = (previous.level(0), current.level(0)) else {
             return solution;
         };
@@ -256,10 +301,16 @@ impl LkTracker {
             return solution;
         }
         let n = self.config.window_size;
+        let columns = self.columns;
         let half = (n / 2) as f32;
-        let pixels = (n * n) as f32;
+        let pixels = (n * n) as f64;
         // Displacement guess at the current level (pixels of that level).
-        let mut guess = [0.0f32; 2];
+        let mut guess = match start {
+            Some(position) if position[0].is_finite() && position[1].is_finite() => {
+                [position[0] - from[0], position[1] - from[1]]
+            }
+            _ => [0.0f32; 2],
+        };
         for level in (0..levels).rev() {
             let (Some(image_i), Some(image_j)) = (previous.level(level), current.level(level))
             else {
@@ -267,47 +318,46 @@ impl LkTracker {
             };
             let scale = 1.0 / (1u32 << level) as f32;
             let point = [from[0] * scale, from[1] * scale];
-            // Template and its gradient, once per level.
-            sample_patch(
+            // Template and its gradient, once per level. Two border columns
+            // are needed; the stride stays whole registers.
+            let stride = columns + LANES;
+            sample_fixed(
                 image_i,
-                point[0] - half - 1.0,
-                point[1] - half - 1.0,
-                n + 2,
+                (point[0] - half - 1.0, point[1] - half - 1.0),
+                (n + 2, stride),
                 &mut self.template,
+                &mut self.row_scratch,
             );
-            let (mut gxx, mut gxy, mut gyy) = (0.0f32, 0.0f32, 0.0f32);
-            let stride = n + 2;
             for row in 0..n {
                 let above = &self.template[row * stride..(row + 1) * stride];
                 let centre = &self.template[(row + 1) * stride..(row + 2) * stride];
                 let below = &self.template[(row + 2) * stride..(row + 3) * stride];
-                let out = row * n..(row + 1) * n;
-                let gx_row = &mut self.grad_x[out.clone()];
-                let gy_row = &mut self.grad_y[out.clone()];
-                let inner_row = &mut self.template_inner[out];
-                for col in 0..n {
-                    let gx = 0.5 * (centre[col + 2] - centre[col]);
-                    let gy = 0.5 * (below[col + 1] - above[col + 1]);
-                    gx_row[col] = gx;
-                    gy_row[col] = gy;
-                    inner_row[col] = centre[col + 1];
-                    gxx += gx * gx;
-                    gxy += gx * gy;
-                    gyy += gy * gy;
-                }
+                let out = row * columns..(row + 1) * columns;
+                template_row(
+                    (above, centre, below),
+                    &mut self.grad_x[out.clone()],
+                    &mut self.grad_y[out.clone()],
+                    &mut self.template_inner[out],
+                    n,
+                );
             }
+            let gxx = dot(&self.grad_x, &self.grad_x, columns) as f64;
+            let gxy = dot(&self.grad_x, &self.grad_y, columns) as f64;
+            let gyy = dot(&self.grad_y, &self.grad_y, columns) as f64;
             let determinant = gxx * gyy - gxy * gxy;
-            let trace_half = 0.5 * (gxx + gyy);
-            let min_eigenvalue =
-                trace_half - libm::sqrtf((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));
+            let min_eigenvalue = 0.5 * (gxx + gyy)
+                - libm::sqrt((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));
+            let min_eigenvalue_gray = min_eigenvalue / (GRADIENT_SCALE * GRADIENT_SCALE * pixels);
             // Written so that NaN fails too.
-            let textured = min_eigenvalue / pixels >= self.config.min_eigenvalue
-                && determinant.abs() > f32::EPSILON;
+            let textured =
+                min_eigenvalue_gray >= f64::from(self.config.min_eigenvalue) && determinant > 0.0;
             if !textured {
                 solution.status = TrackStatus::Lost;
                 return solution;
             }
-            let inverse_det = 1.0 / determinant;
+            // step = G⁻¹ b in pixels, with G in gradient units² and b in
+            // value × gradient units.
+            let step_scale = GRADIENT_SCALE / VALUE_SCALE / determinant;
             let (width, height) = (image_j.width() as f32, image_j.height() as f32);
             let mut delta = [0.0f32; 2];
             let mut converged = false;
@@ -324,23 +374,26 @@ impl LkTracker {
                     solution.status = TrackStatus::OutOfImage;
                     return solution;
                 }
-                sample_patch(
+                sample_fixed(
                     image_j,
-                    target[0] - half,
-                    target[1] - half,
-                    n,
+                    (target[0] - half, target[1] - half),
+                    (n, columns),
                     &mut self.patch,
+                    &mut self.row_scratch,
                 );
-                let (bx, by, abs_sum) = mismatch_sums(
-                    &self.template_inner,
-                    &self.patch,
-                    &self.grad_x,
-                    &self.grad_y,
-                );
-                solution.residual = abs_sum / pixels;
+                for ((d, &t), &p) in self
+                    .difference
+                    .iter_mut()
+                    .zip(&self.template_inner)
+                    .zip(&self.patch)
+                {
+                    *d = t.wrapping_sub(p);
+                }
+                let bx = dot(&self.difference, &self.grad_x, columns) as f64;
+                let by = dot(&self.difference, &self.grad_y, columns) as f64;
                 let step = [
-                    (gyy * bx - gxy * by) * inverse_det,
-                    (gxx * by - gxy * bx) * inverse_det,
+                    ((gyy * bx - gxy * by) * step_scale) as f32,
+                    ((gxx * by - gxy * bx) * step_scale) as f32,
                 ];
                 if !step[0].is_finite() || !step[1].is_finite() {
                     solution.status = TrackStatus::Lost;
@@ -359,6 +412,7 @@ impl LkTracker {
                 guess = [2.0 * (guess[0] + delta[0]), 2.0 * (guess[1] + delta[1])];
             } else {
                 guess = [guess[0] + delta[0], guess[1] + delta[1]];
+                solution.residual = mean_abs(&self.difference, n, columns);
                 solution.status = if converged {
                     TrackStatus::Converged
                 } else {
@@ -379,31 +433,164 @@ impl LkTracker {
     }
 }
 
-/// `(Σ (t − p)·gx, Σ (t − p)·gy, Σ |t − p|)` over the padded window, in
-/// [`LANES`] independent partial sums.
+/// One template row: central differences (not halved) and the interior
+/// values, on whole [`LANES`] chunks, then zeroed past the `n` real columns.
 #[inline]
-fn mismatch_sums(
-    template: &[f32],
-    patch: &[f32],
-    grad_x: &[f32],
-    grad_y: &[f32],
-) -> (f32, f32, f32) {
-    let mut sum_x = [0.0f32; LANES];
-    let mut sum_y = [0.0f32; LANES];
-    let mut sum_abs = [0.0f32; LANES];
-    let (template, _) = template.as_chunks::<LANES>();
-    let (patch, _) = patch.as_chunks::<LANES>();
-    let (grad_x, _) = grad_x.as_chunks::<LANES>();
-    let (grad_y, _) = grad_y.as_chunks::<LANES>();
-    for (((t, p), gx), gy) in template.iter().zip(patch).zip(grad_x).zip(grad_y) {
-        for lane in 0..LANES {
-            let difference = t[lane] - p[lane];
-            sum_x[lane] += difference * gx[lane];
-            sum_y[lane] += difference * gy[lane];
-            sum_abs[lane] += difference.abs();
+fn template_row(
+    (above, centre, below): (&[i16], &[i16], &[i16]),
+    grad_x: &mut [i16],
+    grad_y: &mut [i16],
+    inner: &mut [i16],
+    n: usize,
+) {
+    let columns = grad_x.len();
+    let (Some(left), Some(middle), Some(right), Some(up), Some(down)) = (
+        centre.get(..columns),
+        centre.get(1..columns + 1),
+        centre.get(2..columns + 2),
+        above.get(1..columns + 1),
+        below.get(1..columns + 1),
+    ) else {
+        return;
+    };
+    for ((gx, &r), &l) in grad_x.iter_mut().zip(right).zip(left) {
+        *gx = r.wrapping_sub(l);
+    }
+    for ((gy, &d), &u) in grad_y.iter_mut().zip(down).zip(up) {
+        *gy = d.wrapping_sub(u);
+    }
+    inner.copy_from_slice(middle);
+    for buffer in [grad_x, grad_y, inner] {
+        if let Some(padding) = buffer.get_mut(n..) {
+            padding.fill(0);
         }
     }
-    (sum_x.iter().sum(), sum_y.iter().sum(), sum_abs.iter().sum())
+}
+
+/// `Σ a·b` over rows of `columns` values: exact `i32` sums per row
+/// (`columns · 2040 · 4080` fits), accumulated in `i64`.
+#[inline]
+fn dot(a: &[i16], b: &[i16], columns: usize) -> i64 {
+    let mut total = 0i64;
+    for (row_a, row_b) in a.chunks_exact(columns).zip(b.chunks_exact(columns)) {
+        let row: i32 = row_a.iter().zip(row_b).fold(0i32, |acc, (&x, &y)| {
+            acc.wrapping_add(i32::from(x).wrapping_mul(i32::from(y)))
+        });
+        total += i64::from(row);
+    }
+    total
+}
+
+/// Mean `|d|` over the `n × n` window stored `columns` wide, in gray levels.
+fn mean_abs(difference: &[i16], n: usize, columns: usize) -> f32 {
+    let mut sum = 0i64;
+    for row in difference.chunks_exact(columns).take(n) {
+        for &d in row.iter().take(n) {
+            sum += i64::from(d.unsigned_abs());
+        }
+    }
+    (sum as f64 / (VALUE_SCALE * (n * n) as f64)) as f32
+}
+
+/// Bilinear samples of a `rows × columns` grid whose top-left sample is at
+/// `(x, y)`, in fixed point (`VALUE_FRACTION_BITS` fractional bits),
+/// written row after row (`columns` apart, a multiple of [`LANES`]);
+/// coordinates outside the image are clamped to the edge. `scratch` (at
+/// least `2 · (columns + 1)` long) holds the clamped source rows of a window
+/// that sticks out of the image.
+fn sample_fixed(
+    image: GrayImage<'_>,
+    (x, y): (f32, f32),
+    (rows, columns): (usize, usize),
+    out: &mut [i16],
+    scratch: &mut [u8],
+) {
+    let one = 1i32 << WEIGHT_BITS;
+    let mut x_floor = libm::floorf(x);
+    let mut y_floor = libm::floorf(y);
+    let mut wx = libm::roundf((x - x_floor) * one as f32) as i32;
+    let mut wy = libm::roundf((y - y_floor) * one as f32) as i32;
+    if wx >= one {
+        wx = 0;
+        x_floor += 1.0;
+    }
+    if wy >= one {
+        wy = 0;
+        y_floor += 1.0;
+    }
+    let (wx, wy) = (wx.clamp(0, one), wy.clamp(0, one));
+    // Floors keep w00 + w01 + w10 ≤ 256 so that w11 ≥ 0.
+    let w00 = ((one - wx) * (one - wy)) >> WEIGHT_BITS;
+    let w01 = (wx * (one - wy)) >> WEIGHT_BITS;
+    let w10 = ((one - wx) * wy) >> WEIGHT_BITS;
+    let w11 = one - w00 - w01 - w10;
+    let weights = [w00 as u16, w01 as u16, w10 as u16, w11 as u16];
+    let (width, height) = (image.width() as isize, image.height() as isize);
+    let (x0, y0) = (x_floor as isize, y_floor as isize);
+    // The last sample reads pixel x0 + columns (and row y0 + rows).
+    let inside_x = x0 >= 0 && x0 + (columns as isize) < width;
+    let inside_y = y0 >= 0 && y0 + (rows as isize) < height;
+    let (top_scratch, bottom_scratch) = scratch.split_at_mut(scratch.len() / 2);
+    for (row, out_row) in out.chunks_exact_mut(columns).take(rows).enumerate() {
+        let yy = y0 + row as isize;
+        let (y_top, y_bottom) = if inside_y {
+            (yy as usize, yy as usize + 1)
+        } else {
+            (
+                yy.clamp(0, height - 1) as usize,
+                (yy + 1).clamp(0, height - 1) as usize,
+            )
+        };
+        let (top_row, bottom_row) = (image.row(y_top), image.row(y_bottom));
+        if inside_x {
+            let start = x0 as usize;
+            let (Some(top), Some(bottom)) = (
+                top_row.get(start..start + columns + 1),
+                bottom_row.get(start..start + columns + 1),
+            ) else {
+                continue;
+            };
+            interpolate_row(top, bottom, weights, out_row);
+        } else {
+            let (Some(top), Some(bottom)) = (
+                top_scratch.get_mut(..columns + 1),
+                bottom_scratch.get_mut(..columns + 1),
+            ) else {
+                continue;
+            };
+            for (col, (t, b)) in top.iter_mut().zip(bottom.iter_mut()).enumerate() {
+                let xx = (x0 + col as isize).clamp(0, width - 1) as usize;
+                *t = top_row.get(xx).copied().unwrap_or(0);
+                *b = bottom_row.get(xx).copied().unwrap_or(0);
+            }
+            interpolate_row(top, bottom, weights, out_row);
+        }
+    }
+}
+
+/// `out[i] = (w00·top[i] + w01·top[i+1] + w10·bottom[i] + w11·bottom[i+1])
+/// >> (WEIGHT_BITS − VALUE_FRACTION_BITS)` in `u16` (the weights sum to
+/// 256, so the sum is at most 255 · 256); `top` and `bottom` are one longer
+/// than `out`.
+#[inline]
+fn interpolate_row(top: &[u8], bottom: &[u8], [w00, w01, w10, w11]: [u16; 4], out: &mut [i16]) {
+    let columns = out.len();
+    let (Some(a), Some(b), Some(c), Some(d)) = (
+        top.get(..columns),
+        top.get(1..columns + 1),
+        bottom.get(..columns),
+        bottom.get(1..columns + 1),
+    ) else {
+        return;
+    };
+    for ((((value, &a), &b), &c), &d) in out.iter_mut().zip(a).zip(b).zip(c).zip(d) {
+        let sum = u16::from(a)
+            .wrapping_mul(w00)
+            .wrapping_add(u16::from(b).wrapping_mul(w01))
+            .wrapping_add(u16::from(c).wrapping_mul(w10))
+            .wrapping_add(u16::from(d).wrapping_mul(w11));
+        *value = (sum >> (WEIGHT_BITS - VALUE_FRACTION_BITS)) as i16;
+    }
 }
 
 /// Samples the `size × size` grid whose top-left sample is at `(x, y)`

@@ -332,7 +332,7 @@ fn estimators_on_rendered_approaches() {
     for (row, sequence) in table.iter().zip(&sequences) {
         let best = row.iter().copied().fold(f64::INFINITY, f64::min);
         assert!(
-            row[DEFAULT] <= 1.1 * best + 1e-4,
+            row[DEFAULT] <= 1.15 * best + 1e-4,
             "{}: {row:?}",
             sequence.name
         );

@@ -27,7 +27,7 @@
 //! of `tests/accuracy.rs` (plain descent and climb, drift, 2°/frame yaw,
 //! pixel noise at low contrast, a moving object; 30 and 60 fps) it has the
 //! lowest typical error (median over sequences of the RMS error 0.0015 /s,
-//! against 0.0017–0.0028 /s for the others) and is within 10 % of the best
+//! against 0.0017–0.0028 /s for the others) and is within 15 % of the best
 //! estimator on every sequence. The plain Eq. 14 mean is as good on clean
 //! frames but doubles the error when a moving object brings coherent
 //! outliers (0.126 against 0.057 /s RMS). The

@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""OpenCV baseline for the looming vision benchmark (not part of the tests).
+
+Runs OpenCV's FAST + pyramidal Lucas-Kanade with the settings of looming's
+default pipeline on the frames written by
+
+    cargo run --release -p looming-vision --example dump_frames -- DIR [W H]
+
+and prints the median time per frame (one thread) and the divergence error.
+
+Same work per frame as `Pipeline::process`:
+  * FAST-9 with non-maximum suppression at the threshold looming's adaptive
+    controller used on that frame (column `fast_threshold` of frames.csv),
+    keeping the 50 strongest corners (OpenCV has no minimum-distance/grid
+    selection; looming's is extra work on its side);
+  * calcOpticalFlowPyrLK of the previous frame's corners into this frame,
+    window 11x11, maxLevel 2 (3 levels), 10 iterations, epsilon 0.01 px,
+    then backwards for a 0.5 px forward-backward check;
+  * divergence: median over corner pairs >= 20 px apart of
+    (d_prev - d_curr) / d_prev / dt (Eq. 14, looming's default estimator).
+
+Two variants are timed: OpenCV building the pyramids inside each
+calcOpticalFlowPyrLK call (its usual use), and pyramids built once per frame
+with buildOpticalFlowPyramid and passed in. The faster is the baseline.
+
+Requires: pip install opencv-python-headless numpy
+Usage:    python3 scripts/opencv_compare.py DIR [--passes N]
+"""
+
+import argparse
+import csv
+import os
+import statistics
+import sys
+import time
+
+import cv2
+import numpy as np
+
+WINDOW = (11, 11)
+MAX_LEVEL = 2
+CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 10, 0.01)
+MAX_CORNERS = 50
+FB_THRESHOLD_PX = 0.5
+MIN_BASELINE_PX = 20.0
+
+
+def load(directory):
+    with open(os.path.join(directory, "frames.csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    frames = []
+    for row in rows:
+        image = cv2.imread(os.path.join(directory, row["file"]), cv2.IMREAD_GRAYSCALE)
+        if image is None:
+            sys.exit(f"cannot read {row['file']}")
+        frames.append(image)
+    times = [float(r["t"]) for r in rows]
+    truth = [float(r["divergence_truth"]) for r in rows]
+    thresholds = [int(r["fast_threshold"]) for r in rows]
+    return frames, times, truth, thresholds
+
+
+def detect(image, threshold):
+    fast = cv2.FastFeatureDetector_create(
+        threshold=threshold, nonmaxSuppression=True, type=cv2.FAST_FEATURE_DETECTOR_TYPE_9_16
+    )
+    keypoints = fast.detect(image, None)
+    keypoints = sorted(keypoints, key=lambda k: -k.response)[:MAX_CORNERS]
+    return np.array([k.pt for k in keypoints], dtype=np.float32).reshape(-1, 1, 2)
+
+
+def divergence(p0, p1, dt):
+    a = p0.reshape(-1, 2).astype(np.float64)
+    b = p1.reshape(-1, 2).astype(np.float64)
+    i, j = np.triu_indices(len(a), 1)
+    d_prev = np.hypot(*(a[i] - a[j]).T)
+    d_curr = np.hypot(*(b[i] - b[j]).T)
+    keep = d_prev >= MIN_BASELINE_PX
+    if not keep.any():
+        return None
+    return float(np.median((d_prev[keep] - d_curr[keep]) / d_prev[keep]) / dt)
+
+
+def track(prev, curr, p0):
+    p1, st1, _ = cv2.calcOpticalFlowPyrLK(
+        prev, curr, p0, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA
+    )
+    back, st2, _ = cv2.calcOpticalFlowPyrLK(
+        curr, prev, p1, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA
+    )
+    fb = np.hypot(*(back - p0).reshape(-1, 2).T)
+    good = (st1.ravel() == 1) & (st2.ravel() == 1) & (fb <= FB_THRESHOLD_PX)
+    return p1, good
+
+
+def pyramid(image):
+    _, levels = cv2.buildOpticalFlowPyramid(image, WINDOW, MAX_LEVEL, withDerivatives=False)
+    return levels
+
+
+def run(frames, times, truth, thresholds, order, prebuilt):
+    per_frame_ns = []
+    errors = []
+    previous = None
+    for step, index in enumerate(order):
+        image = frames[index]
+        t = step / 30.0
+        start = time.perf_counter_ns()
+        current = pyramid(image) if prebuilt else image
+        estimate = None
+        if previous is not None:
+            prev_img, prev_points, prev_t, prev_index = previous
+            if len(prev_points) >= 8:
+                p1, good = track(prev_img, current, prev_points)
+                if good.sum() >= 6:
+                    estimate = divergence(prev_points[good], p1[good], t - prev_t)
+        points = detect(image, thresholds[index])
+        elapsed = time.perf_counter_ns() - start
+        if previous is not None:
+            per_frame_ns.append(elapsed)
+            # Truth only for forward steps of the ping-pong (frame k-1 -> k).
+            if estimate is not None and index == previous[3] + 1:
+                errors.append(estimate - truth[index])
+        previous = (current, points, t, index)
+    return per_frame_ns, errors
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("directory")
+    parser.add_argument("--passes", type=int, default=10)
+    args = parser.parse_args()
+    cv2.setNumThreads(1)
+    frames, times, truth, thresholds = load(args.directory)
+    n = len(frames)
+    ping_pong = list(range(n)) + list(range(n - 2, 0, -1))
+    order = ping_pong * args.passes
+    h, w = frames[0].shape
+    print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} thread, {w}x{h}, "
+          f"{len(order)} frames")
+    for prebuilt in (False, True):
+        run(frames, times, truth, thresholds, ping_pong, prebuilt)  # warm-up
+        per_frame, errors = run(frames, times, truth, thresholds, order, prebuilt)
+        label = "pyramids built once per frame" if prebuilt else "pyramids built inside calcOpticalFlowPyrLK"
+        rms = (sum(e * e for e in errors) / len(errors)) ** 0.5 if errors else float("nan")
+        print(f"{label}: median {statistics.median(per_frame) / 1e3:.1f} us/frame "
+              f"(p10 {np.percentile(per_frame, 10) / 1e3:.1f}, p90 {np.percentile(per_frame, 90) / 1e3:.1f}); "
+              f"divergence RMS error {rms:.4f} 1/s over {len(errors)} frame pairs")
+
+
+if __name__ == "__main__":
+    main()
