@@ -19,9 +19,12 @@ Same work per frame as `Pipeline::process`:
   * divergence: median over corner pairs >= 20 px apart of
     (d_prev - d_curr) / d_prev / dt (Eq. 14, looming's default estimator).
 
-Two variants are timed: OpenCV building the pyramids inside each
-calcOpticalFlowPyrLK call (its usual use), and pyramids built once per frame
-with buildOpticalFlowPyramid and passed in. The faster is the baseline.
+Two variants of the backward track are timed: a second full pyramidal
+calcOpticalFlowPyrLK from scratch (the usual forward-backward recipe), and
+one at full resolution only (maxLevel 0) started from the original points
+with OPTFLOW_USE_INITIAL_FLOW, which is what looming does by default
+(LkConfig::backward_from_start). OpenCV builds the pyramids inside each call
+(its Python binding does not take prebuilt pyramids).
 
 Requires: pip install opencv-python-headless numpy
 Usage:    python3 scripts/opencv_compare.py DIR [--passes N]
@@ -43,6 +46,7 @@ CRITERIA = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 10, 0.01)
 MAX_CORNERS = 50
 FB_THRESHOLD_PX = 0.5
 MIN_BASELINE_PX = 20.0
+FPS = 30.0
 
 
 def load(directory):
@@ -54,10 +58,9 @@ def load(directory):
         if image is None:
             sys.exit(f"cannot read {row['file']}")
         frames.append(image)
-    times = [float(r["t"]) for r in rows]
     truth = [float(r["divergence_truth"]) for r in rows]
     thresholds = [int(r["fast_threshold"]) for r in rows]
-    return frames, times, truth, thresholds
+    return frames, truth, thresholds
 
 
 def detect(image, threshold):
@@ -81,47 +84,47 @@ def divergence(p0, p1, dt):
     return float(np.median((d_prev[keep] - d_curr[keep]) / d_prev[keep]) / dt)
 
 
-def track(prev, curr, p0):
+def track(prev, curr, p0, backward_from_start):
     p1, st1, _ = cv2.calcOpticalFlowPyrLK(
         prev, curr, p0, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA
     )
-    back, st2, _ = cv2.calcOpticalFlowPyrLK(
-        curr, prev, p1, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA
-    )
+    if backward_from_start:
+        back, st2, _ = cv2.calcOpticalFlowPyrLK(
+            curr, prev, p1, p0.copy(), winSize=WINDOW, maxLevel=0, criteria=CRITERIA,
+            flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
+        )
+    else:
+        back, st2, _ = cv2.calcOpticalFlowPyrLK(
+            curr, prev, p1, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA
+        )
     fb = np.hypot(*(back - p0).reshape(-1, 2).T)
     good = (st1.ravel() == 1) & (st2.ravel() == 1) & (fb <= FB_THRESHOLD_PX)
     return p1, good
 
 
-def pyramid(image):
-    _, levels = cv2.buildOpticalFlowPyramid(image, WINDOW, MAX_LEVEL, withDerivatives=False)
-    return levels
-
-
-def run(frames, times, truth, thresholds, order, prebuilt):
+def run(frames, truth, thresholds, order, backward_from_start):
     per_frame_ns = []
     errors = []
     previous = None
     for step, index in enumerate(order):
         image = frames[index]
-        t = step / 30.0
+        t = step / FPS
         start = time.perf_counter_ns()
-        current = pyramid(image) if prebuilt else image
         estimate = None
         if previous is not None:
-            prev_img, prev_points, prev_t, prev_index = previous
+            prev_image, prev_points, prev_t, _ = previous
             if len(prev_points) >= 8:
-                p1, good = track(prev_img, current, prev_points)
+                p1, good = track(prev_image, image, prev_points, backward_from_start)
                 if good.sum() >= 6:
                     estimate = divergence(prev_points[good], p1[good], t - prev_t)
         points = detect(image, thresholds[index])
         elapsed = time.perf_counter_ns() - start
         if previous is not None:
             per_frame_ns.append(elapsed)
-            # Truth only for forward steps of the ping-pong (frame k-1 -> k).
+            # Ground truth holds for the forward steps of the ping-pong.
             if estimate is not None and index == previous[3] + 1:
                 errors.append(estimate - truth[index])
-        previous = (current, points, t, index)
+        previous = (image, points, t, index)
     return per_frame_ns, errors
 
 
@@ -131,20 +134,22 @@ def main():
     parser.add_argument("--passes", type=int, default=10)
     args = parser.parse_args()
     cv2.setNumThreads(1)
-    frames, times, truth, thresholds = load(args.directory)
+    frames, truth, thresholds = load(args.directory)
     n = len(frames)
     ping_pong = list(range(n)) + list(range(n - 2, 0, -1))
     order = ping_pong * args.passes
     h, w = frames[0].shape
     print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} thread, {w}x{h}, "
-          f"{len(order)} frames")
-    for prebuilt in (False, True):
-        run(frames, times, truth, thresholds, ping_pong, prebuilt)  # warm-up
-        per_frame, errors = run(frames, times, truth, thresholds, order, prebuilt)
-        label = "pyramids built once per frame" if prebuilt else "pyramids built inside calcOpticalFlowPyrLK"
+          f"{len(order)} frames per variant")
+    for backward_from_start in (False, True):
+        run(frames, truth, thresholds, ping_pong, backward_from_start)  # warm-up
+        per_frame, errors = run(frames, truth, thresholds, order, backward_from_start)
+        label = ("backward at level 0 from the start points" if backward_from_start
+                 else "full pyramidal backward track")
         rms = (sum(e * e for e in errors) / len(errors)) ** 0.5 if errors else float("nan")
         print(f"{label}: median {statistics.median(per_frame) / 1e3:.1f} us/frame "
-              f"(p10 {np.percentile(per_frame, 10) / 1e3:.1f}, p90 {np.percentile(per_frame, 90) / 1e3:.1f}); "
+              f"(p10 {np.percentile(per_frame, 10) / 1e3:.1f}, "
+              f"p90 {np.percentile(per_frame, 90) / 1e3:.1f}); "
               f"divergence RMS error {rms:.4f} 1/s over {len(errors)} frame pairs")
 
 

@@ -189,7 +189,6 @@ pub struct LkTracker {
     grad_x: Vec<i16>,
     grad_y: Vec<i16>,
     patch: Vec<i16>,
-    difference: Vec<i16>,
     /// Clamped source rows for windows that leave the image.
     row_scratch: Vec<u8>,
 }
@@ -219,7 +218,6 @@ impl LkTracker {
             grad_x: alloc::vec![0; n * columns],
             grad_y: alloc::vec![0; n * columns],
             patch: alloc::vec![0; n * columns],
-            difference: alloc::vec![0; n * columns],
             row_scratch: alloc::vec![0; 2 * (columns + LANES + 1)],
         }
     }
@@ -341,9 +339,9 @@ impl LkTracker {
                     n,
                 );
             }
-            let gxx = dot(&self.grad_x, &self.grad_x, columns) as f64;
-            let gxy = dot(&self.grad_x, &self.grad_y, columns) as f64;
-            let gyy = dot(&self.grad_y, &self.grad_y, columns) as f64;
+            let gxx = dot(&self.grad_x, &self.grad_x) as f64;
+            let gxy = dot(&self.grad_x, &self.grad_y) as f64;
+            let gyy = dot(&self.grad_y, &self.grad_y) as f64;
             let determinant = gxx * gyy - gxy * gxy;
             let min_eigenvalue = 0.5 * (gxx + gyy)
                 - libm::sqrt((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));
@@ -381,16 +379,13 @@ impl LkTracker {
                     &mut self.patch,
                     &mut self.row_scratch,
                 );
-                for ((d, &t), &p) in self
-                    .difference
-                    .iter_mut()
-                    .zip(&self.template_inner)
-                    .zip(&self.patch)
-                {
-                    *d = t.wrapping_sub(p);
-                }
-                let bx = dot(&self.difference, &self.grad_x, columns) as f64;
-                let by = dot(&self.difference, &self.grad_y, columns) as f64;
+                let (bx, by) = mismatch(
+                    &self.template_inner,
+                    &self.patch,
+                    &self.grad_x,
+                    &self.grad_y,
+                );
+                let (bx, by) = (bx as f64, by as f64);
                 let step = [
                     ((gyy * bx - gxy * by) * step_scale) as f32,
                     ((gxx * by - gxy * bx) * step_scale) as f32,
@@ -412,7 +407,7 @@ impl LkTracker {
                 guess = [2.0 * (guess[0] + delta[0]), 2.0 * (guess[1] + delta[1])];
             } else {
                 guess = [guess[0] + delta[0], guess[1] + delta[1]];
-                solution.residual = mean_abs(&self.difference, n, columns);
+                solution.residual = mean_abs(&self.template_inner, &self.patch, n, columns);
                 solution.status = if converged {
                     TrackStatus::Converged
                 } else {
@@ -434,7 +429,8 @@ impl LkTracker {
 }
 
 /// One template row: central differences (not halved) and the interior
-/// values, on whole [`LANES`] chunks, then zeroed past the `n` real columns.
+/// values, on whole [`LANES`] chunks, gradients then zeroed past the `n`
+/// real columns.
 #[inline]
 fn template_row(
     (above, centre, below): (&[i16], &[i16], &[i16]),
@@ -460,33 +456,70 @@ fn template_row(
         *gy = d.wrapping_sub(u);
     }
     inner.copy_from_slice(middle);
-    for buffer in [grad_x, grad_y, inner] {
+    // Zero gradients make the padding columns drop out of every sum.
+    for buffer in [grad_x, grad_y] {
         if let Some(padding) = buffer.get_mut(n..) {
             padding.fill(0);
         }
     }
 }
 
-/// `Σ a·b` over rows of `columns` values: exact `i32` sums per row
-/// (`columns · 2040 · 4080` fits), accumulated in `i64`.
+/// Products per exact `i32` partial sum: each product is at most
+/// `2040 · 2040 < 2²²`, so 512 of them stay below `2³¹`.
+const PRODUCTS_PER_I32_SUM: usize = 512;
+
+/// `Σ a·b` over the window, in exact `i32` partial sums of at most
+/// [`PRODUCTS_PER_I32_SUM`] products (the whole window for sides up to 21),
+/// accumulated in `i64`.
 #[inline]
-fn dot(a: &[i16], b: &[i16], columns: usize) -> i64 {
+fn dot(a: &[i16], b: &[i16]) -> i64 {
     let mut total = 0i64;
-    for (row_a, row_b) in a.chunks_exact(columns).zip(b.chunks_exact(columns)) {
-        let row: i32 = row_a.iter().zip(row_b).fold(0i32, |acc, (&x, &y)| {
+    for (part_a, part_b) in a
+        .chunks(PRODUCTS_PER_I32_SUM)
+        .zip(b.chunks(PRODUCTS_PER_I32_SUM))
+    {
+        let part: i32 = part_a.iter().zip(part_b).fold(0i32, |acc, (&x, &y)| {
             acc.wrapping_add(i32::from(x).wrapping_mul(i32::from(y)))
         });
-        total += i64::from(row);
+        total += i64::from(part);
     }
     total
 }
 
-/// Mean `|d|` over the `n × n` window stored `columns` wide, in gray levels.
-fn mean_abs(difference: &[i16], n: usize, columns: usize) -> f32 {
+/// `(Σ (t − p)·gx, Σ (t − p)·gy)` over the window in one pass, with the
+/// same exact partial sums as [`dot`] (`|t − p| ≤ 2040`).
+#[inline]
+fn mismatch(template: &[i16], patch: &[i16], grad_x: &[i16], grad_y: &[i16]) -> (i64, i64) {
+    let (mut total_x, mut total_y) = (0i64, 0i64);
+    let parts = template
+        .chunks(PRODUCTS_PER_I32_SUM)
+        .zip(patch.chunks(PRODUCTS_PER_I32_SUM))
+        .zip(grad_x.chunks(PRODUCTS_PER_I32_SUM))
+        .zip(grad_y.chunks(PRODUCTS_PER_I32_SUM));
+    for (((t, p), gx), gy) in parts {
+        let (mut sum_x, mut sum_y) = (0i32, 0i32);
+        for (((&t, &p), &gx), &gy) in t.iter().zip(p).zip(gx).zip(gy) {
+            let difference = i32::from(t) - i32::from(p);
+            sum_x = sum_x.wrapping_add(difference.wrapping_mul(i32::from(gx)));
+            sum_y = sum_y.wrapping_add(difference.wrapping_mul(i32::from(gy)));
+        }
+        total_x += i64::from(sum_x);
+        total_y += i64::from(sum_y);
+    }
+    (total_x, total_y)
+}
+
+/// Mean `|t − p|` over the `n × n` window stored `columns` wide, in gray
+/// levels.
+fn mean_abs(template: &[i16], patch: &[i16], n: usize, columns: usize) -> f32 {
     let mut sum = 0i64;
-    for row in difference.chunks_exact(columns).take(n) {
-        for &d in row.iter().take(n) {
-            sum += i64::from(d.unsigned_abs());
+    for (t_row, p_row) in template
+        .chunks_exact(columns)
+        .zip(patch.chunks_exact(columns))
+        .take(n)
+    {
+        for (&t, &p) in t_row.iter().zip(p_row).take(n) {
+            sum += i64::from((i32::from(t) - i32::from(p)).unsigned_abs());
         }
     }
     (sum as f64 / (VALUE_SCALE * (n * n) as f64)) as f32
