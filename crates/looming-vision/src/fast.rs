@@ -238,15 +238,21 @@ fn prefilter_row(rows: &[&[u8]; 7], border: usize, threshold: u8, flags: &mut [u
 /// Full segment test of a prefiltered pixel; its score if a corner.
 #[inline]
 fn full_test(rows: &[&[u8]; 7], x: usize, threshold: u8, flag: u8) -> Option<u8> {
-    let centre = i16::from(rows[3][x]);
+    // The 7×7 neighbourhood, one bounds check per row.
+    let mut block = [[0u8; 7]; 7];
+    for (dst, row) in block.iter_mut().zip(rows) {
+        *dst = *row.get(x - CIRCLE_RADIUS..)?.first_chunk::<7>()?;
+    }
+    let centre = i16::from(block[3][3]);
     let t = i16::from(threshold);
     let mut diffs = [0i16; 16];
+    for (diff, (dx, dy)) in diffs.iter_mut().zip(CIRCLE) {
+        let v = block[(dy + 3) as usize][(dx + 3) as usize];
+        *diff = i16::from(v) - centre;
+    }
     let mut bright = 0u32;
     let mut dark = 0u32;
-    for (k, (diff, (dx, dy))) in diffs.iter_mut().zip(CIRCLE).enumerate() {
-        let v = rows[(dy + 3) as usize][(x as isize + dx) as usize];
-        let d = i16::from(v) - centre;
-        *diff = d;
+    for (k, &d) in diffs.iter().enumerate() {
         bright |= u32::from(d > t) << k;
         dark |= u32::from(d < -t) << k;
     }

@@ -182,7 +182,9 @@ pub struct LkTracker {
     /// Window rows are stored `columns` wide: the window side rounded up to
     /// a multiple of [`LANES`], padding columns having zero gradient.
     columns: usize,
-    /// Template with a one-pixel border, `(n + 2) × (columns + LANES)`.
+    /// `n + 2` rounded up to a multiple of [`LANES`].
+    template_stride: usize,
+    /// Template with a one-pixel border, `(n + 2) × template_stride`.
     template: Vec<i16>,
     /// Template interior, `n × columns`.
     template_inner: Vec<i16>,
@@ -210,15 +212,17 @@ impl LkTracker {
         config.levels = config.levels.max(1);
         let n = config.window_size;
         let columns = n.div_ceil(LANES) * LANES;
+        let template_stride = (n + 2).div_ceil(LANES) * LANES;
         Self {
             config,
             columns,
-            template: alloc::vec![0; (n + 2) * (columns + LANES)],
+            template_stride,
+            template: alloc::vec![0; (n + 2) * template_stride],
             template_inner: alloc::vec![0; n * columns],
             grad_x: alloc::vec![0; n * columns],
             grad_y: alloc::vec![0; n * columns],
             patch: alloc::vec![0; n * columns],
-            row_scratch: alloc::vec![0; 2 * (columns + LANES + 1)],
+            row_scratch: alloc::vec![0; 2 * (template_stride.max(columns) + 1)],
         }
     }
 
@@ -316,9 +320,9 @@ impl LkTracker {
             };
             let scale = 1.0 / (1u32 << level) as f32;
             let point = [from[0] * scale, from[1] * scale];
-            // Template and its gradient, once per level. Two border columns
-            // are needed; the stride stays whole registers.
-            let stride = columns + LANES;
+            // Template and its gradient, once per level: n + 2 columns are
+            // needed, sampled in whole registers.
+            let stride = self.template_stride;
             sample_fixed(
                 image_i,
                 (point[0] - half - 1.0, point[1] - half - 1.0),
@@ -429,8 +433,8 @@ impl LkTracker {
 }
 
 /// One template row: central differences (not halved) and the interior
-/// values, on whole [`LANES`] chunks, gradients then zeroed past the `n`
-/// real columns.
+/// values of the `n` real columns; the padding columns of the gradients
+/// stay zero (set at construction), so they drop out of every sum.
 #[inline]
 fn template_row(
     (above, centre, below): (&[i16], &[i16], &[i16]),
@@ -439,13 +443,12 @@ fn template_row(
     inner: &mut [i16],
     n: usize,
 ) {
-    let columns = grad_x.len();
     let (Some(left), Some(middle), Some(right), Some(up), Some(down)) = (
-        centre.get(..columns),
-        centre.get(1..columns + 1),
-        centre.get(2..columns + 2),
-        above.get(1..columns + 1),
-        below.get(1..columns + 1),
+        centre.get(..n),
+        centre.get(1..n + 1),
+        centre.get(2..n + 2),
+        above.get(1..n + 1),
+        below.get(1..n + 1),
     ) else {
         return;
     };
@@ -455,12 +458,8 @@ fn template_row(
     for ((gy, &d), &u) in grad_y.iter_mut().zip(down).zip(up) {
         *gy = d.wrapping_sub(u);
     }
-    inner.copy_from_slice(middle);
-    // Zero gradients make the padding columns drop out of every sum.
-    for buffer in [grad_x, grad_y] {
-        if let Some(padding) = buffer.get_mut(n..) {
-            padding.fill(0);
-        }
+    if let Some(inner) = inner.get_mut(..n) {
+        inner.copy_from_slice(middle);
     }
 }
 
@@ -591,14 +590,35 @@ fn sample_fixed(
             ) else {
                 continue;
             };
-            for (col, (t, b)) in top.iter_mut().zip(bottom.iter_mut()).enumerate() {
-                let xx = (x0 + col as isize).clamp(0, width - 1) as usize;
-                *t = top_row.get(xx).copied().unwrap_or(0);
-                *b = bottom_row.get(xx).copied().unwrap_or(0);
-            }
+            clamped_row(top_row, x0, top);
+            clamped_row(bottom_row, x0, bottom);
             interpolate_row(top, bottom, weights, out_row);
         }
     }
+}
+
+/// `out[i] = row[clamp(x0 + i, 0, width − 1)]`: edge pixels repeated left
+/// and right of a copied middle part.
+#[inline]
+fn clamped_row(row: &[u8], x0: isize, out: &mut [u8]) {
+    let (Some(&first), Some(&last)) = (row.first(), row.last()) else {
+        return;
+    };
+    let width = row.len() as isize;
+    let len = out.len() as isize;
+    // Output indices whose source is inside the row.
+    let begin = (-x0).clamp(0, len);
+    let end = (width - x0).clamp(begin, len);
+    let (begin, end) = (begin as usize, end as usize);
+    out[..begin].fill(first);
+    let source_start = (x0 + begin as isize).max(0) as usize;
+    if let (Some(dst), Some(src)) = (
+        out.get_mut(begin..end),
+        row.get(source_start..source_start + (end - begin)),
+    ) {
+        dst.copy_from_slice(src);
+    }
+    out[end..].fill(last);
 }
 
 /// `out[i] = (w00·top[i] + w01·top[i+1] + w10·bottom[i] + w11·bottom[i+1])
@@ -881,6 +901,39 @@ mod tests {
         tracker.track(&pa, &pb, [[1.0, 20.0], [1e9, 1e9]], &mut tracks);
         assert_eq!(tracks[0].status, TrackStatus::OutOfImage);
         assert!(!tracks[1].is_tracked());
+    }
+
+    #[test]
+    fn clamped_rows_repeat_the_edges() {
+        let row: Vec<u8> = (10..20).collect();
+        for x0 in [-30isize, -12, -3, 0, 4, 8, 9, 10, 25] {
+            let mut out = [0u8; 12];
+            clamped_row(&row, x0, &mut out);
+            for (i, &value) in out.iter().enumerate() {
+                let expected = row[(x0 + i as isize).clamp(0, 9) as usize];
+                assert_eq!(value, expected, "x0 {x0}, i {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn fixed_point_sampling_matches_bilinear() {
+        let texture = Texture::new(2);
+        let frame = render(&texture, 40, 30, 1.0, [0.0, 0.0]);
+        let mut fixed = [0i16; 8 * 8];
+        let mut float = [0f32; 8 * 8];
+        let mut scratch = [0u8; 32];
+        for (x, y) in [(3.3f32, 4.7f32), (-2.5, 1.25), (35.9, 26.1), (10.0, 10.0)] {
+            sample_fixed(frame.view(), (x, y), (8, 8), &mut fixed, &mut scratch);
+            sample_patch(frame.view(), x, y, 8, &mut float);
+            for (f, g) in fixed.iter().zip(&float) {
+                let value = f64::from(*f) / VALUE_SCALE;
+                assert!(
+                    (value - f64::from(*g)).abs() < 1.1,
+                    "{value} vs {g} at {x},{y}"
+                );
+            }
+        }
     }
 
     #[test]
