@@ -221,17 +221,21 @@ fn prefilter_row(rows: &[&[u8]; 7], border: usize, threshold: u8, flags: &mut [u
         let c = centre[i];
         let high = c.saturating_add(threshold);
         let low = c.saturating_sub(threshold);
-        let b = |v: u8| u8::from(v > high);
-        let d = |v: u8| u8::from(v < low);
-        let bright = (b(p0[i]) | b(p8[i]))
-            & (b(p4[i]) | b(p12[i]))
-            & (b(p2[i]) | b(p10[i]))
-            & (b(p6[i]) | b(p14[i]));
-        let dark = (d(p0[i]) | d(p8[i]))
-            & (d(p4[i]) | d(p12[i]))
-            & (d(p2[i]) | d(p10[i]))
-            & (d(p6[i]) | d(p14[i]));
-        flags[i] = bright | (dark << 1);
+        // "One of each opposite pair is brighter" for all four pairs is
+        // "the smallest of the pair maxima is brighter"; likewise darker.
+        let pairs = [
+            (p0[i], p8[i]),
+            (p4[i], p12[i]),
+            (p2[i], p10[i]),
+            (p6[i], p14[i]),
+        ];
+        let mut min_of_max = u8::MAX;
+        let mut max_of_min = u8::MIN;
+        for (a, b) in pairs {
+            min_of_max = min_of_max.min(a.max(b));
+            max_of_min = max_of_min.max(a.min(b));
+        }
+        flags[i] = u8::from(min_of_max > high) | (u8::from(max_of_min < low) << 1);
     }
 }
 

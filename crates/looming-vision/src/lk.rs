@@ -343,9 +343,7 @@ impl LkTracker {
                     n,
                 );
             }
-            let gxx = dot(&self.grad_x, &self.grad_x) as f64;
-            let gxy = dot(&self.grad_x, &self.grad_y) as f64;
-            let gyy = dot(&self.grad_y, &self.grad_y) as f64;
+            let [gxx, gxy, gyy] = moments(&self.grad_x, &self.grad_y).map(|m| m as f64);
             let determinant = gxx * gyy - gxy * gxy;
             let min_eigenvalue = 0.5 * (gxx + gyy)
                 - libm::sqrt((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));
@@ -411,7 +409,10 @@ impl LkTracker {
                 guess = [2.0 * (guess[0] + delta[0]), 2.0 * (guess[1] + delta[1])];
             } else {
                 guess = [guess[0] + delta[0], guess[1] + delta[1]];
-                solution.residual = mean_abs(&self.template_inner, &self.patch, n, columns);
+                if start.is_none() {
+                    // Only forward tracks report a residual.
+                    solution.residual = mean_abs(&self.template_inner, &self.patch, n, columns);
+                }
                 solution.status = if converged {
                     TrackStatus::Converged
                 } else {
@@ -467,26 +468,32 @@ fn template_row(
 /// `2040 · 2040 < 2²²`, so 512 of them stay below `2³¹`.
 const PRODUCTS_PER_I32_SUM: usize = 512;
 
-/// `Σ a·b` over the window, in exact `i32` partial sums of at most
-/// [`PRODUCTS_PER_I32_SUM`] products (the whole window for sides up to 21),
-/// accumulated in `i64`.
+/// `[Σ gx², Σ gx·gy, Σ gy²]` over the window in one pass, in exact `i32`
+/// partial sums of at most [`PRODUCTS_PER_I32_SUM`] products (the whole
+/// window for sides up to 21), accumulated in `i64`.
 #[inline]
-fn dot(a: &[i16], b: &[i16]) -> i64 {
-    let mut total = 0i64;
-    for (part_a, part_b) in a
+fn moments(grad_x: &[i16], grad_y: &[i16]) -> [i64; 3] {
+    let mut total = [0i64; 3];
+    for (part_x, part_y) in grad_x
         .chunks(PRODUCTS_PER_I32_SUM)
-        .zip(b.chunks(PRODUCTS_PER_I32_SUM))
+        .zip(grad_y.chunks(PRODUCTS_PER_I32_SUM))
     {
-        let part: i32 = part_a.iter().zip(part_b).fold(0i32, |acc, (&x, &y)| {
-            acc.wrapping_add(i32::from(x).wrapping_mul(i32::from(y)))
-        });
-        total += i64::from(part);
+        let (mut xx, mut xy, mut yy) = (0i32, 0i32, 0i32);
+        for (&gx, &gy) in part_x.iter().zip(part_y) {
+            let (gx, gy) = (i32::from(gx), i32::from(gy));
+            xx = xx.wrapping_add(gx.wrapping_mul(gx));
+            xy = xy.wrapping_add(gx.wrapping_mul(gy));
+            yy = yy.wrapping_add(gy.wrapping_mul(gy));
+        }
+        total[0] += i64::from(xx);
+        total[1] += i64::from(xy);
+        total[2] += i64::from(yy);
     }
     total
 }
 
 /// `(Σ (t − p)·gx, Σ (t − p)·gy)` over the window in one pass, with the
-/// same exact partial sums as [`dot`] (`|t − p| ≤ 2040`).
+/// same exact partial sums as [`moments`] (`|t − p| ≤ 2040`).
 #[inline]
 fn mismatch(template: &[i16], patch: &[i16], grad_x: &[i16], grad_y: &[i16]) -> (i64, i64) {
     let (mut total_x, mut total_y) = (0i64, 0i64);
@@ -498,7 +505,8 @@ fn mismatch(template: &[i16], patch: &[i16], grad_x: &[i16], grad_y: &[i16]) -> 
     for (((t, p), gx), gy) in parts {
         let (mut sum_x, mut sum_y) = (0i32, 0i32);
         for (((&t, &p), &gx), &gy) in t.iter().zip(p).zip(gx).zip(gy) {
-            let difference = i32::from(t) - i32::from(p);
+            // i16 × i16 → i32 products: the shape of SSE2's `pmaddwd`.
+            let difference = i32::from(t.wrapping_sub(p));
             sum_x = sum_x.wrapping_add(difference.wrapping_mul(i32::from(gx)));
             sum_y = sum_y.wrapping_add(difference.wrapping_mul(i32::from(gy)));
         }

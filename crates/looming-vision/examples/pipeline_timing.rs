@@ -1,0 +1,62 @@
+//! Times `Pipeline::process` per frame on the benchmark frames, the same way
+//! `scripts/opencv_compare.py` times OpenCV: ping-pong through the 30
+//! frames of `synthetic::approach_sequence`, median of the per-frame wall
+//! times (robust to the preemptions of a shared machine), and the RMS error
+//! of the raw divergence on the forward steps.
+//!
+//! `cargo run --release -p looming-vision --example pipeline_timing -- [WIDTH HEIGHT [PASSES]]`
+
+use std::error::Error;
+use std::time::Instant;
+
+use looming_vision::synthetic::{APPROACH_FPS, Texture, approach_sequence};
+use looming_vision::{Pipeline, PipelineConfig};
+
+fn percentile(sorted: &[f64], fraction: f64) -> f64 {
+    let index = ((sorted.len() - 1) as f64 * fraction).round() as usize;
+    sorted.get(index).copied().unwrap_or(f64::NAN)
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let mut args = std::env::args().skip(1);
+    let width: usize = args.next().map_or(Ok(320), |s| s.parse())?;
+    let height: usize = args.next().map_or(Ok(240), |s| s.parse())?;
+    let passes: usize = args.next().map_or(Ok(10), |s| s.parse())?;
+    let count = 30;
+    let frames = approach_sequence(&Texture::new(1), width, height, count);
+    let ping_pong: Vec<usize> = (0..count).chain((1..count - 1).rev()).collect();
+    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut times_us = Vec::new();
+    let (mut sum_sq, mut measured) = (0.0, 0usize);
+    let mut previous: Option<usize> = None;
+    for pass in 0..=passes {
+        for (step, &index) in ping_pong.iter().enumerate() {
+            let t = (pass * ping_pong.len() + step) as f64 / APPROACH_FPS;
+            let start = Instant::now();
+            let m = pipeline.process(frames[index].view(), t)?;
+            let elapsed = start.elapsed();
+            // Pass 0 warms up.
+            if pass > 0 {
+                times_us.push(elapsed.as_secs_f64() * 1e6);
+                let forward = previous.is_some_and(|p| p + 1 == index);
+                if let (true, Some(d)) = (forward, m.divergence_per_s) {
+                    let truth = -1.0 / (5.0 - index as f64 / APPROACH_FPS);
+                    sum_sq += (d - truth) * (d - truth);
+                    measured += 1;
+                }
+            }
+            previous = Some(index);
+        }
+    }
+    times_us.sort_by(f64::total_cmp);
+    println!(
+        "looming {width}x{height}, {} frames: median {:.1} us/frame (p10 {:.1}, p90 {:.1}); \
+         divergence RMS error {:.4} 1/s over {measured} frame pairs",
+        times_us.len(),
+        percentile(&times_us, 0.5),
+        percentile(&times_us, 0.1),
+        percentile(&times_us, 0.9),
+        (sum_sq / measured.max(1) as f64).sqrt(),
+    );
+    Ok(())
+}
