@@ -113,8 +113,14 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
     let width = source.width();
     let height = source.height();
     let target_width = target.width();
+    // Layout: vertical sums padded by two on each side, then their even and
+    // odd entries apart, so that the horizontal pass reads contiguous data.
+    let padded_len = width + 4;
+    let half_len = target_width + 2;
     scratch.clear();
-    scratch.resize(width + 4, 0);
+    scratch.resize(padded_len + 2 * half_len, 0);
+    let (padded, halves) = scratch.split_at_mut(padded_len);
+    let (even, odd) = halves.split_at_mut(half_len);
     for target_y in 0..target.height() {
         let y = 2 * target_y as isize;
         let rows = [
@@ -124,8 +130,8 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
             source.row(reflect101(y + 1, height)),
             source.row(reflect101(y + 2, height)),
         ];
-        // Vertical pass into scratch[2..width + 2], padded by reflection.
-        let column = &mut scratch[2..width + 2];
+        // Vertical pass into padded[2..width + 2] (at most 16 · 255).
+        let column = &mut padded[2..width + 2];
         for (((((value, &r0), &r1), &r2), &r3), &r4) in column
             .iter_mut()
             .zip(rows[0])
@@ -139,21 +145,30 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
             *value = outer + 4 * inner + 6 * u16::from(r2);
         }
         for pad in 0..2 {
-            scratch[1 - pad] = scratch[2 + reflect101(-(pad as isize) - 1, width)];
-            scratch[width + 2 + pad] = scratch[2 + reflect101((width + pad) as isize, width)];
+            padded[1 - pad] = padded[2 + reflect101(-(pad as isize) - 1, width)];
+            padded[width + 2 + pad] = padded[2 + reflect101((width + pad) as isize, width)];
         }
-        // Horizontal pass at even columns.
+        // Deinterleave: even[k] = padded[2k], odd[k] = padded[2k + 1].
+        for (k, (e, o)) in even.iter_mut().zip(odd.iter_mut()).enumerate() {
+            *e = padded.get(2 * k).copied().unwrap_or(0);
+            *o = padded.get(2 * k + 1).copied().unwrap_or(0);
+        }
+        // Horizontal pass: out[x] = p[2x] + 4p[2x+1] + 6p[2x+2] + 4p[2x+3]
+        // + p[2x+4] ≤ 16 · 16 · 255 = 65280, still a u16 (+128 too).
         let out = target.row_mut(target_y);
-        let padded = &scratch[..2 * target_width + 3];
-        for (target_x, pixel) in out.iter_mut().enumerate().take(target_width) {
-            let x = 2 * target_x;
-            let Some(window) = padded.get(x..x + 5) else {
-                break;
-            };
-            let sum = u32::from(window[0])
-                + u32::from(window[4])
-                + 4 * (u32::from(window[1]) + u32::from(window[3]))
-                + 6 * u32::from(window[2]);
+        let (Some(e0), Some(e1), Some(e2), Some(o0), Some(o1)) = (
+            even.get(..target_width),
+            even.get(1..target_width + 1),
+            even.get(2..target_width + 2),
+            odd.get(..target_width),
+            odd.get(1..target_width + 1),
+        ) else {
+            continue;
+        };
+        for (((((pixel, &a), &b), &c), &d), &e) in
+            out.iter_mut().zip(e0).zip(o0).zip(e1).zip(o1).zip(e2)
+        {
+            let sum = a + e + 4 * (b + d) + 6 * c;
             *pixel = ((sum + 128) >> 8) as u8;
         }
     }
