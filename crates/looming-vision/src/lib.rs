@@ -1,8 +1,57 @@
 //! # looming-vision
 //!
-//! The vision chain of looming: FAST-9 corners, pyramidal Lucas–Kanade
-//! tracking, and flow divergence from the change of distances between
-//! corner pairs. `no_std` + `alloc`.
+//! The vision chain of looming: from 8-bit gray frames of a downward camera
+//! to the optical-flow divergence `D = Vz / Z` (1/s, negative when
+//! approaching), after Ho, de Croon & Chu (IMAV 2016), Section 3.2.
+//! `no_std` + `alloc` (the default `std` feature adds `std::error::Error`).
+//!
+//! ```text
+//! frame ─▶ Pyramid ─▶ FastDetector (adaptive threshold) ─▶ corners
+//!             │                                               │ (next frame)
+//!             └──────────▶ LkTracker (forward–backward) ◀─────┘
+//!                               │ tracks
+//!                               ▼
+//!                    DivergenceEstimator ─▶ LowPass ─▶ Measurement
+//! ```
+//!
+//! - [`GrayImage`] / [`GrayBuffer`] — borrowed view and owned buffer.
+//! - [`pyramid`] — Gaussian pyramid (`[1 4 6 4 1]/16`, OpenCV's `pyrDown`).
+//! - [`fast`] — FAST-9 with score, 3×3 suppression, spread selection and an
+//!   adaptive threshold.
+//! - [`lk`] — pyramidal Lucas–Kanade (Bouguet) in fixed point, tracking
+//!   windows that leave the image, with a forward–backward check.
+//! - [`divergence`] — Eq. 14 (pair mean), its robust median / trimmed mean
+//!   (the default), and a RANSAC affine flow fit.
+//! - [`Pipeline`] — the per-frame driver owning every buffer: no heap
+//!   allocation per frame once warm.
+//! - [`synthetic`] — procedural textures and exact synthetic frames for
+//!   tests, benchmarks and examples.
+//!
+//! Positions are in pixels with `(0, 0)` the centre of the top-left pixel,
+//! `x` right, `y` down; times in seconds from the frames' own timestamps.
+//!
+//! # Examples
+//!
+//! ```
+//! use looming_vision::synthetic::{Texture, render};
+//! use looming_vision::{Pipeline, PipelineConfig, Quality};
+//!
+//! let texture = Texture::new(3);
+//! let mut pipeline = Pipeline::new(PipelineConfig::default());
+//! // Approach: each frame the ground looks 1 % larger (Z_prev / Z_curr = 1.01).
+//! let mut scale = 1.0;
+//! for k in 0..5 {
+//!     let frame = render(&texture, 160, 120, scale, [0.0, 0.0]);
+//!     let m = pipeline.process(frame.view(), 0.05 * k as f64)?;
+//!     if k > 0 {
+//!         assert_eq!(m.quality, Quality::Good);
+//!         let d = m.divergence_per_s.ok_or("no divergence")?;
+//!         assert!((d - (1.0 - 1.01) / 0.05).abs() < 0.02); // −0.2 /s
+//!     }
+//!     scale *= 1.01;
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 

@@ -23,18 +23,18 @@
 //! [`DivergenceEstimator`] dispatches on a [`DivergenceMethod`] and keeps
 //! the scratch buffers and random generator between frames.
 //!
-//! **Default: the median ([`robust`]).** On the rendered approach sequences
-//! of `tests/accuracy.rs` (plain descent and climb, drift, 2°/frame yaw,
-//! pixel noise at low contrast, a moving object; 30 and 60 fps) it has the
-//! lowest typical error (median over sequences of the RMS error 0.0015 /s,
-//! against 0.0017–0.0028 /s for the others) and is within 15 % of the best
-//! estimator on every sequence. The plain Eq. 14 mean is as good on clean
-//! frames but doubles the error when a moving object brings coherent
-//! outliers (0.126 against 0.057 /s RMS). The
+//! **Default: the median ([`robust`]).** On the seven rendered approach
+//! sequences of `tests/accuracy.rs` (descent and climb, drift, 2°/frame
+//! yaw, pixel noise at low contrast, a moving object; 30 and 60 fps) it has
+//! the lowest typical error: median over sequences of the RMS error
+//! 0.0016 /s, against 0.0017–0.0028 /s for the six alternatives, and it is
+//! within 15 % of the best estimator on every sequence. The plain Eq. 14
+//! mean is as good on clean frames but more than doubles the error when a
+//! moving object brings coherent outliers (RMS 0.130 against 0.057 /s). The
 //! flow fit is as accurate only when its inlier threshold matches the
 //! tracking noise (0.15 px is best on clean frames, 0.6 px on noisy ones);
-//! use it when the ventral flow or focus of expansion is wanted. Figures in
-//! `docs/benchmarks.md`.
+//! use it when the ventral flow or the focus of expansion is wanted. The
+//! full table is in `docs/benchmarks.md`.
 
 pub mod flow_fit;
 pub mod pairs;
