@@ -62,6 +62,9 @@ pub const ARC_LENGTH: usize = 9;
 /// Radius of the circle: corners are never closer to the image edge.
 pub const CIRCLE_RADIUS: usize = 3;
 
+/// The spreading grid has at most this many cells per side.
+pub const MAX_GRID_CELLS_PER_SIDE: usize = 64;
+
 /// A detected corner: integer pixel position and FAST score.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Corner {
@@ -112,9 +115,9 @@ pub struct FastConfig {
     pub min_distance_px: f32,
     /// Maximum number of corners kept (strongest first).
     pub max_corners: usize,
-    /// Columns of the spreading grid (at least 1).
+    /// Columns of the spreading grid (1 to [`MAX_GRID_CELLS_PER_SIDE`]).
     pub grid_cols: usize,
-    /// Rows of the spreading grid (at least 1).
+    /// Rows of the spreading grid (1 to [`MAX_GRID_CELLS_PER_SIDE`]).
     pub grid_rows: usize,
     /// Adapt the threshold from frame to frame; `None` keeps it fixed.
     pub adaptive: Option<AdaptiveThreshold>,
@@ -531,8 +534,9 @@ impl FastDetector {
         if max == 0 || self.candidates.is_empty() {
             return;
         }
-        if self.selected.capacity() < max {
-            self.selected.reserve(max);
+        let wanted = max.min(self.candidates.len());
+        if self.selected.capacity() < wanted {
+            self.selected.reserve(wanted);
         }
         self.candidates.sort_unstable_by(|a, b| {
             b.score
@@ -540,8 +544,8 @@ impl FastDetector {
                 .then(a.y.cmp(&b.y))
                 .then(a.x.cmp(&b.x))
         });
-        let cols = self.config.grid_cols.max(1);
-        let rows = self.config.grid_rows.max(1);
+        let cols = self.config.grid_cols.clamp(1, MAX_GRID_CELLS_PER_SIDE);
+        let rows = self.config.grid_rows.clamp(1, MAX_GRID_CELLS_PER_SIDE);
         let cells = cols * rows;
         self.cell_counts.clear();
         self.cell_counts.resize(cells, 0);

@@ -205,11 +205,11 @@ struct Solution {
 
 impl LkTracker {
     /// A tracker with `config` (window size forced odd and within
-    /// `3..=MAX_WINDOW_SIZE`, levels ≥ 1).
+    /// `3..=MAX_WINDOW_SIZE`, levels within `1..=pyramid::MAX_LEVELS`).
     pub fn new(config: LkConfig) -> Self {
         let mut config = config;
         config.window_size = (config.window_size.clamp(3, MAX_WINDOW_SIZE)) | 1;
-        config.levels = config.levels.max(1);
+        config.levels = config.levels.clamp(1, crate::pyramid::MAX_LEVELS);
         let n = config.window_size;
         let columns = n.div_ceil(LANES) * LANES;
         let template_stride = (n + 2).div_ceil(LANES) * LANES;

@@ -160,7 +160,7 @@ impl Pipeline {
             tracker: LkTracker::new(config.lk),
             estimator: DivergenceEstimator::new(config.divergence),
             filter: LowPass::new(config.low_pass_time_constant_s),
-            tracks: Vec::with_capacity(config.fast.max_corners),
+            tracks: Vec::new(),
             last_estimate: None,
             previous_t_s: None,
             last_filtered_t_s: None,

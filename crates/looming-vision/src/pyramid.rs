@@ -17,6 +17,9 @@ use crate::{GrayBuffer, GrayImage};
 /// Levels are not built below this width or height (pixels).
 pub const MIN_LEVEL_SIZE: usize = 8;
 
+/// At most this many levels are built.
+pub const MAX_LEVELS: usize = 16;
+
 /// A Gaussian pyramid whose buffers are reused from frame to frame.
 ///
 /// # Examples
@@ -44,10 +47,11 @@ impl Pyramid {
         Self::default()
     }
 
-    /// Builds up to `levels` levels (at least 1) from `image`. Coarser
-    /// levels are skipped once a side would drop below [`MIN_LEVEL_SIZE`].
+    /// Builds up to `levels` levels (1 to [`MAX_LEVELS`]) from `image`.
+    /// Coarser levels are skipped once a side would drop below
+    /// [`MIN_LEVEL_SIZE`].
     pub fn build(&mut self, image: GrayImage<'_>, levels: usize) {
-        let levels = levels.max(1);
+        let levels = levels.clamp(1, MAX_LEVELS);
         while self.buffers.len() < levels {
             self.buffers.push(GrayBuffer::default());
         }

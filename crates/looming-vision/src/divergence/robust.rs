@@ -102,12 +102,11 @@ impl RobustPairs {
         }
         let baseline = self.config.min_baseline_px;
         let max_pairs = self.config.max_pairs.max(1);
-        if self.ratios.capacity() < max_pairs {
-            self.ratios.reserve(max_pairs);
-        }
-        self.ratios.clear();
         let n = tracks.len();
-        if n * (n - 1) / 2 <= max_pairs {
+        let all_pairs = n.saturating_mul(n - 1) / 2;
+        self.ratios.clear();
+        self.ratios.reserve(all_pairs.min(max_pairs));
+        if all_pairs <= max_pairs {
             for (i, a) in tracks.iter().enumerate() {
                 for b in &tracks[i + 1..] {
                     if let Some(r) = pair_ratio(a, b, baseline) {
