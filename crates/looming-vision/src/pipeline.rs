@@ -412,6 +412,44 @@ mod tests {
         }
     }
 
+    #[test]
+    fn extreme_settings_do_not_panic() {
+        let config = PipelineConfig {
+            fast: FastConfig {
+                threshold: 0,
+                border_px: 1000,
+                min_distance_px: f32::NAN,
+                max_corners: usize::MAX,
+                grid_cols: usize::MAX,
+                grid_rows: 0,
+                ..FastConfig::default()
+            },
+            lk: LkConfig {
+                window_size: 10_000,
+                levels: 1000,
+                max_iterations: 0,
+                epsilon_px: f32::NAN,
+                min_eigenvalue: -1.0,
+                forward_backward_threshold_px: Some(f32::NAN),
+                backward_from_start: false,
+            },
+            low_pass_time_constant_s: f64::NAN,
+            min_corners: 0,
+            min_tracks: 0,
+            ..PipelineConfig::default()
+        };
+        let texture = Texture::new(8);
+        for border in [1000, 3] {
+            let mut config = config;
+            config.fast.border_px = border;
+            let mut pipeline = Pipeline::new(config);
+            for k in 0..3 {
+                let frame = render(&texture, 64, 48, 1.0 + 0.01 * f64::from(k), [0.0, 0.0]);
+                pipeline.process(frame.view(), f64::from(k)).unwrap();
+            }
+        }
+    }
+
     /// Dark, low-contrast ground: a fifth of the usual contrast, around gray 40.
     #[test]
     fn adaptive_threshold_finds_corners_on_low_contrast_ground() {
