@@ -11,14 +11,20 @@
 //! doubled, seeds the next finer level.
 //!
 //! **Sampling.** Windows are sampled at subpixel positions by bilinear
-//! interpolation in `f32`; the template's gradient is the central
-//! difference of its own interpolated samples. Samples falling outside the
-//! image take the nearest edge pixel (clamping), so a corner whose window
-//! leaves the image is still tracked, as OpenCV does (kornia drops them).
+//! interpolation in fixed point, as OpenCV does: the weights are integers in
+//! 1/256 (positions quantised to 1/256 px), interpolated intensities keep 3
+//! fractional bits in an `i16`, and the window sums are exact integer sums;
+//! only the 2×2 solve is in floating point. The template's gradient is the
+//! central difference of its own interpolated samples. Samples falling
+//! outside the image take the nearest edge pixel (clamping), so a corner
+//! whose window leaves the image is still tracked, as OpenCV does (kornia
+//! drops them). Window rows are padded to whole SIMD registers with zero
+//! gradient, so the loops vectorise without remainders.
 //!
 //! **Units and frames.** Positions are in level-0 pixels, `(0, 0)` the
 //! centre of the top-left pixel, `x` right and `y` down. `residual` is the
-//! mean absolute intensity difference over the final window (gray levels).
+//! mean absolute intensity difference over the window at the last iterate
+//! (gray levels).
 //! `levels` counts pyramid levels including full resolution (`3` is
 //! OpenCV's `maxLevel = 2`).
 //!
@@ -28,7 +34,10 @@
 //! forward–backward threshold, each tracked point is tracked back from the
 //! current frame to the previous one, and the track is rejected
 //! (`ForwardBackwardFailed`) when it does not land within that many pixels
-//! of where it started.
+//! of where it started. By default (`backward_from_start`) the backward
+//! track runs at full resolution only, starting from the original point: a
+//! third of the cost of a second pyramidal track, and still failing when
+//! the forward match is wrong.
 
 use alloc::vec::Vec;
 
@@ -655,9 +664,10 @@ fn interpolate_row(top: &[u8], bottom: &[u8], [w00, w01, w10, w11]: [u16; 4], ou
 }
 
 /// Samples the `size × size` grid whose top-left sample is at `(x, y)`
-/// (pixels) by bilinear interpolation, clamping coordinates to the image.
-/// All samples share the same fractional offset, so the four weights are
-/// computed once.
+/// (pixels) by bilinear interpolation in `f32`, clamping coordinates to the
+/// image. All samples share the same fractional offset, so the four weights
+/// are computed once. A floating-point reference of the tracker's own
+/// fixed-point sampling, which it matches to about 1/8 gray level.
 pub fn sample_patch(image: GrayImage<'_>, x: f32, y: f32, size: usize, out: &mut [f32]) {
     let x_floor = libm::floorf(x);
     let y_floor = libm::floorf(y);
@@ -873,6 +883,19 @@ mod tests {
             }
         }
         assert!(rejected >= 10, "only {rejected} rejected: {tracks:?}");
+        // The full pyramidal backward track rejects them as well.
+        let mut full = LkTracker::new(LkConfig {
+            backward_from_start: false,
+            ..LkConfig::default()
+        });
+        let mut full_tracks = Vec::new();
+        full.track(&pa, &pb, points.iter().copied(), &mut full_tracks);
+        let occluded_rejected = |ts: &[Track]| {
+            ts.iter()
+                .filter(|t| t.from[0] < (W / 2 - 8) as f32 && !t.is_tracked())
+                .count()
+        };
+        assert!(occluded_rejected(&full_tracks) >= 10);
         // The check itself: without it, more occluded points are accepted.
         let mut loose = LkTracker::new(LkConfig {
             forward_backward_threshold_px: None,
