@@ -26,8 +26,12 @@ with OPTFLOW_USE_INITIAL_FLOW, which is what looming does by default
 (LkConfig::backward_from_start). OpenCV builds the pyramids inside each call
 (its Python binding does not take prebuilt pyramids).
 
+With --components, also times OpenCV's FAST detect alone (at the last
+frame's, settled, threshold) and one forward
+calcOpticalFlowPyrLK alone (frames 0 -> 1, 50 corners), median of 300 runs.
+
 Requires: pip install opencv-python-headless numpy
-Usage:    python3 scripts/opencv_compare.py DIR [--passes N]
+Usage:    python3 scripts/opencv_compare.py DIR [--passes N] [--components]
 """
 
 import argparse
@@ -128,10 +132,33 @@ def run(frames, truth, thresholds, order, backward_from_start):
     return per_frame_ns, errors
 
 
+def median_us(function, runs=300):
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter_ns()
+        function()
+        times.append(time.perf_counter_ns() - start)
+    return statistics.median(times) / 1e3
+
+
+def components(frames, thresholds):
+    a, b = frames[0], frames[1]
+    threshold = thresholds[-1]  # settled by the adaptive controller
+    fast = cv2.FastFeatureDetector_create(
+        threshold=threshold, nonmaxSuppression=True, type=cv2.FAST_FEATURE_DETECTOR_TYPE_9_16
+    )
+    p0 = detect(a, threshold)
+    print(f"components: FAST detect (threshold {threshold}, "
+          f"{len(fast.detect(a, None))} corners) median {median_us(lambda: fast.detect(a, None)):.1f} us; "
+          f"one forward calcOpticalFlowPyrLK of {len(p0)} corners median "
+          f"{median_us(lambda: cv2.calcOpticalFlowPyrLK(a, b, p0, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA)):.1f} us")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("directory")
     parser.add_argument("--passes", type=int, default=10)
+    parser.add_argument("--components", action="store_true")
     args = parser.parse_args()
     cv2.setNumThreads(1)
     frames, truth, thresholds = load(args.directory)
@@ -141,6 +168,8 @@ def main():
     h, w = frames[0].shape
     print(f"OpenCV {cv2.__version__}, {cv2.getNumThreads()} thread, {w}x{h}, "
           f"{len(order)} frames per variant")
+    if args.components:
+        components(frames, thresholds)
     for backward_from_start in (False, True):
         run(frames, truth, thresholds, ping_pong, backward_from_start)  # warm-up
         per_frame, errors = run(frames, truth, thresholds, order, backward_from_start)
