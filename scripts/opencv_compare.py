@@ -76,10 +76,15 @@ def detect(image, threshold):
     return np.array([k.pt for k in keypoints], dtype=np.float32).reshape(-1, 1, 2)
 
 
+_PAIRS = {}
+
+
 def divergence(p0, p1, dt):
     a = p0.reshape(-1, 2).astype(np.float64)
     b = p1.reshape(-1, 2).astype(np.float64)
-    i, j = np.triu_indices(len(a), 1)
+    if len(a) not in _PAIRS:
+        _PAIRS[len(a)] = np.triu_indices(len(a), 1)
+    i, j = _PAIRS[len(a)]
     d_prev = np.hypot(*(a[i] - a[j]).T)
     d_curr = np.hypot(*(b[i] - b[j]).T)
     keep = d_prev >= MIN_BASELINE_PX
@@ -147,11 +152,29 @@ def components(frames, thresholds):
     fast = cv2.FastFeatureDetector_create(
         threshold=threshold, nonmaxSuppression=True, type=cv2.FAST_FEATURE_DETECTOR_TYPE_9_16
     )
+    keypoints = fast.detect(a, None)
     p0 = detect(a, threshold)
-    print(f"components: FAST detect (threshold {threshold}, "
-          f"{len(fast.detect(a, None))} corners) median {median_us(lambda: fast.detect(a, None)):.1f} us; "
-          f"one forward calcOpticalFlowPyrLK of {len(p0)} corners median "
-          f"{median_us(lambda: cv2.calcOpticalFlowPyrLK(a, b, p0, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA)):.1f} us")
+    p1, _, _ = cv2.calcOpticalFlowPyrLK(
+        a, b, p0, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA
+    )
+    timings = {
+        f"FAST detect ({len(keypoints)} corners)": lambda: fast.detect(a, None),
+        "keypoints -> 50 strongest array (Python)": lambda: np.array(
+            [k.pt for k in sorted(keypoints, key=lambda k: -k.response)[:MAX_CORNERS]],
+            dtype=np.float32,
+        ),
+        "forward calcOpticalFlowPyrLK": lambda: cv2.calcOpticalFlowPyrLK(
+            a, b, p0, None, winSize=WINDOW, maxLevel=MAX_LEVEL, criteria=CRITERIA
+        ),
+        "backward, level 0, from the start points": lambda: cv2.calcOpticalFlowPyrLK(
+            b, a, p1, p0.copy(), winSize=WINDOW, maxLevel=0, criteria=CRITERIA,
+            flags=cv2.OPTFLOW_USE_INITIAL_FLOW,
+        ),
+        "median Eq. 14 (NumPy)": lambda: divergence(p0, p1, 1.0 / FPS),
+    }
+    print(f"components at threshold {threshold}, median of 300 runs:")
+    for name, function in timings.items():
+        print(f"  {name}: {median_us(function):.1f} us")
 
 
 def main():
