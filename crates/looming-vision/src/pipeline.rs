@@ -71,7 +71,8 @@ pub enum Quality {
     /// Too few corners survived tracking and the forward–backward check.
     TooFewTracks,
     /// Enough tracks, but the estimator found no consistent solution
-    /// (degenerate geometry or too few inliers).
+    /// (degenerate geometry, too few inliers, or a non-finite value from a
+    /// vanishing `dt`).
     EstimateFailed,
 }
 
@@ -233,7 +234,10 @@ impl Pipeline {
                     measurement.quality = Quality::TooFewTracks;
                 } else {
                     let centre = [(size.0 as f32 - 1.0) * 0.5, (size.1 as f32 - 1.0) * 0.5];
-                    self.last_estimate = self.estimator.estimate(&self.tracks, centre, dt_s);
+                    self.last_estimate = self
+                        .estimator
+                        .estimate(&self.tracks, centre, dt_s)
+                        .filter(|e| e.divergence_per_s.is_finite());
                     match self.last_estimate {
                         Some(estimate) => {
                             let d = estimate.divergence_per_s;
@@ -410,6 +414,18 @@ mod tests {
             let m = pipeline.process(frame.view(), k as f64 + 1.0).unwrap();
             assert!(m.divergence_per_s.is_none());
         }
+    }
+
+    #[test]
+    fn vanishing_dt_gives_no_infinite_divergence() {
+        let texture = Texture::new(9);
+        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+        let b = render(&texture, W, H, 1.05, [0.0, 0.0]);
+        pipeline.process(a.view(), 0.0).unwrap();
+        let m = pipeline.process(b.view(), 1e-310).unwrap();
+        assert!(m.divergence_per_s.is_none_or(f64::is_finite), "{m:?}");
+        assert!(m.divergence_filtered_per_s.is_none_or(f64::is_finite));
     }
 
     #[test]
