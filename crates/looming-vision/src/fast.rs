@@ -62,6 +62,9 @@ pub const ARC_LENGTH: usize = 9;
 /// Radius of the circle: corners are never closer to the image edge.
 pub const CIRCLE_RADIUS: usize = 3;
 
+/// The spreading grid has at most this many cells per side.
+pub const MAX_GRID_CELLS_PER_SIDE: usize = 64;
+
 /// A detected corner: integer pixel position and FAST score.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Corner {
@@ -112,9 +115,9 @@ pub struct FastConfig {
     pub min_distance_px: f32,
     /// Maximum number of corners kept (strongest first).
     pub max_corners: usize,
-    /// Columns of the spreading grid (at least 1).
+    /// Columns of the spreading grid (1 to [`MAX_GRID_CELLS_PER_SIDE`]).
     pub grid_cols: usize,
-    /// Rows of the spreading grid (at least 1).
+    /// Rows of the spreading grid (1 to [`MAX_GRID_CELLS_PER_SIDE`]).
     pub grid_rows: usize,
     /// Adapt the threshold from frame to frame; `None` keeps it fixed.
     pub adaptive: Option<AdaptiveThreshold>,
@@ -221,37 +224,91 @@ fn prefilter_row(rows: &[&[u8]; 7], border: usize, threshold: u8, flags: &mut [u
         let c = centre[i];
         let high = c.saturating_add(threshold);
         let low = c.saturating_sub(threshold);
-        let b = |v: u8| u8::from(v > high);
-        let d = |v: u8| u8::from(v < low);
-        let bright = (b(p0[i]) | b(p8[i]))
-            & (b(p4[i]) | b(p12[i]))
-            & (b(p2[i]) | b(p10[i]))
-            & (b(p6[i]) | b(p14[i]));
-        let dark = (d(p0[i]) | d(p8[i]))
-            & (d(p4[i]) | d(p12[i]))
-            & (d(p2[i]) | d(p10[i]))
-            & (d(p6[i]) | d(p14[i]));
-        flags[i] = bright | (dark << 1);
+        // "One of each opposite pair is brighter" for all four pairs is
+        // "the smallest of the pair maxima is brighter"; likewise darker.
+        let pairs = [
+            (p0[i], p8[i]),
+            (p4[i], p12[i]),
+            (p2[i], p10[i]),
+            (p6[i], p14[i]),
+        ];
+        let mut min_of_max = u8::MAX;
+        let mut max_of_min = u8::MIN;
+        for (a, b) in pairs {
+            min_of_max = min_of_max.min(a.max(b));
+            max_of_min = max_of_min.max(a.min(b));
+        }
+        flags[i] = u8::from(min_of_max > high) | (u8::from(max_of_min < low) << 1);
     }
 }
 
 /// Full segment test of a prefiltered pixel; its score if a corner.
 #[inline]
 fn full_test(rows: &[&[u8]; 7], x: usize, threshold: u8, flag: u8) -> Option<u8> {
-    let centre = i16::from(rows[3][x]);
+    // The 7×7 neighbourhood, one bounds check per row.
+    let mut block = [[0u8; 7]; 7];
+    for (dst, row) in block.iter_mut().zip(rows) {
+        *dst = *row.get(x - CIRCLE_RADIUS..)?.first_chunk::<7>()?;
+    }
+    let centre = i16::from(block[3][3]);
     let t = i16::from(threshold);
     let mut diffs = [0i16; 16];
+    for (diff, (dx, dy)) in diffs.iter_mut().zip(CIRCLE) {
+        let v = block[(dy + 3) as usize][(dx + 3) as usize];
+        *diff = i16::from(v) - centre;
+    }
     let mut bright = 0u32;
     let mut dark = 0u32;
-    for (k, (diff, (dx, dy))) in diffs.iter_mut().zip(CIRCLE).enumerate() {
-        let v = rows[(dy + 3) as usize][(x as isize + dx) as usize];
-        let d = i16::from(v) - centre;
-        *diff = d;
+    for (k, &d) in diffs.iter().enumerate() {
         bright |= u32::from(d > t) << k;
         dark |= u32::from(d < -t) << k;
     }
     let corner = (flag & 1 != 0 && has_arc(bright)) || (flag & 2 != 0 && has_arc(dark));
     corner.then(|| score_from_diffs(&diffs).max(1))
+}
+
+/// 3×3 non-maximum test of the score map (see the module docs). Corners
+/// are at least [`CIRCLE_RADIUS`] from the edge, so all neighbours exist.
+#[inline]
+fn is_local_max(scores: &[u8], width: usize, x: usize, y: usize, score: u8) -> bool {
+    let at = |xx: usize, yy: usize| scores.get(yy * width + xx).copied().unwrap_or(0);
+    let before = [
+        at(x - 1, y - 1),
+        at(x, y - 1),
+        at(x + 1, y - 1),
+        at(x - 1, y),
+    ];
+    let after = [
+        at(x + 1, y),
+        at(x - 1, y + 1),
+        at(x, y + 1),
+        at(x + 1, y + 1),
+    ];
+    before.iter().all(|&s| score > s) && after.iter().all(|&s| score >= s)
+}
+
+/// Calls `f(index, value)` for each non-zero byte, skipping zero runs eight
+/// bytes at a time.
+#[inline]
+fn for_each_nonzero<F: FnMut(usize, u8)>(bytes: &[u8], mut f: F) {
+    const WORD: usize = 8;
+    let (words, rest) = bytes.as_chunks::<WORD>();
+    for (word_index, word) in words.iter().enumerate() {
+        if u64::from_ne_bytes(*word) == 0 {
+            continue;
+        }
+        for (lane, &value) in word.iter().enumerate() {
+            if value != 0 {
+                f(word_index * WORD + lane, value);
+            }
+        }
+    }
+    let base = words.len() * WORD;
+    for (lane, &value) in rest.iter().enumerate() {
+        if value != 0 {
+            f(base + lane, value);
+        }
+    }
 }
 
 /// True when the 16-bit circular `mask` has 9 contiguous set bits.
@@ -401,41 +458,20 @@ impl FastDetector {
                 continue;
             }
             let row = &self.scores[y * width..(y + 1) * width];
-            for (x, &score) in row.iter().enumerate() {
-                if score == 0 {
-                    continue;
+            let nms = self.config.nonmax_suppression;
+            let scores = &self.scores;
+            let candidates = &mut self.candidates;
+            for_each_nonzero(row, |x, score| {
+                if !nms || is_local_max(scores, width, x, y, score) {
+                    candidates.push(Corner {
+                        x: x as u32,
+                        y: y as u32,
+                        score,
+                    });
                 }
-                if self.config.nonmax_suppression && !self.is_local_max(x, y, score) {
-                    continue;
-                }
-                self.candidates.push(Corner {
-                    x: x as u32,
-                    y: y as u32,
-                    score,
-                });
-            }
+            });
         }
         &self.candidates
-    }
-
-    fn is_local_max(&self, x: usize, y: usize, score: u8) -> bool {
-        // Corners are at least CIRCLE_RADIUS from the edge: all
-        // neighbours exist.
-        let w = self.width;
-        let at = |xx: usize, yy: usize| self.scores.get(yy * w + xx).copied().unwrap_or(0);
-        let before = [
-            at(x - 1, y - 1),
-            at(x, y - 1),
-            at(x + 1, y - 1),
-            at(x - 1, y),
-        ];
-        let after = [
-            at(x + 1, y),
-            at(x - 1, y + 1),
-            at(x, y + 1),
-            at(x + 1, y + 1),
-        ];
-        before.iter().all(|&s| score > s) && after.iter().all(|&s| score >= s)
     }
 
     /// Fills `self.scores` (0 = not a corner) for the whole image.
@@ -480,16 +516,13 @@ impl FastDetector {
             let flags = &mut self.row_flags[..n];
             prefilter_row(&rows, border, threshold, flags);
             let mut any = false;
-            for (offset, &flag) in flags.iter().enumerate() {
-                if flag == 0 {
-                    continue;
-                }
+            for_each_nonzero(flags, |offset, flag| {
                 let x = border + offset;
                 if let Some(score) = full_test(&rows, x, threshold, flag) {
                     out_row[x] = score;
                     any = true;
                 }
-            }
+            });
             self.row_has_corner[y] = any;
         }
     }
@@ -501,8 +534,9 @@ impl FastDetector {
         if max == 0 || self.candidates.is_empty() {
             return;
         }
-        if self.selected.capacity() < max {
-            self.selected.reserve(max);
+        let wanted = max.min(self.candidates.len());
+        if self.selected.capacity() < wanted {
+            self.selected.reserve(wanted);
         }
         self.candidates.sort_unstable_by(|a, b| {
             b.score
@@ -510,8 +544,8 @@ impl FastDetector {
                 .then(a.y.cmp(&b.y))
                 .then(a.x.cmp(&b.x))
         });
-        let cols = self.config.grid_cols.max(1);
-        let rows = self.config.grid_rows.max(1);
+        let cols = self.config.grid_cols.clamp(1, MAX_GRID_CELLS_PER_SIDE);
+        let rows = self.config.grid_rows.clamp(1, MAX_GRID_CELLS_PER_SIDE);
         let cells = cols * rows;
         self.cell_counts.clear();
         self.cell_counts.resize(cells, 0);

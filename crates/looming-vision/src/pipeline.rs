@@ -71,7 +71,8 @@ pub enum Quality {
     /// Too few corners survived tracking and the forward–backward check.
     TooFewTracks,
     /// Enough tracks, but the estimator found no consistent solution
-    /// (degenerate geometry or too few inliers).
+    /// (degenerate geometry, too few inliers, or a non-finite value from a
+    /// vanishing `dt`).
     EstimateFailed,
 }
 
@@ -160,7 +161,7 @@ impl Pipeline {
             tracker: LkTracker::new(config.lk),
             estimator: DivergenceEstimator::new(config.divergence),
             filter: LowPass::new(config.low_pass_time_constant_s),
-            tracks: Vec::with_capacity(config.fast.max_corners),
+            tracks: Vec::new(),
             last_estimate: None,
             previous_t_s: None,
             last_filtered_t_s: None,
@@ -233,7 +234,10 @@ impl Pipeline {
                     measurement.quality = Quality::TooFewTracks;
                 } else {
                     let centre = [(size.0 as f32 - 1.0) * 0.5, (size.1 as f32 - 1.0) * 0.5];
-                    self.last_estimate = self.estimator.estimate(&self.tracks, centre, dt_s);
+                    self.last_estimate = self
+                        .estimator
+                        .estimate(&self.tracks, centre, dt_s)
+                        .filter(|e| e.divergence_per_s.is_finite());
                     match self.last_estimate {
                         Some(estimate) => {
                             let d = estimate.divergence_per_s;
@@ -409,6 +413,56 @@ mod tests {
             pipeline.process(frame.view(), k as f64).unwrap();
             let m = pipeline.process(frame.view(), k as f64 + 1.0).unwrap();
             assert!(m.divergence_per_s.is_none());
+        }
+    }
+
+    #[test]
+    fn vanishing_dt_gives_no_infinite_divergence() {
+        let texture = Texture::new(9);
+        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+        let b = render(&texture, W, H, 1.05, [0.0, 0.0]);
+        pipeline.process(a.view(), 0.0).unwrap();
+        let m = pipeline.process(b.view(), 1e-310).unwrap();
+        assert!(m.divergence_per_s.is_none_or(f64::is_finite), "{m:?}");
+        assert!(m.divergence_filtered_per_s.is_none_or(f64::is_finite));
+    }
+
+    #[test]
+    fn extreme_settings_do_not_panic() {
+        let config = PipelineConfig {
+            fast: FastConfig {
+                threshold: 0,
+                border_px: 1000,
+                min_distance_px: f32::NAN,
+                max_corners: usize::MAX,
+                grid_cols: usize::MAX,
+                grid_rows: 0,
+                ..FastConfig::default()
+            },
+            lk: LkConfig {
+                window_size: 10_000,
+                levels: 1000,
+                max_iterations: 0,
+                epsilon_px: f32::NAN,
+                min_eigenvalue: -1.0,
+                forward_backward_threshold_px: Some(f32::NAN),
+                backward_from_start: false,
+            },
+            low_pass_time_constant_s: f64::NAN,
+            min_corners: 0,
+            min_tracks: 0,
+            ..PipelineConfig::default()
+        };
+        let texture = Texture::new(8);
+        for border in [1000, 3] {
+            let mut config = config;
+            config.fast.border_px = border;
+            let mut pipeline = Pipeline::new(config);
+            for k in 0..3 {
+                let frame = render(&texture, 64, 48, 1.0 + 0.01 * f64::from(k), [0.0, 0.0]);
+                pipeline.process(frame.view(), f64::from(k)).unwrap();
+            }
         }
     }
 
