@@ -44,6 +44,8 @@ pub struct Renderer {
     row_taps: [Vec<Tap>; 2],
     /// Linear image before rounding, and a second buffer for the blur.
     image: Vec<f32>,
+    /// Sum over the subpixel rows of one image row.
+    row_sum: Vec<f32>,
     blur_scratch: Vec<f32>,
     /// Normalized Gaussian kernel, taps −radius..=radius (empty: no blur).
     blur_kernel: Vec<f32>,
@@ -69,6 +71,7 @@ impl Renderer {
             column_taps: [vec![Tap::default(); columns], vec![Tap::default(); columns]],
             row_taps: [vec![Tap::default(); rows], vec![Tap::default(); rows]],
             image: vec![0.0; pixels],
+            row_sum: vec![0.0; camera.width_px],
             blur_scratch,
             blur_kernel,
         })
@@ -148,64 +151,43 @@ impl Renderer {
             }
         }
         let width = self.camera.width_px;
-        let normalization = 1.0 / (samples * samples) as f32;
-        for (v, image_row) in self.image.chunks_exact_mut(width).enumerate() {
-            for (u, value) in image_row.iter_mut().enumerate() {
-                let mut sum = [0.0f32; 2];
-                let lookups = levels.iter().zip(&self.column_taps).zip(&self.row_taps);
-                for (slot, ((level, columns), rows)) in
-                    sum.iter_mut().zip(lookups).take(level_count)
-                {
-                    for row in &rows[v * samples..(v + 1) * samples] {
-                        for column in &columns[u * samples..(u + 1) * samples] {
-                            *slot += level.bilinear(*column, *row);
-                        }
-                    }
-                }
-                let fine = sum[0] * normalization;
-                *value = if level_count == 2 {
-                    fine + (sum[1] * normalization - fine) * blend.coarse_weight
-                } else {
-                    fine
-                };
-            }
+        let lookups = levels.iter().zip(&self.column_taps).zip(&self.row_taps);
+        for (pass, ((level, columns), rows)) in lookups.enumerate().take(level_count) {
+            let mix = (pass > 0).then_some(blend.coarse_weight);
+            sample_level(level, columns, rows, samples, width, &mut self.row_sum, &mut self.image, mix);
         }
     }
 
     /// Separable Gaussian blur of `self.image`, edges replicated.
     fn blur(&mut self) {
         let (width, height) = (self.camera.width_px, self.camera.height_px);
-        let radius = (self.blur_kernel.len() / 2) as isize;
+        let radius = self.blur_kernel.len() / 2;
         let kernel = &self.blur_kernel;
         let clamp = |index: isize, count: usize| index.clamp(0, count as isize - 1) as usize;
-        // Horizontal pass: image → scratch.
-        for (row_in, row_out) in self
-            .image
-            .chunks_exact(width)
-            .zip(self.blur_scratch.chunks_exact_mut(width))
-        {
+        // Horizontal pass: image → scratch; the clamp only near the edges.
+        for (row_in, row_out) in self.image.chunks_exact(width).zip(self.blur_scratch.chunks_exact_mut(width)) {
             for (u, out) in row_out.iter_mut().enumerate() {
-                *out = kernel
-                    .iter()
-                    .enumerate()
-                    .map(|(k, weight)| {
-                        weight * row_in[clamp(u as isize + k as isize - radius, width)]
-                    })
-                    .sum();
+                *out = if u >= radius && u + radius < width {
+                    let window = &row_in[u - radius..=u + radius];
+                    window.iter().zip(kernel).map(|(value, weight)| value * weight).sum()
+                } else {
+                    kernel
+                        .iter()
+                        .enumerate()
+                        .map(|(k, weight)| weight * row_in[clamp((u + k) as isize - radius as isize, width)])
+                        .sum()
+                };
             }
         }
-        // Vertical pass: scratch → image.
-        for v in 0..height {
-            for u in 0..width {
-                self.image[v * width + u] = kernel
-                    .iter()
-                    .enumerate()
-                    .map(|(k, weight)| {
-                        weight
-                            * self.blur_scratch
-                                [clamp(v as isize + k as isize - radius, height) * width + u]
-                    })
-                    .sum();
+        // Vertical pass: scratch → image, a weighted sum of whole rows.
+        for (v, row_out) in self.image.chunks_exact_mut(width).enumerate() {
+            row_out.fill(0.0);
+            for (k, &weight) in kernel.iter().enumerate() {
+                let source = clamp((v + k) as isize - radius as isize, height);
+                let row_in = &self.blur_scratch[source * width..(source + 1) * width];
+                for (out, value) in row_out.iter_mut().zip(row_in) {
+                    *out += weight * value;
+                }
             }
         }
     }
@@ -215,13 +197,76 @@ impl Renderer {
         let (gain, offset) = self.options.brightness.at(t_s);
         let noise_std = self.options.noise_std_gray;
         let mut rng = SplitMix64::new(frame_seed(self.options.seed, frame_index));
+        // Box–Muller gives two independent normals per draw: use both.
+        let mut pending: Option<f64> = None;
         for (pixel, &value) in out.iter_mut().zip(&self.image) {
             let mut gray = f64::from(value) * gain + offset;
             if noise_std > 0.0 {
-                gray += noise_std * rng.next_gaussian();
+                let normal = match pending.take() {
+                    Some(normal) => normal,
+                    None => {
+                        let (first, second) = gaussian_pair(&mut rng);
+                        pending = Some(second);
+                        first
+                    }
+                };
+                gray += noise_std * normal;
             }
-            // `as u8` saturates and maps NaN to 0; the clamp documents intent.
-            *pixel = gray.round().clamp(0.0, 255.0) as u8;
+            // Round half up (the value is ≥ 0 after the clamp; `as` truncates,
+            // and maps NaN to 0). Cheaper than `round`, a libm call on
+            // baseline x86-64.
+            *pixel = (gray.clamp(0.0, 255.0) + 0.5) as u8;
+        }
+    }
+}
+
+/// Two independent standard normal samples (Box–Muller).
+fn gaussian_pair(rng: &mut SplitMix64) -> (f64, f64) {
+    // 1 − u is in (0, 1], so the logarithm is finite.
+    let radius = (-2.0 * (1.0 - rng.next_f64()).ln()).sqrt();
+    let (sin, cos) = (core::f64::consts::TAU * rng.next_f64()).sin_cos();
+    (radius * cos, radius * sin)
+}
+
+/// Integrates one mip level over every pixel into `image`, or blends it in
+/// with weight `mix` (the coarser level of a trilinear pair).
+#[allow(clippy::too_many_arguments)]
+fn sample_level(
+    level: &MipLevel,
+    columns: &[Tap],
+    rows: &[Tap],
+    samples: usize,
+    width: usize,
+    row_sum: &mut [f32],
+    image: &mut [f32],
+    mix: Option<f32>,
+) {
+    let normalization = 1.0 / (samples * samples) as f32;
+    let texels = level.width;
+    for (image_row, pixel_rows) in image.chunks_exact_mut(width).zip(rows.chunks_exact(samples)) {
+        row_sum.fill(0.0);
+        for row in pixel_rows {
+            let top = &level.data[row.i0 * texels..(row.i0 + 1) * texels];
+            let bottom = &level.data[row.i1 * texels..(row.i1 + 1) * texels];
+            for (sum, pixel_columns) in row_sum.iter_mut().zip(columns.chunks_exact(samples)) {
+                for column in pixel_columns {
+                    let upper = top[column.i0] + (top[column.i1] - top[column.i0]) * column.weight;
+                    let lower = bottom[column.i0] + (bottom[column.i1] - bottom[column.i0]) * column.weight;
+                    *sum += upper + (lower - upper) * row.weight;
+                }
+            }
+        }
+        match mix {
+            None => {
+                for (value, sum) in image_row.iter_mut().zip(row_sum.iter()) {
+                    *value = sum * normalization;
+                }
+            }
+            Some(weight) => {
+                for (value, sum) in image_row.iter_mut().zip(row_sum.iter()) {
+                    *value += (sum * normalization - *value) * weight;
+                }
+            }
         }
     }
 }
