@@ -6,7 +6,9 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
-use looming_sim::camera::{CameraPose, PinholeCamera, RenderOptions, Renderer, Texture, TextureKind};
+use looming_sim::camera::{
+    CameraPose, PinholeCamera, RenderOptions, Renderer, Texture, TextureKind,
+};
 
 fn bench_render(c: &mut Criterion) {
     let texture = Texture::procedural(TextureKind::Fine, 2048, 4.0, 1).unwrap();
@@ -24,10 +26,21 @@ fn bench_render(c: &mut Criterion) {
     let cases = [
         ("plain_0.5m", RenderOptions::default(), 0.5),
         ("plain_20m", RenderOptions::default(), 20.0),
-        ("supersample2_20m", RenderOptions { supersampling: 2, ..RenderOptions::default() }, 20.0),
+        (
+            "supersample2_20m",
+            RenderOptions {
+                supersampling: 2,
+                ..RenderOptions::default()
+            },
+            20.0,
+        ),
         (
             "blur1_noise3_20m",
-            RenderOptions { blur_sigma_px: 1.0, noise_std_gray: 3.0, ..RenderOptions::default() },
+            RenderOptions {
+                blur_sigma_px: 1.0,
+                noise_std_gray: 3.0,
+                ..RenderOptions::default()
+            },
             20.0,
         ),
     ];
@@ -38,7 +51,13 @@ fn bench_render(c: &mut Criterion) {
             b.iter(|| {
                 frame_index += 1;
                 renderer
-                    .render(&texture, CameraPose::at_height(black_box(height_m)), 0.0, frame_index, &mut frame)
+                    .render(
+                        &texture,
+                        CameraPose::at_height(black_box(height_m)),
+                        0.0,
+                        frame_index,
+                        &mut frame,
+                    )
                     .unwrap();
                 black_box(&frame);
             });

@@ -28,6 +28,8 @@ enum Command {
     Estimate(commands::estimate::EstimateArgs),
     /// Render a synthetic downward-camera sequence with ground truth.
     Render(commands::render::RenderArgs),
+    /// Flow divergence of every frame pair of a sequence directory.
+    Divergence(commands::divergence::DivergenceArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
     Simulate(commands::simulate::SimulateArgs),
 }
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Estimate(args) => commands::estimate::run(&args),
         Command::Render(args) => commands::render::run(&args),
+        Command::Divergence(args) => commands::divergence::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
     };
     match result {

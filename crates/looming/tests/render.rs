@@ -206,7 +206,10 @@ fn refuses_bad_input_and_leaves_nothing_behind() {
         (&["--frames", "0"], &["frames"]),
         (
             &["--texture", "no-such-file.png"],
-            &["no-such-file.png", "fine, coarse"],
+            &[
+                "no-such-file.png",
+                "fine, coarse, low-contrast, checker, grass",
+            ],
         ),
         (&["--texture-size-m", "-1"], &["texture"]),
         (&["--fov-deg", "180"], &["field of view"]),

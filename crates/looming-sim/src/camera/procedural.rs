@@ -14,6 +14,10 @@
 //!   ±8 gray levels around 100 (darker than mid-gray): hard for a fixed
 //!   corner threshold.
 //! - [`TextureKind::Checker`]: 32×32 squares of gray 40 and 215 per tile.
+//!   Its X-junctions are not FAST corners: a hard case for the vision.
+//! - [`TextureKind::Grass`]: thin blades (about 1/40 of the tile long, two
+//!   texels wide, random directions) over dark noisy soil, lighter and
+//!   darker in patches of 1/8 to 1/32 of the tile.
 //!
 //! Gray values are 0..=255.
 
@@ -50,6 +54,11 @@ const LOW_CONTRAST_SPAN_GRAY: f64 = 8.0;
 const CHECKER_SQUARES_PER_SIDE: usize = 32;
 const CHECKER_DARK_GRAY: f32 = 40.0;
 const CHECKER_LIGHT_GRAY: f32 = 215.0;
+/// Grass: blade length as a fraction of the tile side, blade width
+/// (texels), and blades per texel of the tile (≈ 2.5 layers of cover).
+const GRASS_BLADE_LENGTH_PER_TILE: f64 = 1.0 / 40.0;
+const GRASS_BLADE_WIDTH_TEXELS: f64 = 2.0;
+const GRASS_BLADES_PER_TEXEL: f64 = 1.0 / 60.0;
 
 /// The built-in procedural textures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -62,20 +71,29 @@ pub enum TextureKind {
     LowContrast,
     /// A checkerboard, 32 squares per tile side.
     Checker,
+    /// Grass blades over dark soil.
+    Grass,
 }
 
 impl TextureKind {
     /// Every kind, in documentation order.
-    pub const ALL: [Self; 4] = [Self::Fine, Self::Coarse, Self::LowContrast, Self::Checker];
+    pub const ALL: [Self; 5] = [
+        Self::Fine,
+        Self::Coarse,
+        Self::LowContrast,
+        Self::Checker,
+        Self::Grass,
+    ];
 
     /// The name used on the command line (`fine`, `coarse`, `low-contrast`,
-    /// `checker`).
+    /// `checker`, `grass`).
     pub fn name(self) -> &'static str {
         match self {
             Self::Fine => "fine",
             Self::Coarse => "coarse",
             Self::LowContrast => "low-contrast",
             Self::Checker => "checker",
+            Self::Grass => "grass",
         }
     }
 }
@@ -135,6 +153,7 @@ impl Texture {
             }
             TextureKind::Coarse => gravel(size_px, seed),
             TextureKind::Checker => checker(size_px),
+            TextureKind::Grass => grass(size_px, seed),
         };
         Self::from_values(values, size_px, size_px, width_m)
     }
@@ -154,16 +173,29 @@ fn fade(t: f64) -> f64 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
 }
 
-/// Tiling multi-octave value noise on a `size × size` grid (unnormalized).
+/// The fine texture's noise: octaves from `FINE_COARSEST_CELLS` cells per
+/// tile down to two texels per cell.
 fn fine_noise(size: usize, seed: u64) -> Vec<f32> {
+    value_noise(size, seed, FINE_COARSEST_CELLS, size / 2, FINE_PERSISTENCE)
+}
+
+/// Tiling multi-octave value noise on a `size × size` grid (unnormalized):
+/// octaves of `coarsest_cells`, twice, four times… as many lattice cells
+/// per tile side, up to `finest_cells`, each `persistence` times weaker.
+fn value_noise(
+    size: usize,
+    seed: u64,
+    coarsest_cells: usize,
+    finest_cells: usize,
+    persistence: f64,
+) -> Vec<f32> {
     let mut sum = vec![0.0f32; size * size];
-    let mut cells = FINE_COARSEST_CELLS;
+    let mut cells = coarsest_cells.max(1);
     let mut amplitude = 1.0;
     let mut octave = 0u64;
     let mut lattice = Vec::new();
     let mut taps = Vec::with_capacity(size);
-    // Finest octave: lattice cells of two texels.
-    while cells <= size / 2 {
+    while cells <= finest_cells.min(size) {
         lattice.clear();
         for iy in 0..cells {
             for ix in 0..cells {
@@ -188,7 +220,7 @@ fn fine_noise(size: usize, seed: u64) -> Vec<f32> {
             }
         }
         cells *= 2;
-        amplitude *= FINE_PERSISTENCE;
+        amplitude *= persistence;
         octave += 1;
     }
     sum
@@ -291,6 +323,79 @@ fn checker(size: usize) -> Vec<f32> {
         .collect()
 }
 
+/// Grass: random blades (thick segments, anti-aliased) drawn one over the
+/// other on dark noisy soil, wrapping at the tile edge.
+fn grass(size: usize, seed: u64) -> Vec<f32> {
+    let soil = standardized(fine_noise(size, seed ^ 0x5011));
+    let mut values = to_gray(soil, 60.0, 12.0);
+    let patches = standardized(value_noise(size, seed ^ 0x09A7_C4E5, 8, 32, 0.7));
+    let mut rng = SplitMix64::new(seed ^ 0x06A5_5000_0000_0001);
+    let length = (GRASS_BLADE_LENGTH_PER_TILE * size as f64).max(3.0);
+    let half_width = GRASS_BLADE_WIDTH_TEXELS / 2.0;
+    let blades = ((size * size) as f64 * GRASS_BLADES_PER_TEXEL) as usize;
+    let wrap = |index: isize| index.rem_euclid(size as isize) as usize;
+    for _ in 0..blades {
+        let (x0, y0) = (rng.next_f64() * size as f64, rng.next_f64() * size as f64);
+        let angle = core::f64::consts::TAU * rng.next_f64();
+        let blade_length = length * (0.6 + 0.8 * rng.next_f64());
+        let (dx, dy) = (blade_length * angle.cos(), blade_length * angle.sin());
+        let patch = f64::from(patches[wrap(y0 as isize) * size + wrap(x0 as isize)]);
+        let shade =
+            (150.0 + 35.0 * patch + 35.0 * (2.0 * rng.next_f64() - 1.0)).clamp(20.0, 250.0) as f32;
+        let length_sq = dx * dx + dy * dy;
+        // Every texel within half a width (plus one for anti-aliasing) of the segment.
+        let reach = half_width + 1.0;
+        let (x_min, x_max) = (
+            (x0.min(x0 + dx) - reach).floor() as isize,
+            (x0.max(x0 + dx) + reach).ceil() as isize,
+        );
+        let (y_min, y_max) = (
+            (y0.min(y0 + dy) - reach).floor() as isize,
+            (y0.max(y0 + dy) + reach).ceil() as isize,
+        );
+        let x_major = dx.abs() >= dy.abs();
+        let (major_min, major_max) = if x_major {
+            (x_min, x_max)
+        } else {
+            (y_min, y_max)
+        };
+        for major in major_min..=major_max {
+            // Centre of the segment's cross-section at this major coordinate.
+            let along = if x_major {
+                ((major as f64 + 0.5 - x0) / dx).clamp(0.0, 1.0)
+            } else {
+                ((major as f64 + 0.5 - y0) / dy).clamp(0.0, 1.0)
+            };
+            let centre_minor = if x_major {
+                y0 + along * dy
+            } else {
+                x0 + along * dx
+            };
+            let span =
+                reach / if x_major { dx.abs() } else { dy.abs() }.max(1e-9) * blade_length + 1.0;
+            let span = span.min(reach * 2.0 + 2.0);
+            for minor in
+                (centre_minor - span).floor() as isize..=(centre_minor + span).ceil() as isize
+            {
+                let (px, py) = if x_major {
+                    (major, minor)
+                } else {
+                    (minor, major)
+                };
+                let (cx, cy) = (px as f64 + 0.5 - x0, py as f64 + 0.5 - y0);
+                let t = ((cx * dx + cy * dy) / length_sq).clamp(0.0, 1.0);
+                let distance = ((cx - t * dx).powi(2) + (cy - t * dy).powi(2)).sqrt();
+                let coverage = (half_width + 0.5 - distance).clamp(0.0, 1.0) as f32;
+                if coverage > 0.0 {
+                    let value = &mut values[wrap(py) * size + wrap(px)];
+                    *value += (shade - *value) * coverage;
+                }
+            }
+        }
+    }
+    values
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -335,7 +440,11 @@ mod tests {
             (mean - 100.0).abs() < 1.0 && std < 5.0 && std > 2.0,
             "low {mean} {std}"
         );
-        for kind in [TextureKind::Coarse, TextureKind::Checker] {
+        for kind in [
+            TextureKind::Coarse,
+            TextureKind::Checker,
+            TextureKind::Grass,
+        ] {
             let (_, std) = stats(&Texture::procedural(kind, 256, 1.0, 1).unwrap());
             assert!(std > 30.0, "{kind:?} {std}");
         }

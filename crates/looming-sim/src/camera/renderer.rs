@@ -154,7 +154,16 @@ impl Renderer {
         let lookups = levels.iter().zip(&self.column_taps).zip(&self.row_taps);
         for (pass, ((level, columns), rows)) in lookups.enumerate().take(level_count) {
             let mix = (pass > 0).then_some(blend.coarse_weight);
-            sample_level(level, columns, rows, samples, width, &mut self.row_sum, &mut self.image, mix);
+            sample_level(
+                level,
+                columns,
+                rows,
+                samples,
+                width,
+                &mut self.row_sum,
+                &mut self.image,
+                mix,
+            );
         }
     }
 
@@ -165,16 +174,26 @@ impl Renderer {
         let kernel = &self.blur_kernel;
         let clamp = |index: isize, count: usize| index.clamp(0, count as isize - 1) as usize;
         // Horizontal pass: image → scratch; the clamp only near the edges.
-        for (row_in, row_out) in self.image.chunks_exact(width).zip(self.blur_scratch.chunks_exact_mut(width)) {
+        for (row_in, row_out) in self
+            .image
+            .chunks_exact(width)
+            .zip(self.blur_scratch.chunks_exact_mut(width))
+        {
             for (u, out) in row_out.iter_mut().enumerate() {
                 *out = if u >= radius && u + radius < width {
                     let window = &row_in[u - radius..=u + radius];
-                    window.iter().zip(kernel).map(|(value, weight)| value * weight).sum()
+                    window
+                        .iter()
+                        .zip(kernel)
+                        .map(|(value, weight)| value * weight)
+                        .sum()
                 } else {
                     kernel
                         .iter()
                         .enumerate()
-                        .map(|(k, weight)| weight * row_in[clamp((u + k) as isize - radius as isize, width)])
+                        .map(|(k, weight)| {
+                            weight * row_in[clamp((u + k) as isize - radius as isize, width)]
+                        })
                         .sum()
                 };
             }
@@ -243,7 +262,10 @@ fn sample_level(
 ) {
     let normalization = 1.0 / (samples * samples) as f32;
     let texels = level.width;
-    for (image_row, pixel_rows) in image.chunks_exact_mut(width).zip(rows.chunks_exact(samples)) {
+    for (image_row, pixel_rows) in image
+        .chunks_exact_mut(width)
+        .zip(rows.chunks_exact(samples))
+    {
         row_sum.fill(0.0);
         for row in pixel_rows {
             let top = &level.data[row.i0 * texels..(row.i0 + 1) * texels];
@@ -251,7 +273,8 @@ fn sample_level(
             for (sum, pixel_columns) in row_sum.iter_mut().zip(columns.chunks_exact(samples)) {
                 for column in pixel_columns {
                     let upper = top[column.i0] + (top[column.i1] - top[column.i0]) * column.weight;
-                    let lower = bottom[column.i0] + (bottom[column.i1] - bottom[column.i0]) * column.weight;
+                    let lower =
+                        bottom[column.i0] + (bottom[column.i1] - bottom[column.i0]) * column.weight;
                     *sum += upper + (lower - upper) * row.weight;
                 }
             }

@@ -1,5 +1,6 @@
 //! One file per subcommand: argument struct (clap) and `run` function.
 
+pub mod divergence;
 pub mod estimate;
 pub mod render;
 pub mod simulate;

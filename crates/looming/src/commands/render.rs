@@ -66,7 +66,7 @@ pub struct RenderArgs {
     /// Duration (s): frames from t = 0 to t = duration.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
-    /// Ground texture: fine, coarse (gravel), low-contrast, checker, or an
+    /// Ground texture: fine, coarse (gravel), low-contrast, checker, grass, or an
     /// image file (PNG/JPEG; write ./fine for a file named like a kind).
     #[arg(long, default_value = "fine")]
     texture: String,
@@ -246,7 +246,11 @@ fn load_texture(args: &RenderArgs) -> Result<Texture> {
     let name = path.display();
     let image = image::ImageReader::open(path)
         .with_context(|| {
-            format!("--texture {name}: not fine, coarse, low-contrast or checker, and cannot open it as an image")
+            let kinds: Vec<&str> = TextureKind::ALL.iter().map(|kind| kind.name()).collect();
+            format!(
+                "--texture {name}: not one of {}, and cannot open it as an image",
+                kinds.join(", ")
+            )
         })?
         .with_guessed_format()
         .with_context(|| format!("cannot read texture image {name}"))?
