@@ -412,6 +412,105 @@ mod tests {
         );
     }
 
+    /// Least-squares solution of the normal equations `a x = b` (3×3).
+    fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+        let det = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let d = det(a);
+        let mut x = [0.0; 3];
+        for (column, value) in x.iter_mut().enumerate() {
+            let mut m = a;
+            for row in 0..3 {
+                m[row][column] = b[row];
+            }
+            *value = det(m) / d;
+        }
+        x
+    }
+
+    /// The rendered image against the analytic texture at the pinhole
+    /// model's ground points: a least-squares fit of the residual
+    /// `rendered − truth` by `gain·(truth − 128)`, `scale_error·(∇I·(p − c))`
+    /// and an offset, over the whole frame, leaves no scale error (a
+    /// relative 1e-5 would be a divergence error of 3e-4 1/s at 30 fps).
+    /// Checked with magnified texels, across mip levels, supersampled.
+    #[test]
+    fn rendered_scale_matches_the_pinhole_model() {
+        let (size, tile_m, periods) = (2048usize, 1.0, 64.0);
+        let wave = |x_m: f64, y_m: f64| {
+            let k = core::f64::consts::TAU * periods / tile_m;
+            128.0 + 50.0 * (k * x_m).sin() + 50.0 * (k * y_m + 0.3).cos()
+        };
+        let texel_m = tile_m / size as f64;
+        let data: Vec<f32> = (0..size * size)
+            .map(|index| {
+                let (i, j) = ((index % size) as f64, (index / size) as f64);
+                wave((i + 0.5) * texel_m, (j + 0.5) * texel_m) as f32
+            })
+            .collect();
+        let texture = Texture::from_values(data, size, size, tile_m).unwrap();
+        let camera = PinholeCamera::default();
+        for (height_m, supersampling) in [(0.1, 1), (0.1, 2), (0.6, 1), (1.5, 1), (1.5, 3)] {
+            let options = RenderOptions {
+                supersampling,
+                ..RenderOptions::default()
+            };
+            let mut renderer = Renderer::new(camera, options).unwrap();
+            let mut frame = vec![0u8; camera.pixel_count()];
+            let pose = CameraPose {
+                x_m: 0.37,
+                y_m: 0.61,
+                height_m,
+            };
+            renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
+            let (cx, cy) = camera.principal_point_px();
+            let (mut normal, mut rhs) = ([[0.0; 3]; 3], [0.0; 3]);
+            for (index, &value) in frame.iter().enumerate() {
+                let (u, v) = (
+                    (index % camera.width_px) as f64,
+                    (index / camera.width_px) as f64,
+                );
+                let truth = |du: f64, dv: f64| {
+                    let (x_m, y_m) = camera.pixel_to_ground(&pose, u + du, v + dv);
+                    wave(x_m, y_m)
+                };
+                let (gradient_u, gradient_v) = (
+                    (truth(0.5, 0.0) - truth(-0.5, 0.0)),
+                    (truth(0.0, 0.5) - truth(0.0, -0.5)),
+                );
+                let features = [
+                    truth(0.0, 0.0) - 128.0,
+                    gradient_u * (u - cx) + gradient_v * (v - cy),
+                    1.0,
+                ];
+                let residual = f64::from(value) - truth(0.0, 0.0);
+                for row in 0..3 {
+                    for column in 0..3 {
+                        normal[row][column] += features[row] * features[column];
+                    }
+                    rhs[row] += features[row] * residual;
+                }
+            }
+            let [gain, scale_error, offset] = solve3(normal, rhs);
+            assert!(
+                scale_error.abs() < 1e-5,
+                "Z {height_m} m, ss {supersampling}: scale error {scale_error:e}"
+            );
+            eprintln!(
+                "Z {height_m} m, ss {supersampling}: scale error {scale_error:e}, gain {gain:.4}, offset {offset:.4}"
+            );
+            // The pre-filter only attenuates (near Nyquist at 1.5 m: 2.9 px per period).
+            let max_attenuation = if height_m < 0.5 { 0.01 } else { 0.6 };
+            assert!(
+                offset.abs() < 0.1 && gain <= 0.01 && gain > -max_attenuation,
+                "Z {height_m} m: gain {gain}, offset {offset}"
+            );
+        }
+    }
+
     #[test]
     fn extreme_heights_render_without_error() {
         let texture = Texture::procedural(TextureKind::Fine, 512, 4.0, 3).unwrap();
