@@ -11,8 +11,9 @@
 //!   each its own shade, with dark gaps and faint grain; few, large
 //!   features.
 //! - [`TextureKind::LowContrast`]: the structure of `Fine`, squeezed into
-//!   ±8 gray levels around 100 (darker than mid-gray): hard for a fixed
-//!   corner threshold.
+//!   ±8 gray levels around 100 (darker than mid-gray; std ≈ 4): hard for
+//!   any corner threshold — at FAST threshold 5 a frame has almost no
+//!   corners.
 //! - [`TextureKind::Checker`]: 32×32 squares of gray 40 and 215 per tile.
 //!   Its X-junctions are not FAST corners: a hard case for the vision.
 //! - [`TextureKind::Grass`]: thin blades (about 1/40 of the tile long, two
@@ -145,8 +146,8 @@ impl Texture {
             TextureKind::LowContrast => {
                 let mut values = standardized(fine_noise(size_px, seed));
                 for value in &mut values {
-                    // ±2.5 std → ±8 gray levels, the rare tails clipped.
-                    let squeezed = (f64::from(*value) / 2.5).clamp(-1.0, 1.0);
+                    // ±2 std → ±8 gray levels (std 4), the 5 % tails clipped.
+                    let squeezed = (f64::from(*value) / 2.0).clamp(-1.0, 1.0);
                     *value = (LOW_CONTRAST_MEAN_GRAY + LOW_CONTRAST_SPAN_GRAY * squeezed) as f32;
                 }
                 values

@@ -216,7 +216,7 @@ impl Renderer {
         let (gain, offset) = self.options.brightness.at(t_s);
         let noise_std = self.options.noise_std_gray;
         let mut rng = SplitMix64::new(frame_seed(self.options.seed, frame_index));
-        // Box–Muller gives two independent normals per draw: use both.
+        // The polar method gives two independent normals per draw: use both.
         let mut pending: Option<f64> = None;
         for (pixel, &value) in out.iter_mut().zip(&self.image) {
             let mut gray = f64::from(value) * gain + offset;
@@ -239,12 +239,22 @@ impl Renderer {
     }
 }
 
-/// Two independent standard normal samples (Box–Muller).
+/// Two independent standard normal samples: Marsaglia's polar form of the
+/// Box–Muller transform (no trigonometry), both uniforms from one 64-bit
+/// draw (32 bits each).
 fn gaussian_pair(rng: &mut SplitMix64) -> (f64, f64) {
-    // 1 − u is in (0, 1], so the logarithm is finite.
-    let radius = (-2.0 * (1.0 - rng.next_f64()).ln()).sqrt();
-    let (sin, cos) = (core::f64::consts::TAU * rng.next_f64()).sin_cos();
-    (radius * cos, radius * sin)
+    const TO_UNIT: f64 = 2.0 / 4_294_967_296.0;
+    loop {
+        let bits = rng.next_u64();
+        // Uniform in (−1, 1), never exactly 0 or ±1.
+        let u = ((bits >> 32) as f64 + 0.5) * TO_UNIT - 1.0;
+        let v = ((bits & 0xFFFF_FFFF) as f64 + 0.5) * TO_UNIT - 1.0;
+        let radius_sq = u * u + v * v;
+        if radius_sq < 1.0 && radius_sq > 0.0 {
+            let factor = (-2.0 * radius_sq.ln() / radius_sq).sqrt();
+            return (u * factor, v * factor);
+        }
+    }
 }
 
 /// Integrates one mip level over every pixel into `image`, or blends it in
@@ -586,6 +596,24 @@ mod tests {
             (std - (25.0f64 + 1.0 / 12.0).sqrt()).abs() < 0.1,
             "std {std}"
         );
+
+        // Gaussian shape: after rounding, |x − 128| ≤ 20 means |z| ≤ 1.025
+        // (69.45 %), and ≤ 40 means |z| ≤ 2.025 (95.71 %).
+        let wide = RenderOptions {
+            noise_std_gray: 20.0,
+            ..options
+        };
+        let mut renderer = Renderer::new(PinholeCamera::default(), wide).unwrap();
+        renderer.render(&texture, pose, 0.0, 9, &mut a).unwrap();
+        let within = |sigmas: f64| {
+            let inside = a
+                .iter()
+                .filter(|&&v| (f64::from(v) - 128.0).abs() <= 20.0 * sigmas)
+                .count();
+            inside as f64 / a.len() as f64
+        };
+        assert!((within(1.0) - 0.6945).abs() < 0.006, "{}", within(1.0));
+        assert!((within(2.0) - 0.9571).abs() < 0.003, "{}", within(2.0));
     }
 
     #[test]

@@ -36,7 +36,10 @@ use crate::io::sequence::{FrameEntry, FrameLoader, read_sequence_index};
 /// Arguments of `looming divergence`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Example: looming render seq --duration 2 && looming divergence seq -o div.csv --timing"
+    after_help = "Output columns: t, divergence, divergence_filtered (1/s, empty when not \
+                  measured), corners, tracked, quality, dt, and divergence_true when frames.csv \
+                  has a height or divergence column.\n\n\
+                  Example: looming render seq --duration 2 && looming divergence seq -o div.csv --timing"
 )]
 pub struct DivergenceArgs {
     /// Sequence directory: images and frames.csv (columns file,t).

@@ -88,7 +88,9 @@ pub struct RenderArgs {
     /// Samples per pixel side (1..=8): box integration over each pixel.
     #[arg(long, default_value_t = 1)]
     supersample: usize,
-    /// Gaussian blur (standard deviation, pixels; 0 = none).
+    /// Gaussian blur (standard deviation, pixels; 0 = none). About 1 px
+    /// models a small camera's lens and demosaicing; 0 gives perfectly sharp
+    /// (slightly aliased) frames.
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     blur: f64,
     /// Additive Gaussian pixel noise (standard deviation, gray levels).
