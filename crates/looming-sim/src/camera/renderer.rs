@@ -521,6 +521,33 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// The renderer's per-row fast path against the slow reference:
+        /// `Texture::sample` at the pinhole model's ground point of every
+        /// pixel, with the same pre-filter footprint.
+        #[test]
+        fn fast_path_matches_the_reference(
+            height_m in 0.02f64..40.0,
+            x_m in -50.0f64..50.0,
+            y_m in -50.0f64..50.0,
+        ) {
+            let texture = Texture::procedural(TextureKind::Coarse, 128, 0.7, 2).unwrap();
+            let camera = PinholeCamera::new(40, 30, 1.0).unwrap();
+            let mut renderer = Renderer::new(camera, RenderOptions::default()).unwrap();
+            let mut frame = vec![0u8; camera.pixel_count()];
+            let pose = CameraPose { x_m, y_m, height_m };
+            renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
+            let footprint_m = camera.pixel_footprint_m(height_m);
+            for (index, &value) in frame.iter().enumerate() {
+                let (u, v) = ((index % 40) as f64, (index / 40) as f64);
+                let (gx, gy) = camera.pixel_to_ground(&pose, u, v);
+                let reference = texture.sample(gx, gy, footprint_m);
+                proptest::prop_assert!((f64::from(value) - reference).abs() <= 0.51, "pixel ({u}, {v}): {value} vs {reference}");
+            }
+        }
+    }
+
     #[test]
     fn extreme_heights_render_without_error() {
         let texture = Texture::procedural(TextureKind::Fine, 512, 4.0, 3).unwrap();

@@ -322,6 +322,20 @@ mod tests {
     }
 
     #[test]
+    fn odd_sizes_build_a_full_chain() {
+        let data: Vec<u8> = (0..15u8).map(|i| i * 17).collect();
+        let texture = Texture::from_gray(&data, 5, 3, 2.5).unwrap();
+        // 5×3 → 3×2 → 2×1 → 1×1.
+        assert_eq!(texture.level_count(), 4);
+        assert_eq!((texture.width_px(), texture.height_px()), (5, 3));
+        assert!((texture.height_m() - 1.5).abs() < 1e-12);
+        for footprint in [0.1, 0.5, 1.0, 2.0, 100.0] {
+            let value = texture.sample(0.77, 1.9, footprint);
+            assert!((0.0..=255.0).contains(&value));
+        }
+    }
+
+    #[test]
     fn extreme_coordinates_and_footprints_are_finite() {
         let texture = Texture::from_gray(&[0, 255, 255, 0], 2, 2, 1.0).unwrap();
         for &(x, y) in &[(1e12, -1e12), (1e300, 5.0), (-0.0, 0.0)] {
