@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod args;
 mod commands;
 mod io;
 mod plot;
@@ -40,7 +41,10 @@ enum Command {
 const EXIT_FAILURE: u8 = 2;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli: Cli = match args::parse(ExitCode::from(EXIT_FAILURE)) {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
     let result = match cli.command {
         Command::Demo(args) => commands::demo::run(&args),
         Command::Estimate(args) => commands::estimate::run(&args),

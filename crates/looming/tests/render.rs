@@ -243,3 +243,22 @@ fn refuses_bad_input_and_leaves_nothing_behind() {
     assert_eq!(entries(&out), ["frame_00000.png", "frames.csv"]);
     assert_eq!(entries(parent.path()), ["seq"]);
 }
+
+#[test]
+fn usage_errors_are_one_line_with_status_2() {
+    let cases: [(&[&str], &[&str]); 4] = [
+        (&["render"], &["OUT_DIR"]),
+        (&["render", "x", "--fps", "abc"], &["'abc'", "--fps"]),
+        (
+            &["render", "x", "--trajectory", "spiral"],
+            &["'spiral'", "constant-divergence"],
+        ),
+        (&["divergence"], &["SEQUENCE_DIR"]),
+    ];
+    for (args, expected) in cases {
+        assert_fails(&looming(args), expected);
+    }
+    let help = looming(&["render", "--help"]);
+    assert_eq!(help.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&help.stdout).contains("--texture"));
+}
