@@ -71,6 +71,8 @@ pub struct RenderArgs {
     #[arg(long, default_value = "fine")]
     texture: String,
     /// Width of one texture tile on the ground (m); it repeats in x and y.
+    /// The view is 1.15·Z wide at 60°: far above a small tile the pattern
+    /// repeats visibly; close to a coarse one its texels are magnified.
     #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULT_TEXTURE_WIDTH_M)]
     texture_size_m: f64,
     /// Resolution of a procedural texture (texels per side, 16..=16384).
