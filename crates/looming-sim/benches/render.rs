@@ -35,6 +35,22 @@ fn bench_render(c: &mut Criterion) {
             20.0,
         ),
         (
+            "blur1_20m",
+            RenderOptions {
+                blur_sigma_px: 1.0,
+                ..RenderOptions::default()
+            },
+            20.0,
+        ),
+        (
+            "noise3_20m",
+            RenderOptions {
+                noise_std_gray: 3.0,
+                ..RenderOptions::default()
+            },
+            20.0,
+        ),
+        (
             "blur1_noise3_20m",
             RenderOptions {
                 blur_sigma_px: 1.0,

@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod args;
 mod commands;
 mod io;
 mod plot;
@@ -30,6 +31,8 @@ enum Command {
     Estimate(commands::estimate::EstimateArgs),
     /// Render a synthetic downward-camera sequence with ground truth.
     Render(commands::render::RenderArgs),
+    /// Flow divergence of every frame pair of a sequence directory.
+    Divergence(commands::divergence::DivergenceArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
     Simulate(commands::simulate::SimulateArgs),
 }
@@ -38,11 +41,15 @@ enum Command {
 const EXIT_FAILURE: u8 = 2;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli: Cli = match args::parse(ExitCode::from(EXIT_FAILURE)) {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
     let result = match cli.command {
         Command::Demo(args) => commands::demo::run(&args),
         Command::Estimate(args) => commands::estimate::run(&args),
         Command::Render(args) => commands::render::run(&args),
+        Command::Divergence(args) => commands::divergence::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
     };
     match result {

@@ -44,6 +44,8 @@ pub struct Renderer {
     row_taps: [Vec<Tap>; 2],
     /// Linear image before rounding, and a second buffer for the blur.
     image: Vec<f32>,
+    /// Sum over the subpixel rows of one image row.
+    row_sum: Vec<f32>,
     blur_scratch: Vec<f32>,
     /// Normalized Gaussian kernel, taps −radius..=radius (empty: no blur).
     blur_kernel: Vec<f32>,
@@ -69,6 +71,7 @@ impl Renderer {
             column_taps: [vec![Tap::default(); columns], vec![Tap::default(); columns]],
             row_taps: [vec![Tap::default(); rows], vec![Tap::default(); rows]],
             image: vec![0.0; pixels],
+            row_sum: vec![0.0; camera.width_px],
             blur_scratch,
             blur_kernel,
         })
@@ -148,64 +151,62 @@ impl Renderer {
             }
         }
         let width = self.camera.width_px;
-        let normalization = 1.0 / (samples * samples) as f32;
-        for (v, image_row) in self.image.chunks_exact_mut(width).enumerate() {
-            for (u, value) in image_row.iter_mut().enumerate() {
-                let mut sum = [0.0f32; 2];
-                let lookups = levels.iter().zip(&self.column_taps).zip(&self.row_taps);
-                for (slot, ((level, columns), rows)) in
-                    sum.iter_mut().zip(lookups).take(level_count)
-                {
-                    for row in &rows[v * samples..(v + 1) * samples] {
-                        for column in &columns[u * samples..(u + 1) * samples] {
-                            *slot += level.bilinear(*column, *row);
-                        }
-                    }
-                }
-                let fine = sum[0] * normalization;
-                *value = if level_count == 2 {
-                    fine + (sum[1] * normalization - fine) * blend.coarse_weight
-                } else {
-                    fine
-                };
-            }
+        let lookups = levels.iter().zip(&self.column_taps).zip(&self.row_taps);
+        for (pass, ((level, columns), rows)) in lookups.enumerate().take(level_count) {
+            let mix = (pass > 0).then_some(blend.coarse_weight);
+            sample_level(
+                level,
+                columns,
+                rows,
+                samples,
+                width,
+                &mut self.row_sum,
+                &mut self.image,
+                mix,
+            );
         }
     }
 
     /// Separable Gaussian blur of `self.image`, edges replicated.
     fn blur(&mut self) {
         let (width, height) = (self.camera.width_px, self.camera.height_px);
-        let radius = (self.blur_kernel.len() / 2) as isize;
+        let radius = self.blur_kernel.len() / 2;
         let kernel = &self.blur_kernel;
         let clamp = |index: isize, count: usize| index.clamp(0, count as isize - 1) as usize;
-        // Horizontal pass: image → scratch.
+        // Horizontal pass: image → scratch; the clamp only near the edges.
         for (row_in, row_out) in self
             .image
             .chunks_exact(width)
             .zip(self.blur_scratch.chunks_exact_mut(width))
         {
             for (u, out) in row_out.iter_mut().enumerate() {
-                *out = kernel
-                    .iter()
-                    .enumerate()
-                    .map(|(k, weight)| {
-                        weight * row_in[clamp(u as isize + k as isize - radius, width)]
-                    })
-                    .sum();
+                *out = if u >= radius && u + radius < width {
+                    let window = &row_in[u - radius..=u + radius];
+                    window
+                        .iter()
+                        .zip(kernel)
+                        .map(|(value, weight)| value * weight)
+                        .sum()
+                } else {
+                    kernel
+                        .iter()
+                        .enumerate()
+                        .map(|(k, weight)| {
+                            weight * row_in[clamp((u + k) as isize - radius as isize, width)]
+                        })
+                        .sum()
+                };
             }
         }
-        // Vertical pass: scratch → image.
-        for v in 0..height {
-            for u in 0..width {
-                self.image[v * width + u] = kernel
-                    .iter()
-                    .enumerate()
-                    .map(|(k, weight)| {
-                        weight
-                            * self.blur_scratch
-                                [clamp(v as isize + k as isize - radius, height) * width + u]
-                    })
-                    .sum();
+        // Vertical pass: scratch → image, a weighted sum of whole rows.
+        for (v, row_out) in self.image.chunks_exact_mut(width).enumerate() {
+            row_out.fill(0.0);
+            for (k, &weight) in kernel.iter().enumerate() {
+                let source = clamp((v + k) as isize - radius as isize, height);
+                let row_in = &self.blur_scratch[source * width..(source + 1) * width];
+                for (out, value) in row_out.iter_mut().zip(row_in) {
+                    *out += weight * value;
+                }
             }
         }
     }
@@ -215,13 +216,90 @@ impl Renderer {
         let (gain, offset) = self.options.brightness.at(t_s);
         let noise_std = self.options.noise_std_gray;
         let mut rng = SplitMix64::new(frame_seed(self.options.seed, frame_index));
+        // The polar method gives two independent normals per draw: use both.
+        let mut pending: Option<f64> = None;
         for (pixel, &value) in out.iter_mut().zip(&self.image) {
             let mut gray = f64::from(value) * gain + offset;
             if noise_std > 0.0 {
-                gray += noise_std * rng.next_gaussian();
+                let normal = match pending.take() {
+                    Some(normal) => normal,
+                    None => {
+                        let (first, second) = gaussian_pair(&mut rng);
+                        pending = Some(second);
+                        first
+                    }
+                };
+                gray += noise_std * normal;
             }
-            // `as u8` saturates and maps NaN to 0; the clamp documents intent.
-            *pixel = gray.round().clamp(0.0, 255.0) as u8;
+            // Round half up (the value is ≥ 0 after the clamp; `as` truncates,
+            // and maps NaN to 0). Cheaper than `round`, a libm call on
+            // baseline x86-64.
+            *pixel = (gray.clamp(0.0, 255.0) + 0.5) as u8;
+        }
+    }
+}
+
+/// Two independent standard normal samples: Marsaglia's polar form of the
+/// Box–Muller transform (no trigonometry), both uniforms from one 64-bit
+/// draw (32 bits each).
+fn gaussian_pair(rng: &mut SplitMix64) -> (f64, f64) {
+    const TO_UNIT: f64 = 2.0 / 4_294_967_296.0;
+    loop {
+        let bits = rng.next_u64();
+        // Uniform in (−1, 1), never exactly 0 or ±1.
+        let u = ((bits >> 32) as f64 + 0.5) * TO_UNIT - 1.0;
+        let v = ((bits & 0xFFFF_FFFF) as f64 + 0.5) * TO_UNIT - 1.0;
+        let radius_sq = u * u + v * v;
+        if radius_sq < 1.0 && radius_sq > 0.0 {
+            let factor = (-2.0 * radius_sq.ln() / radius_sq).sqrt();
+            return (u * factor, v * factor);
+        }
+    }
+}
+
+/// Integrates one mip level over every pixel into `image`, or blends it in
+/// with weight `mix` (the coarser level of a trilinear pair).
+#[allow(clippy::too_many_arguments)]
+fn sample_level(
+    level: &MipLevel,
+    columns: &[Tap],
+    rows: &[Tap],
+    samples: usize,
+    width: usize,
+    row_sum: &mut [f32],
+    image: &mut [f32],
+    mix: Option<f32>,
+) {
+    let normalization = 1.0 / (samples * samples) as f32;
+    let texels = level.width;
+    for (image_row, pixel_rows) in image
+        .chunks_exact_mut(width)
+        .zip(rows.chunks_exact(samples))
+    {
+        row_sum.fill(0.0);
+        for row in pixel_rows {
+            let top = &level.data[row.i0 * texels..(row.i0 + 1) * texels];
+            let bottom = &level.data[row.i1 * texels..(row.i1 + 1) * texels];
+            for (sum, pixel_columns) in row_sum.iter_mut().zip(columns.chunks_exact(samples)) {
+                for column in pixel_columns {
+                    let upper = top[column.i0] + (top[column.i1] - top[column.i0]) * column.weight;
+                    let lower =
+                        bottom[column.i0] + (bottom[column.i1] - bottom[column.i0]) * column.weight;
+                    *sum += upper + (lower - upper) * row.weight;
+                }
+            }
+        }
+        match mix {
+            None => {
+                for (value, sum) in image_row.iter_mut().zip(row_sum.iter()) {
+                    *value = sum * normalization;
+                }
+            }
+            Some(weight) => {
+                for (value, sum) in image_row.iter_mut().zip(row_sum.iter()) {
+                    *value += (sum * normalization - *value) * weight;
+                }
+            }
         }
     }
 }
@@ -344,6 +422,132 @@ mod tests {
         );
     }
 
+    /// Least-squares solution of the normal equations `a x = b` (3×3).
+    fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+        let det = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let d = det(a);
+        let mut x = [0.0; 3];
+        for (column, value) in x.iter_mut().enumerate() {
+            let mut m = a;
+            for row in 0..3 {
+                m[row][column] = b[row];
+            }
+            *value = det(m) / d;
+        }
+        x
+    }
+
+    /// The rendered image against the analytic texture at the pinhole
+    /// model's ground points: a least-squares fit of the residual
+    /// `rendered − truth` by `gain·(truth − 128)`, `scale_error·(∇I·(p − c))`
+    /// and an offset, over the whole frame, leaves no scale error (a
+    /// relative 1e-5 would be a divergence error of 3e-4 1/s at 30 fps).
+    /// Checked with magnified texels, across mip levels, supersampled.
+    #[test]
+    fn rendered_scale_matches_the_pinhole_model() {
+        let (size, tile_m, periods) = (2048usize, 1.0, 64.0);
+        let wave = |x_m: f64, y_m: f64| {
+            let k = core::f64::consts::TAU * periods / tile_m;
+            128.0 + 50.0 * (k * x_m).sin() + 50.0 * (k * y_m + 0.3).cos()
+        };
+        let texel_m = tile_m / size as f64;
+        let data: Vec<f32> = (0..size * size)
+            .map(|index| {
+                let (i, j) = ((index % size) as f64, (index / size) as f64);
+                wave((i + 0.5) * texel_m, (j + 0.5) * texel_m) as f32
+            })
+            .collect();
+        let texture = Texture::from_values(data, size, size, tile_m).unwrap();
+        let camera = PinholeCamera::default();
+        for (height_m, supersampling) in [(0.1, 1), (0.1, 2), (0.6, 1), (1.5, 1), (1.5, 3)] {
+            let options = RenderOptions {
+                supersampling,
+                ..RenderOptions::default()
+            };
+            let mut renderer = Renderer::new(camera, options).unwrap();
+            let mut frame = vec![0u8; camera.pixel_count()];
+            let pose = CameraPose {
+                x_m: 0.37,
+                y_m: 0.61,
+                height_m,
+            };
+            renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
+            let (cx, cy) = camera.principal_point_px();
+            let (mut normal, mut rhs) = ([[0.0; 3]; 3], [0.0; 3]);
+            for (index, &value) in frame.iter().enumerate() {
+                let (u, v) = (
+                    (index % camera.width_px) as f64,
+                    (index / camera.width_px) as f64,
+                );
+                let truth = |du: f64, dv: f64| {
+                    let (x_m, y_m) = camera.pixel_to_ground(&pose, u + du, v + dv);
+                    wave(x_m, y_m)
+                };
+                let (gradient_u, gradient_v) = (
+                    (truth(0.5, 0.0) - truth(-0.5, 0.0)),
+                    (truth(0.0, 0.5) - truth(0.0, -0.5)),
+                );
+                let features = [
+                    truth(0.0, 0.0) - 128.0,
+                    gradient_u * (u - cx) + gradient_v * (v - cy),
+                    1.0,
+                ];
+                let residual = f64::from(value) - truth(0.0, 0.0);
+                for row in 0..3 {
+                    for column in 0..3 {
+                        normal[row][column] += features[row] * features[column];
+                    }
+                    rhs[row] += features[row] * residual;
+                }
+            }
+            let [gain, scale_error, offset] = solve3(normal, rhs);
+            assert!(
+                scale_error.abs() < 1e-5,
+                "Z {height_m} m, ss {supersampling}: scale error {scale_error:e}"
+            );
+            eprintln!(
+                "Z {height_m} m, ss {supersampling}: scale error {scale_error:e}, gain {gain:.4}, offset {offset:.4}"
+            );
+            // The pre-filter only attenuates (near Nyquist at 1.5 m: 2.9 px per period).
+            let max_attenuation = if height_m < 0.5 { 0.01 } else { 0.6 };
+            assert!(
+                offset.abs() < 0.1 && gain <= 0.01 && gain > -max_attenuation,
+                "Z {height_m} m: gain {gain}, offset {offset}"
+            );
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// The renderer's per-row fast path against the slow reference:
+        /// `Texture::sample` at the pinhole model's ground point of every
+        /// pixel, with the same pre-filter footprint.
+        #[test]
+        fn fast_path_matches_the_reference(
+            height_m in 0.02f64..40.0,
+            x_m in -50.0f64..50.0,
+            y_m in -50.0f64..50.0,
+        ) {
+            let texture = Texture::procedural(TextureKind::Coarse, 128, 0.7, 2).unwrap();
+            let camera = PinholeCamera::new(40, 30, 1.0).unwrap();
+            let mut renderer = Renderer::new(camera, RenderOptions::default()).unwrap();
+            let mut frame = vec![0u8; camera.pixel_count()];
+            let pose = CameraPose { x_m, y_m, height_m };
+            renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
+            let footprint_m = camera.pixel_footprint_m(height_m);
+            for (index, &value) in frame.iter().enumerate() {
+                let (u, v) = ((index % 40) as f64, (index / 40) as f64);
+                let (gx, gy) = camera.pixel_to_ground(&pose, u, v);
+                let reference = texture.sample(gx, gy, footprint_m);
+                proptest::prop_assert!((f64::from(value) - reference).abs() <= 0.51, "pixel ({u}, {v}): {value} vs {reference}");
+            }
+        }
+    }
+
     #[test]
     fn extreme_heights_render_without_error() {
         let texture = Texture::procedural(TextureKind::Fine, 512, 4.0, 3).unwrap();
@@ -419,6 +623,24 @@ mod tests {
             (std - (25.0f64 + 1.0 / 12.0).sqrt()).abs() < 0.1,
             "std {std}"
         );
+
+        // Gaussian shape: after rounding, |x − 128| ≤ 20 means |z| ≤ 1.025
+        // (69.45 %), and ≤ 40 means |z| ≤ 2.025 (95.71 %).
+        let wide = RenderOptions {
+            noise_std_gray: 20.0,
+            ..options
+        };
+        let mut renderer = Renderer::new(PinholeCamera::default(), wide).unwrap();
+        renderer.render(&texture, pose, 0.0, 9, &mut a).unwrap();
+        let within = |sigmas: f64| {
+            let inside = a
+                .iter()
+                .filter(|&&v| (f64::from(v) - 128.0).abs() <= 20.0 * sigmas)
+                .count();
+            inside as f64 / a.len() as f64
+        };
+        assert!((within(1.0) - 0.6945).abs() < 0.006, "{}", within(1.0));
+        assert!((within(2.0) - 0.9571).abs() < 0.003, "{}", within(2.0));
     }
 
     #[test]

@@ -66,11 +66,13 @@ pub struct RenderArgs {
     /// Duration (s): frames from t = 0 to t = duration.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
-    /// Ground texture: fine, coarse (gravel), low-contrast, checker, or an
+    /// Ground texture: fine, coarse (gravel), low-contrast, checker, grass, or an
     /// image file (PNG/JPEG; write ./fine for a file named like a kind).
     #[arg(long, default_value = "fine")]
     texture: String,
     /// Width of one texture tile on the ground (m); it repeats in x and y.
+    /// The view is 1.15·Z wide at 60°: far above a small tile the pattern
+    /// repeats visibly; close to a coarse one its texels are magnified.
     #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULT_TEXTURE_WIDTH_M)]
     texture_size_m: f64,
     /// Resolution of a procedural texture (texels per side, 16..=16384).
@@ -88,7 +90,9 @@ pub struct RenderArgs {
     /// Samples per pixel side (1..=8): box integration over each pixel.
     #[arg(long, default_value_t = 1)]
     supersample: usize,
-    /// Gaussian blur (standard deviation, pixels; 0 = none).
+    /// Gaussian blur (standard deviation, pixels; 0 = none). About 1 px
+    /// models a small camera's lens and demosaicing; 0 gives perfectly sharp
+    /// (slightly aliased) frames.
     #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     blur: f64,
     /// Additive Gaussian pixel noise (standard deviation, gray levels).
@@ -246,7 +250,11 @@ fn load_texture(args: &RenderArgs) -> Result<Texture> {
     let name = path.display();
     let image = image::ImageReader::open(path)
         .with_context(|| {
-            format!("--texture {name}: not fine, coarse, low-contrast or checker, and cannot open it as an image")
+            let kinds: Vec<&str> = TextureKind::ALL.iter().map(|kind| kind.name()).collect();
+            format!(
+                "--texture {name}: not one of {}, and cannot open it as an image",
+                kinds.join(", ")
+            )
         })?
         .with_guessed_format()
         .with_context(|| format!("cannot read texture image {name}"))?
