@@ -92,3 +92,39 @@ impl StateAndCovariance {
         self.velocity_mps / self.height_m
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn positive_definite_check_rejects_every_bad_case() {
+        let pd = Covariance2 {
+            var_height: 2.0,
+            cov_height_velocity: 0.5,
+            var_velocity: 1.0,
+        };
+        assert!(pd.is_positive_definite());
+        let cases = [
+            (0.0, 0.0, 1.0),
+            (-1.0, 0.0, -1.0),
+            (1.0, 2.0, 1.0),
+            (1.0, 1.0, 1.0),
+            (f64::NAN, 0.0, 1.0),
+            (1.0, f64::NAN, 1.0),
+            (1.0, 0.0, f64::NAN),
+            (f64::INFINITY, 0.0, 1.0),
+            (1.0, f64::INFINITY, 1.0),
+            (1.0, 0.0, f64::INFINITY),
+            (1.0, 0.0, f64::NEG_INFINITY),
+        ];
+        for (var_height, cov_height_velocity, var_velocity) in cases {
+            let c = Covariance2 {
+                var_height,
+                cov_height_velocity,
+                var_velocity,
+            };
+            assert!(!c.is_positive_definite(), "{c:?}");
+        }
+    }
+}
