@@ -287,6 +287,7 @@ mod tests {
     #[test]
     fn estimates_an_unknown_trim_bias() {
         let (paper, biased, bias) = relative_errors(0.05);
+        std::eprintln!("bias 0.05: paper {paper}, bias EKF {biased}, b = {bias}");
         assert!(biased < 0.02, "bias EKF height error {biased}");
         assert!(
             paper > 2.0 * biased,
