@@ -252,3 +252,54 @@ fn filter_failure_is_reported_with_line() {
     assert!(stderr.contains("not positive"), "{stderr}");
     assert!(!out.exists());
 }
+
+#[test]
+fn bias_filter_adds_a_bias_column_and_finds_the_bias() {
+    // A hovering-and-bobbing vehicle whose real acceleration is the logged
+    // command plus 0.05 m/s².
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("biased.csv");
+    let mut rng = SplitMix64::new(9);
+    let (mut z, mut v) = (2.0f64, 0.0f64);
+    let mut csv = String::from("t,divergence,accel\n");
+    let dt = 1.0 / 30.0;
+    for k in 0..1800 {
+        let t = f64::from(k) * dt;
+        let accel = -0.1 * (std::f64::consts::TAU * t / 6.0).cos() - 0.05;
+        writeln!(csv, "{t},{},{accel}", v / z + 0.01 * rng.next_gaussian()).unwrap();
+        let real = accel + 0.05;
+        z += v * dt + 0.5 * real * dt * dt;
+        v += real * dt;
+    }
+    std::fs::write(&log, csv).unwrap();
+    let result = looming(&[
+        "estimate",
+        log.to_str().unwrap(),
+        "--filter",
+        "ekf-bias",
+        "--height0",
+        "3",
+        "--q",
+        "1e-4",
+        "--r",
+        "1e-4",
+        "--bias-noise",
+        "1e-5",
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let text = String::from_utf8(result.stdout).unwrap();
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().ends_with(",var_velocity,accel_bias"));
+    let last: Vec<f64> = lines
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|cell| cell.parse().unwrap())
+        .collect();
+    assert_eq!(last.len(), 8);
+    assert!((last[7] - 0.05).abs() < 0.01, "bias estimate {}", last[7]);
+}

@@ -7,9 +7,11 @@
 mod bias_ekf;
 mod ekf;
 mod error;
+mod estimator;
 mod state;
 
 pub use bias_ekf::{BiasConfig, BiasEkf};
 pub use ekf::{DivergenceEkf, EkfConfig, StepOutput};
 pub use error::EkfError;
+pub use estimator::Estimator;
 pub use state::{Covariance2, StateAndCovariance};

@@ -25,7 +25,6 @@ use crate::scenario::Scenario;
 use crate::sensor::Sensor;
 use crate::trace::{RunTrace, Sample, Touchdown};
 use crate::vehicle::Vehicle;
-use estimator::Estimator;
 use strategy::Controller;
 
 /// Runs every run of `scenario`; `on_samples(n)` is called as samples are
@@ -80,7 +79,7 @@ fn simulate_run(
 
     let mut vehicle = Vehicle::new(&scenario.vehicle);
     let mut sensor = Sensor::new(&scenario.sensor)?;
-    let mut ekf = Estimator::new(&scenario.estimator)
+    let mut ekf = estimator::estimator(&scenario.estimator)
         .map_err(|source| SimError::Estimator { t_s: 0.0, source })?;
     let mut controller = Controller::new(scenario);
 
@@ -91,7 +90,8 @@ fn simulate_run(
         let t_s = sample_index as f64 * sample_dt_s;
         let reading = sensor.measure(t_s, &vehicle)?;
         let estimate = ekf
-            .step(t_s, reading.divergence_per_s)
+            // The input is set right after, by `hold_input`.
+            .step(t_s, 0.0, reading.divergence_per_s)
             .map_err(|source| SimError::Estimator { t_s, source })?;
         let command = controller
             .command(t_s, sample_dt_s, reading.divergence_per_s, &estimate.state)

@@ -3,14 +3,18 @@
 //! Reads a measurements CSV (see [`crate::io::measurements`]) and writes one
 //! row per input row: `t,height,velocity,innovation,var_height,
 //! cov_height_velocity,var_velocity` (m, m/s, 1/s, m², m²/s, m²/s²); the
-//! innovation is empty where there was no measurement.
+//! innovation is empty where there was no measurement. `--filter ekf` is
+//! exactly the paper's EKF; `--filter ekf-bias` also estimates an
+//! acceleration bias and adds an `accel_bias` column (m/s²).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use looming_core::estimation::{Covariance2, DivergenceEkf, EkfConfig, StateAndCovariance};
+use looming_core::estimation::{
+    BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, Estimator, StateAndCovariance,
+};
 
 use crate::io::atomic::write_atomically;
 use crate::io::measurements::read_measurements;
@@ -48,6 +52,12 @@ pub struct EstimateArgs {
     /// stopping with an error when it reaches zero.
     #[arg(long)]
     height_floor: Option<f64>,
+    /// `--filter ekf-bias`: initial bias variance (m²/s⁴).
+    #[arg(long, default_value_t = BiasConfig::default().var_bias0)]
+    var_bias0: f64,
+    /// `--filter ekf-bias`: random-walk spectral density of the bias (m²/s⁵).
+    #[arg(long, default_value_t = BiasConfig::default().bias_noise_density)]
+    bias_noise: f64,
 }
 
 /// Available estimators.
@@ -55,6 +65,9 @@ pub struct EstimateArgs {
 enum Filter {
     /// Exactly the paper's EKF (Eqs. 7–13).
     Ekf,
+    /// The three-state EKF [Z, Vz, b] that also estimates an acceleration
+    /// bias b (trim error, drag); adds an `accel_bias` column (m/s²).
+    EkfBias,
 }
 
 /// Runs `looming estimate`.
@@ -70,11 +83,28 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
         velocity_mps: args.velocity0,
         covariance: Covariance2::diagonal(args.var_height0, args.var_velocity0),
     };
-    let Filter::Ekf = args.filter;
-    let mut ekf = DivergenceEkf::new(config, initial).context("invalid filter settings")?;
+    let mut ekf: Estimator = match args.filter {
+        Filter::Ekf => DivergenceEkf::new(config, initial).map(Estimator::from),
+        Filter::EkfBias => BiasEkf::new(
+            config,
+            BiasConfig {
+                bias0_mps2: 0.0,
+                var_bias0: args.var_bias0,
+                bias_noise_density: args.bias_noise,
+            },
+            initial,
+        )
+        .map(Estimator::from),
+    }
+    .context("invalid filter settings")?;
 
-    let mut csv = String::with_capacity(rows.len() * 96);
-    csv.push_str("t,height,velocity,innovation,var_height,cov_height_velocity,var_velocity\n");
+    let mut csv = String::with_capacity(rows.len() * 112);
+    csv.push_str("t,height,velocity,innovation,var_height,cov_height_velocity,var_velocity");
+    csv.push_str(if args.filter == Filter::EkfBias {
+        ",accel_bias\n"
+    } else {
+        "\n"
+    });
     let name = args.measurements.display();
     for row in &rows {
         let out = ekf
@@ -86,7 +116,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             .map(|v| v.to_string())
             .unwrap_or_default();
         // Writing to a String cannot fail.
-        let _ = writeln!(
+        let _ = write!(
             csv,
             "{},{},{},{},{},{},{}",
             row.t_s,
@@ -97,6 +127,10 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             state.covariance.cov_height_velocity,
             state.covariance.var_velocity
         );
+        if let Some(bias) = out.accel_bias_mps2 {
+            let _ = write!(csv, ",{bias}");
+        }
+        csv.push('\n');
     }
     write_atomically(&args.output, csv.as_bytes())
 }
