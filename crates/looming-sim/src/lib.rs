@@ -18,6 +18,7 @@
 #![deny(missing_docs)]
 
 pub mod camera;
+mod error;
 pub mod metrics;
 pub mod run;
 pub mod scenario;
@@ -25,3 +26,5 @@ pub mod sensor;
 pub mod trace;
 pub mod trajectory;
 pub mod vehicle;
+
+pub use error::SimError;

@@ -13,11 +13,10 @@
 //!
 //! A scenario with several runs runs them in parallel (rayon).
 
-mod error;
 mod estimator;
 mod strategy;
 
-pub use error::SimError;
+pub use crate::error::SimError;
 
 use rayon::prelude::*;
 

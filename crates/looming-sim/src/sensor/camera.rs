@@ -12,8 +12,8 @@
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 
 use super::Reading;
+use crate::SimError;
 use crate::camera::{CameraPose, PinholeCamera, RenderOptions, Renderer, Texture, TextureKind};
-use crate::run::SimError;
 use crate::scenario::CameraSensorConfig;
 
 /// Below this true height (m) the camera sees a blur, not texture: no

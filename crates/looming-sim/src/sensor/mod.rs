@@ -7,7 +7,7 @@ mod ideal;
 pub use camera::{CameraSensor, MIN_RENDER_HEIGHT_M};
 pub use ideal::IdealSensor;
 
-use crate::run::SimError;
+use crate::SimError;
 use crate::scenario::SensorConfig;
 use crate::vehicle::Vehicle;
 
