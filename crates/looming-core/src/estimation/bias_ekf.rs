@@ -28,6 +28,7 @@
 
 use nalgebra::{Matrix3, RowVector3, Vector3};
 
+use super::ekf::{check_step_inputs, guarded_height};
 use super::{Covariance2, EkfConfig, EkfError, StateAndCovariance, StepOutput};
 
 /// Tuning of the bias state of [`BiasEkf`].
@@ -155,17 +156,7 @@ impl BiasEkf {
         accel_mps2: f64,
         divergence_per_s: Option<f64>,
     ) -> Result<StepOutput, EkfError> {
-        if !t_s.is_finite() {
-            return Err(EkfError::NonFiniteTime { t_s });
-        }
-        if !accel_mps2.is_finite() {
-            return Err(EkfError::NonFiniteInput { accel_mps2 });
-        }
-        if let Some(divergence_per_s) = divergence_per_s
-            && !divergence_per_s.is_finite()
-        {
-            return Err(EkfError::NonFiniteMeasurement { divergence_per_s });
-        }
+        check_step_inputs(t_s, accel_mps2, divergence_per_s)?;
         let (mut x, mut p) = (self.x, self.p);
         if let Some(previous_t_s) = self.last_t_s {
             let dt = t_s - previous_t_s;
@@ -219,13 +210,7 @@ impl BiasEkf {
     }
 
     fn guard_height(&self, height_m: f64) -> Result<f64, EkfError> {
-        match self.config.height_floor_m {
-            Some(floor_m) if height_m.is_nan() || height_m < floor_m => Ok(floor_m),
-            _ if height_m.is_nan() || height_m <= 0.0 => {
-                Err(EkfError::HeightNotPositive { height_m })
-            }
-            _ => Ok(height_m),
-        }
+        guarded_height(self.config.height_floor_m, height_m)
     }
 }
 

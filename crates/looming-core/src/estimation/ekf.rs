@@ -216,17 +216,7 @@ impl DivergenceEkf {
         accel_mps2: f64,
         divergence_per_s: Option<f64>,
     ) -> Result<StepOutput, EkfError> {
-        if !t_s.is_finite() {
-            return Err(EkfError::NonFiniteTime { t_s });
-        }
-        if !accel_mps2.is_finite() {
-            return Err(EkfError::NonFiniteInput { accel_mps2 });
-        }
-        if let Some(divergence_per_s) = divergence_per_s
-            && !divergence_per_s.is_finite()
-        {
-            return Err(EkfError::NonFiniteMeasurement { divergence_per_s });
-        }
+        check_step_inputs(t_s, accel_mps2, divergence_per_s)?;
         let prior = match self.last_t_s {
             None => self.state,
             Some(previous_t_s) => {
@@ -344,20 +334,41 @@ impl DivergenceEkf {
 
     /// Applies the height floor, or refuses a non-positive height.
     fn guard_height(&self, state: StateAndCovariance) -> Result<StateAndCovariance, EkfError> {
-        match self.config.height_floor_m {
-            Some(floor_m) if state.height_m.is_nan() || state.height_m < floor_m => {
-                Ok(StateAndCovariance {
-                    height_m: floor_m,
-                    ..state
-                })
-            }
-            _ if state.height_m.is_nan() || state.height_m <= 0.0 => {
-                Err(EkfError::HeightNotPositive {
-                    height_m: state.height_m,
-                })
-            }
-            _ => Ok(state),
-        }
+        Ok(StateAndCovariance {
+            height_m: guarded_height(self.config.height_floor_m, state.height_m)?,
+            ..state
+        })
+    }
+}
+
+/// Refuses a non-finite time, input or measurement (shared by every filter
+/// with this step API).
+pub(super) fn check_step_inputs(
+    t_s: f64,
+    accel_mps2: f64,
+    divergence_per_s: Option<f64>,
+) -> Result<(), EkfError> {
+    if !t_s.is_finite() {
+        return Err(EkfError::NonFiniteTime { t_s });
+    }
+    if !accel_mps2.is_finite() {
+        return Err(EkfError::NonFiniteInput { accel_mps2 });
+    }
+    if let Some(divergence_per_s) = divergence_per_s
+        && !divergence_per_s.is_finite()
+    {
+        return Err(EkfError::NonFiniteMeasurement { divergence_per_s });
+    }
+    Ok(())
+}
+
+/// The height after the floor (`Some`: clamped up to it) or the refusal of
+/// a non-positive height (`None`).
+pub(super) fn guarded_height(floor_m: Option<f64>, height_m: f64) -> Result<f64, EkfError> {
+    match floor_m {
+        Some(floor_m) if height_m.is_nan() || height_m < floor_m => Ok(floor_m),
+        _ if height_m.is_nan() || height_m <= 0.0 => Err(EkfError::HeightNotPositive { height_m }),
+        _ => Ok(height_m),
     }
 }
 
