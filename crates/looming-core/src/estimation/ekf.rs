@@ -229,12 +229,16 @@ impl DivergenceEkf {
             }
         };
         let output = match divergence_per_s {
-            None => StepOutput {
-                state: prior,
-                innovation_per_s: None,
-                innovation_var: None,
-                accel_bias_mps2: None,
-            },
+            None => {
+                prior.covariance.checked()?;
+                StepOutput {
+                    state: prior,
+                    innovation_per_s: None,
+                    innovation_var: None,
+                    accel_bias_mps2: None,
+                }
+            }
+            // The update checks the covariance it produces.
             Some(divergence_per_s) => self.updated(&prior, divergence_per_s)?,
         };
         self.state = output.state;
@@ -263,8 +267,9 @@ impl DivergenceEkf {
             var_height: a + 2.0 * dt_s * b + dt2 * c + q * 0.25 * dt2 * dt2,
             cov_height_velocity: b + dt_s * c + q * 0.5 * dt2 * dt_s,
             var_velocity: c + q * dt2,
-        }
-        .checked()?;
+        };
+        // Positive definiteness is checked once per step, on the covariance
+        // the step returns (see `step`).
         self.guard_height(StateAndCovariance {
             height_m,
             velocity_mps,
