@@ -25,7 +25,14 @@
 //! **Adaptive threshold**: after each frame the threshold for the next one
 //! moves so that the number of suppression survivors stays in a target band
 //! (`[target_min, target_max]`), within `[min_threshold, max_threshold]`
-//! (Paparazzi: 5..60). Dark or low-contrast ground thus still yields corners.
+//! (1..60; Paparazzi uses 5..60). When a frame gives fewer than half of
+//! `target_min` candidates, it is re-detected at once at a halved threshold
+//! (at most [`MAX_RETRIES`] times), so a change to darker or flatter ground
+//! costs no frame. Dark or low-contrast ground thus still yields corners:
+//! the floor of 1 matters on smooth ground (the built-in `low-contrast`
+//! texture, ±8 gray levels, has no corner at all at 5 once mip-mapped),
+//! and corners found that low on pure noise do not survive the tracker's
+//! forward–backward check.
 //!
 //! Speed: the test first rejects on circle pixels 1 and 9, then 5 and 13
 //! (1-based, i.e. indices 0, 8, 4, 12), then checks the full 16-bit masks
@@ -62,6 +69,10 @@ pub const ARC_LENGTH: usize = 9;
 /// Radius of the circle: corners are never closer to the image edge.
 pub const CIRCLE_RADIUS: usize = 3;
 
+/// Same-frame retries at a halved threshold when the adaptive detector
+/// finds fewer than half its target (see [`FastDetector::detect`]).
+pub const MAX_RETRIES: usize = 3;
+
 /// The spreading grid has at most this many cells per side.
 pub const MAX_GRID_CELLS_PER_SIDE: usize = 64;
 
@@ -91,12 +102,13 @@ pub struct AdaptiveThreshold {
 
 impl Default for AdaptiveThreshold {
     /// Band 60..=200 survivors (so that 50 well-spread corners can be
-    /// chosen), threshold bounds 5..=60 as Paparazzi.
+    /// chosen), threshold bounds 1..=60 (Paparazzi: 5..=60, which finds
+    /// nothing on smooth low-contrast ground).
     fn default() -> Self {
         Self {
             target_min: 60,
             target_max: 200,
-            min_threshold: 5,
+            min_threshold: 1,
             max_threshold: 60,
         }
     }
@@ -424,9 +436,25 @@ impl FastDetector {
     /// selection, then adaptation of the threshold for the next frame.
     /// Returns the kept corners, strongest first.
     pub fn detect(&mut self, image: GrayImage<'_>) -> &[Corner] {
-        let threshold = self.threshold;
-        self.last_threshold = threshold;
+        let mut threshold = self.threshold;
         self.detect_candidates(image, threshold);
+        // Far too few candidates (flat or dark ground, or a sudden change
+        // of ground): retry this frame at a lower threshold rather than lose
+        // several frames while the controller walks down.
+        if let Some(adaptive) = self.config.adaptive {
+            let low = adaptive.min_threshold.max(1);
+            let mut retries = 0;
+            while self.candidates.len() < adaptive.target_min / 2
+                && threshold > low
+                && retries < MAX_RETRIES
+            {
+                threshold = (threshold / 2).max(low);
+                self.detect_candidates(image, threshold);
+                retries += 1;
+            }
+        }
+        self.last_threshold = threshold;
+        self.threshold = threshold;
         let count = self.candidates.len();
         self.select(image.width(), image.height());
         if let Some(adaptive) = self.config.adaptive {

@@ -37,7 +37,11 @@
 //! of where it started. By default (`backward_from_start`) the backward
 //! track runs at full resolution only, starting from the original point: a
 //! third of the cost of a second pyramidal track, and still failing when
-//! the forward match is wrong.
+//! the forward match is wrong. Before it, a forward match whose window's
+//! zero-mean normalised cross-correlation with the template is below
+//! `min_correlation` is rejected (`Uncorrelated`): on flat ground with pixel
+//! noise, where FAST at a low threshold fires on the noise, a noise-on-noise
+//! match can return near its start and pass the level-0 backward track.
 
 use alloc::vec::Vec;
 
@@ -88,21 +92,30 @@ pub struct LkConfig {
     /// starting point. `false` re-tracks backward through the whole pyramid
     /// from scratch, as usually done with OpenCV.
     pub backward_from_start: bool,
+    /// Smallest accepted zero-mean normalised cross-correlation between the
+    /// template and the matched window at full resolution (−1 to 1);
+    /// `None` disables the check. Rejects matches of noise to noise, which
+    /// the level-0 backward track alone can let through.
+    pub min_correlation: Option<f32>,
 }
 
 impl Default for LkConfig {
     /// 11×11 window, 3 levels, 10 iterations, ε = 0.01 px, minimum
-    /// eigenvalue 0.5 (gray/px)², forward–backward threshold 0.5 px with
-    /// the backward track started from the starting point.
+    /// eigenvalue 0.02 (gray/px)², forward–backward threshold 0.5 px with
+    /// the backward track started from the starting point. The eigenvalue
+    /// bound only rejects nearly flat windows: smooth low-contrast ground
+    /// (±8 gray levels) has eigenvalues around 0.1 that track well without
+    /// noise; with noise, the forward–backward check does the rejecting.
     fn default() -> Self {
         Self {
             window_size: 11,
             levels: 3,
             max_iterations: 10,
             epsilon_px: 0.01,
-            min_eigenvalue: 0.5,
+            min_eigenvalue: 0.02,
             forward_backward_threshold_px: Some(0.5),
             backward_from_start: true,
+            min_correlation: Some(0.5),
         }
     }
 }
@@ -122,6 +135,9 @@ pub enum TrackStatus {
     OutOfImage,
     /// Tracking back did not return to the starting point.
     ForwardBackwardFailed,
+    /// The matched window does not correlate with the template (below
+    /// `min_correlation`): a match of noise.
+    Uncorrelated,
 }
 
 impl TrackStatus {
@@ -138,6 +154,7 @@ impl TrackStatus {
             Self::Lost => "too little texture in the window",
             Self::OutOfImage => "left the image",
             Self::ForwardBackwardFailed => "forward-backward check failed",
+            Self::Uncorrelated => "matched window does not correlate with the template",
         }
     }
 }
@@ -210,6 +227,7 @@ struct Solution {
     to: [f32; 2],
     status: TrackStatus,
     residual: f32,
+    correlation: f32,
 }
 
 impl LkTracker {
@@ -262,6 +280,12 @@ impl LkTracker {
                 status: forward.status,
                 residual: forward.residual,
             };
+            if let (true, Some(min)) = (track.status.is_tracked(), self.config.min_correlation) {
+                let correlated = forward.correlation >= min; // false for NaN
+                if !correlated {
+                    track.status = TrackStatus::Uncorrelated;
+                }
+            }
             if let (true, Some(threshold)) = (
                 track.status.is_tracked(),
                 self.config.forward_backward_threshold_px,
@@ -294,6 +318,7 @@ impl LkTracker {
             to: from,
             status: TrackStatus::Lost,
             residual: f32::NAN,
+            correlation: f32::NAN,
         };
         let levels = match start {
             Some(_) => 1,
@@ -420,7 +445,10 @@ impl LkTracker {
                 guess = [guess[0] + delta[0], guess[1] + delta[1]];
                 if start.is_none() {
                     // Only forward tracks report a residual.
-                    solution.residual = mean_abs(&self.template_inner, &self.patch, n, columns);
+                    let (residual, correlation) =
+                        window_stats(&self.template_inner, &self.patch, n, columns);
+                    solution.residual = residual;
+                    solution.correlation = correlation;
                 }
                 solution.status = if converged {
                     TrackStatus::Converged
@@ -526,19 +554,34 @@ fn mismatch(template: &[i16], patch: &[i16], grad_x: &[i16], grad_y: &[i16]) -> 
 }
 
 /// Mean `|t − p|` over the `n × n` window stored `columns` wide, in gray
-/// levels.
-fn mean_abs(template: &[i16], patch: &[i16], n: usize, columns: usize) -> f32 {
-    let mut sum = 0i64;
+/// levels, and the zero-mean normalised cross-correlation of `t` and `p`
+/// (NaN when either window is flat).
+fn window_stats(template: &[i16], patch: &[i16], n: usize, columns: usize) -> (f32, f32) {
+    let mut abs = 0i64;
+    let (mut st, mut sp, mut stt, mut spp, mut stp) = (0i64, 0i64, 0i64, 0i64, 0i64);
     for (t_row, p_row) in template
         .chunks_exact(columns)
         .zip(patch.chunks_exact(columns))
         .take(n)
     {
         for (&t, &p) in t_row.iter().zip(p_row).take(n) {
-            sum += i64::from((i32::from(t) - i32::from(p)).unsigned_abs());
+            let (t, p) = (i64::from(t), i64::from(p));
+            abs += (t - p).abs();
+            st += t;
+            sp += p;
+            stt += t * t;
+            spp += p * p;
+            stp += t * p;
         }
     }
-    (sum as f64 / (VALUE_SCALE * (n * n) as f64)) as f32
+    let count = (n * n) as i64;
+    let covariance = (count * stp - st * sp) as f64;
+    let variances = (count * stt - st * st) as f64 * (count * spp - sp * sp) as f64;
+    let correlation = covariance / libm::sqrt(variances);
+    (
+        (abs as f64 / (VALUE_SCALE * count as f64)) as f32,
+        correlation as f32,
+    )
 }
 
 /// Bilinear samples of a `rows × columns` grid whose top-left sample is at

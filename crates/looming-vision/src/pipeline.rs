@@ -448,6 +448,7 @@ mod tests {
                 min_eigenvalue: -1.0,
                 forward_backward_threshold_px: Some(f32::NAN),
                 backward_from_start: false,
+                min_correlation: Some(f32::NAN),
             },
             low_pass_time_constant_s: f64::NAN,
             min_corners: 0,
@@ -494,6 +495,31 @@ mod tests {
         assert_ne!(fixed.quality, Quality::Good);
         let a = AdaptiveThreshold::default();
         assert!(a.min_threshold <= 10);
+    }
+
+    /// Flat gray frames with independent pixel noise (σ ≈ 2 gray levels):
+    /// the threshold drops to its floor and FAST finds corners on the
+    /// noise, but the tracks do not pass the forward–backward check.
+    #[test]
+    fn pure_noise_gives_no_divergence() {
+        let mut rng = looming_core::rng::SplitMix64::new(17);
+        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let mut frame = GrayBuffer::new(W, H).unwrap();
+        let mut most_tracked = 0;
+        let mut most_corners = 0;
+        for k in 0..10 {
+            for p in frame.as_mut_slice() {
+                // Sum of 4 uniform 0..=3: mean 6, σ ≈ 2.2.
+                let noise: u32 = (0..4).map(|_| rng.next_below(4)).sum();
+                *p = 94 + noise as u8;
+            }
+            let m = pipeline.process(frame.view(), f64::from(k) / 30.0).unwrap();
+            most_corners = most_corners.max(m.corners);
+            most_tracked = most_tracked.max(m.tracked);
+            assert_ne!(m.quality, Quality::Good, "frame {k}: {m:?}");
+        }
+        assert!(most_corners >= 40, "{most_corners}");
+        assert!(most_tracked <= 5, "{most_tracked}");
     }
 
     #[test]

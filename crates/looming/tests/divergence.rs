@@ -125,10 +125,15 @@ fn approach_rms(
 /// cameras do: on perfectly sharp frames the chain over-estimates small
 /// divergences (see `sharp_frames_small_divergence`).
 fn check_accuracy(texture: &str, extra: &[&str]) {
+    check_accuracy_at(texture, &[0.3, 1.0, 5.0], extra);
+}
+
+/// [`check_accuracy`] from the starting heights `heights_m`.
+fn check_accuracy_at(texture: &str, heights_m: &[f64], extra: &[&str]) {
     let folder = tempfile::tempdir().unwrap();
     let mut report = Vec::new();
     let mut failures = 0;
-    for height0_m in [0.3, 1.0, 5.0] {
+    for &height0_m in heights_m {
         for divergence_per_s in [-0.05, -0.2, -0.5] {
             let (rms, measured) =
                 approach_rms(folder.path(), texture, height0_m, divergence_per_s, extra);
@@ -160,6 +165,18 @@ fn accurate_on_gravel() {
 #[test]
 fn accurate_on_grass_with_pixel_noise() {
     check_accuracy("grass", &["--blur", "1", "--noise", "2"]);
+}
+
+/// The built-in `low-contrast` ground (±8 gray levels, smooth at pixel
+/// level): with the former FAST threshold floor of 5 and minimum LK
+/// eigenvalue of 0.5 (gray/px)², no frame pair of these sequences was
+/// measured (FAST found no corner, then the windows were too flat). Now
+/// every pair is. From 0.3 m the texture is magnified to about 1.8 px per texel
+/// and the RMS error at D = −0.05 1/s is 0.007 1/s, above the bound, so
+/// those starting heights are left out.
+#[test]
+fn accurate_on_low_contrast_ground() {
+    check_accuracy_at("low-contrast", &[1.0, 5.0], &["--blur", "1"]);
 }
 
 /// Known limitation of the vision chain (not of the renderer: an independent
