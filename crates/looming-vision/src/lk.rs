@@ -80,6 +80,10 @@ pub struct LkConfig {
     pub max_iterations: usize,
     /// Stop when an update is shorter than this (pixels of the level).
     pub epsilon_px: f32,
+    /// Stop at the coarser levels when an update is shorter than this
+    /// (pixels of the level; never below `epsilon_px`): they only seed the
+    /// next finer level, which refines anyway.
+    pub coarse_epsilon_px: f32,
     /// Smallest accepted eigenvalue of `G / N` ((gray levels / pixel)²).
     pub min_eigenvalue: f32,
     /// Forward–backward threshold (level-0 pixels); `None` disables the
@@ -112,6 +116,7 @@ impl Default for LkConfig {
             levels: 3,
             max_iterations: 10,
             epsilon_px: 0.01,
+            coarse_epsilon_px: 0.03,
             min_eigenvalue: 0.02,
             forward_backward_threshold_px: Some(0.5),
             backward_from_start: true,
@@ -395,6 +400,12 @@ impl LkTracker {
             let (width, height) = (image_j.width() as f32, image_j.height() as f32);
             let mut delta = [0.0f32; 2];
             let mut converged = false;
+            let epsilon = if level > 0 {
+                self.config.coarse_epsilon_px.max(self.config.epsilon_px)
+            } else {
+                self.config.epsilon_px
+            };
+            let epsilon_sq = epsilon * epsilon; // NaN: never converges
             for _ in 0..self.config.max_iterations {
                 let target = [
                     point[0] + guess[0] + delta[0],
@@ -432,9 +443,7 @@ impl LkTracker {
                 }
                 delta[0] += step[0];
                 delta[1] += step[1];
-                if step[0] * step[0] + step[1] * step[1]
-                    < self.config.epsilon_px * self.config.epsilon_px
-                {
+                if step[0] * step[0] + step[1] * step[1] < epsilon_sq {
                     converged = true;
                     break;
                 }
@@ -557,23 +566,32 @@ fn mismatch(template: &[i16], patch: &[i16], grad_x: &[i16], grad_y: &[i16]) -> 
 /// levels, and the zero-mean normalised cross-correlation of `t` and `p`
 /// (NaN when either window is flat).
 fn window_stats(template: &[i16], patch: &[i16], n: usize, columns: usize) -> (f32, f32) {
-    let mut abs = 0i64;
-    let (mut st, mut sp, mut stt, mut spp, mut stp) = (0i64, 0i64, 0i64, 0i64, 0i64);
+    // Exact i32 sums per row (at most 63 products below 2²² each), i64
+    // across rows.
+    let mut sums = [0i64; 6];
     for (t_row, p_row) in template
         .chunks_exact(columns)
         .zip(patch.chunks_exact(columns))
         .take(n)
     {
-        for (&t, &p) in t_row.iter().zip(p_row).take(n) {
-            let (t, p) = (i64::from(t), i64::from(p));
-            abs += (t - p).abs();
-            st += t;
-            sp += p;
-            stt += t * t;
-            spp += p * p;
-            stp += t * p;
+        let (Some(t_row), Some(p_row)) = (t_row.get(..n), p_row.get(..n)) else {
+            break;
+        };
+        let mut row = [0i32; 6];
+        for (&t, &p) in t_row.iter().zip(p_row) {
+            let (t, p) = (i32::from(t), i32::from(p));
+            row[0] += (t - p).abs();
+            row[1] += t;
+            row[2] += p;
+            row[3] += t * t;
+            row[4] += p * p;
+            row[5] += t * p;
+        }
+        for (sum, part) in sums.iter_mut().zip(row) {
+            *sum += i64::from(part);
         }
     }
+    let [abs, st, sp, stt, spp, stp] = sums;
     let count = (n * n) as i64;
     let covariance = (count * stp - st * sp) as f64;
     let variances = (count * stt - st * st) as f64 * (count * spp - sp * sp) as f64;
@@ -686,7 +704,8 @@ fn clamped_row(row: &[u8], x0: isize, out: &mut [u8]) {
 /// 256, so the sum is at most 255 · 256); `top` and `bottom` are one longer
 /// than `out`.
 #[inline]
-fn interpolate_row(top: &[u8], bottom: &[u8], [w00, w01, w10, w11]: [u16; 4], out: &mut [i16]) {
+fn interpolate_row(top: &[u8], bottom: &[u8], weights: [u16; 4], out: &mut [i16]) {
+    let [w00, w01, w10, w11] = weights;
     let columns = out.len();
     let (Some(a), Some(b), Some(c), Some(d)) = (
         top.get(..columns),

@@ -445,6 +445,7 @@ mod tests {
                 levels: 1000,
                 max_iterations: 0,
                 epsilon_px: f32::NAN,
+                coarse_epsilon_px: f32::NAN,
                 min_eigenvalue: -1.0,
                 forward_backward_threshold_px: Some(f32::NAN),
                 backward_from_start: false,
