@@ -153,9 +153,20 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
             padded[width + 2 + pad] = padded[2 + reflect101((width + pad) as isize, width)];
         }
         // Deinterleave: even[k] = padded[2k], odd[k] = padded[2k + 1].
-        for (k, (e, o)) in even.iter_mut().zip(odd.iter_mut()).enumerate() {
-            *e = padded.get(2 * k).copied().unwrap_or(0);
-            *o = padded.get(2 * k + 1).copied().unwrap_or(0);
+        // Pairs without bounds checks; for an odd width the last even entry
+        // is the unpaired remainder.
+        let pairs = padded.chunks_exact(2);
+        let remainder = pairs.remainder().first().copied();
+        let mut count = 0;
+        for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(pairs) {
+            if let [a, b] = *pair {
+                *e = a;
+                *o = b;
+            }
+            count += 1;
+        }
+        if let (Some(value), Some(e)) = (remainder, even.get_mut(count)) {
+            *e = value;
         }
         // Horizontal pass: out[x] = p[2x] + 4p[2x+1] + 6p[2x+2] + 4p[2x+3]
         // + p[2x+4] ≤ 16 · 16 · 255 = 65280, still a u16 (+128 too).
