@@ -640,6 +640,26 @@ fn sample_fixed(
     // The last sample reads pixel x0 + columns (and row y0 + rows).
     let inside_x = x0 >= 0 && x0 + (columns as isize) < width;
     let inside_y = y0 >= 0 && y0 + (rows as isize) < height;
+    if inside_x && inside_y {
+        // The common case: consecutive source rows straight from the image
+        // buffer, each row pair shared by two output rows.
+        let base = y0 as usize * image.stride() + x0 as usize;
+        let Some(window) = image.data().get(base..) else {
+            return;
+        };
+        let mut source_rows = window.chunks(image.stride().max(1));
+        let Some(mut top) = source_rows.next() else {
+            return;
+        };
+        for out_row in out.chunks_exact_mut(columns).take(rows) {
+            let Some(bottom) = source_rows.next() else {
+                return;
+            };
+            interpolate_row(top, bottom, weights, out_row);
+            top = bottom;
+        }
+        return;
+    }
     let (top_scratch, bottom_scratch) = scratch.split_at_mut(scratch.len() / 2);
     for (row, out_row) in out.chunks_exact_mut(columns).take(rows).enumerate() {
         let yy = y0 + row as isize;
