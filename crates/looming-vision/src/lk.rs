@@ -37,7 +37,11 @@
 //! of where it started. By default (`backward_from_start`) the backward
 //! track runs at full resolution only, starting from the original point: a
 //! third of the cost of a second pyramidal track, and still failing when
-//! the forward match is wrong.
+//! the forward match is wrong. Before it, a forward match whose window's
+//! zero-mean normalised cross-correlation with the template is below
+//! `min_correlation` is rejected (`Uncorrelated`): on flat ground with pixel
+//! noise, where FAST at a low threshold fires on the noise, a noise-on-noise
+//! match can return near its start and pass the level-0 backward track.
 
 use alloc::vec::Vec;
 
@@ -76,6 +80,10 @@ pub struct LkConfig {
     pub max_iterations: usize,
     /// Stop when an update is shorter than this (pixels of the level).
     pub epsilon_px: f32,
+    /// Stop at the coarser levels when an update is shorter than this
+    /// (pixels of the level; never below `epsilon_px`): they only seed the
+    /// next finer level, which refines anyway.
+    pub coarse_epsilon_px: f32,
     /// Smallest accepted eigenvalue of `G / N` ((gray levels / pixel)²).
     pub min_eigenvalue: f32,
     /// Forward–backward threshold (level-0 pixels); `None` disables the
@@ -88,21 +96,31 @@ pub struct LkConfig {
     /// starting point. `false` re-tracks backward through the whole pyramid
     /// from scratch, as usually done with OpenCV.
     pub backward_from_start: bool,
+    /// Smallest accepted zero-mean normalised cross-correlation between the
+    /// template and the matched window at full resolution (−1 to 1);
+    /// `None` disables the check. Rejects matches of noise to noise, which
+    /// the level-0 backward track alone can let through.
+    pub min_correlation: Option<f32>,
 }
 
 impl Default for LkConfig {
     /// 11×11 window, 3 levels, 10 iterations, ε = 0.01 px, minimum
-    /// eigenvalue 0.5 (gray/px)², forward–backward threshold 0.5 px with
-    /// the backward track started from the starting point.
+    /// eigenvalue 0.02 (gray/px)², forward–backward threshold 0.5 px with
+    /// the backward track started from the starting point. The eigenvalue
+    /// bound only rejects nearly flat windows: smooth low-contrast ground
+    /// (±8 gray levels) has eigenvalues around 0.1 that track well without
+    /// noise; with noise, the forward–backward check does the rejecting.
     fn default() -> Self {
         Self {
             window_size: 11,
             levels: 3,
             max_iterations: 10,
             epsilon_px: 0.01,
-            min_eigenvalue: 0.5,
+            coarse_epsilon_px: 0.03,
+            min_eigenvalue: 0.02,
             forward_backward_threshold_px: Some(0.5),
             backward_from_start: true,
+            min_correlation: Some(0.5),
         }
     }
 }
@@ -122,6 +140,9 @@ pub enum TrackStatus {
     OutOfImage,
     /// Tracking back did not return to the starting point.
     ForwardBackwardFailed,
+    /// The matched window does not correlate with the template (below
+    /// `min_correlation`): a match of noise.
+    Uncorrelated,
 }
 
 impl TrackStatus {
@@ -138,6 +159,7 @@ impl TrackStatus {
             Self::Lost => "too little texture in the window",
             Self::OutOfImage => "left the image",
             Self::ForwardBackwardFailed => "forward-backward check failed",
+            Self::Uncorrelated => "matched window does not correlate with the template",
         }
     }
 }
@@ -210,6 +232,7 @@ struct Solution {
     to: [f32; 2],
     status: TrackStatus,
     residual: f32,
+    correlation: f32,
 }
 
 impl LkTracker {
@@ -262,6 +285,12 @@ impl LkTracker {
                 status: forward.status,
                 residual: forward.residual,
             };
+            if let (true, Some(min)) = (track.status.is_tracked(), self.config.min_correlation) {
+                let correlated = forward.correlation >= min; // false for NaN
+                if !correlated {
+                    track.status = TrackStatus::Uncorrelated;
+                }
+            }
             if let (true, Some(threshold)) = (
                 track.status.is_tracked(),
                 self.config.forward_backward_threshold_px,
@@ -294,6 +323,7 @@ impl LkTracker {
             to: from,
             status: TrackStatus::Lost,
             residual: f32::NAN,
+            correlation: f32::NAN,
         };
         let levels = match start {
             Some(_) => 1,
@@ -370,6 +400,12 @@ impl LkTracker {
             let (width, height) = (image_j.width() as f32, image_j.height() as f32);
             let mut delta = [0.0f32; 2];
             let mut converged = false;
+            let epsilon = if level > 0 {
+                self.config.coarse_epsilon_px.max(self.config.epsilon_px)
+            } else {
+                self.config.epsilon_px
+            };
+            let epsilon_sq = epsilon * epsilon; // NaN: never converges
             for _ in 0..self.config.max_iterations {
                 let target = [
                     point[0] + guess[0] + delta[0],
@@ -407,9 +443,7 @@ impl LkTracker {
                 }
                 delta[0] += step[0];
                 delta[1] += step[1];
-                if step[0] * step[0] + step[1] * step[1]
-                    < self.config.epsilon_px * self.config.epsilon_px
-                {
+                if step[0] * step[0] + step[1] * step[1] < epsilon_sq {
                     converged = true;
                     break;
                 }
@@ -420,7 +454,10 @@ impl LkTracker {
                 guess = [guess[0] + delta[0], guess[1] + delta[1]];
                 if start.is_none() {
                     // Only forward tracks report a residual.
-                    solution.residual = mean_abs(&self.template_inner, &self.patch, n, columns);
+                    let (residual, correlation) =
+                        window_stats(&self.template_inner, &self.patch, n, columns);
+                    solution.residual = residual;
+                    solution.correlation = correlation;
                 }
                 solution.status = if converged {
                     TrackStatus::Converged
@@ -526,19 +563,43 @@ fn mismatch(template: &[i16], patch: &[i16], grad_x: &[i16], grad_y: &[i16]) -> 
 }
 
 /// Mean `|t − p|` over the `n × n` window stored `columns` wide, in gray
-/// levels.
-fn mean_abs(template: &[i16], patch: &[i16], n: usize, columns: usize) -> f32 {
-    let mut sum = 0i64;
+/// levels, and the zero-mean normalised cross-correlation of `t` and `p`
+/// (NaN when either window is flat).
+fn window_stats(template: &[i16], patch: &[i16], n: usize, columns: usize) -> (f32, f32) {
+    // Exact i32 sums per row (at most 63 products below 2²² each), i64
+    // across rows.
+    let mut sums = [0i64; 6];
     for (t_row, p_row) in template
         .chunks_exact(columns)
         .zip(patch.chunks_exact(columns))
         .take(n)
     {
-        for (&t, &p) in t_row.iter().zip(p_row).take(n) {
-            sum += i64::from((i32::from(t) - i32::from(p)).unsigned_abs());
+        let (Some(t_row), Some(p_row)) = (t_row.get(..n), p_row.get(..n)) else {
+            break;
+        };
+        let mut row = [0i32; 6];
+        for (&t, &p) in t_row.iter().zip(p_row) {
+            let (t, p) = (i32::from(t), i32::from(p));
+            row[0] += (t - p).abs();
+            row[1] += t;
+            row[2] += p;
+            row[3] += t * t;
+            row[4] += p * p;
+            row[5] += t * p;
+        }
+        for (sum, part) in sums.iter_mut().zip(row) {
+            *sum += i64::from(part);
         }
     }
-    (sum as f64 / (VALUE_SCALE * (n * n) as f64)) as f32
+    let [abs, st, sp, stt, spp, stp] = sums;
+    let count = (n * n) as i64;
+    let covariance = (count * stp - st * sp) as f64;
+    let variances = (count * stt - st * st) as f64 * (count * spp - sp * sp) as f64;
+    let correlation = covariance / libm::sqrt(variances);
+    (
+        (abs as f64 / (VALUE_SCALE * count as f64)) as f32,
+        correlation as f32,
+    )
 }
 
 /// Bilinear samples of a `rows × columns` grid whose top-left sample is at
@@ -579,6 +640,26 @@ fn sample_fixed(
     // The last sample reads pixel x0 + columns (and row y0 + rows).
     let inside_x = x0 >= 0 && x0 + (columns as isize) < width;
     let inside_y = y0 >= 0 && y0 + (rows as isize) < height;
+    if inside_x && inside_y {
+        // The common case: consecutive source rows straight from the image
+        // buffer, each row pair shared by two output rows.
+        let base = y0 as usize * image.stride() + x0 as usize;
+        let Some(window) = image.data().get(base..) else {
+            return;
+        };
+        let mut source_rows = window.chunks(image.stride().max(1));
+        let Some(mut top) = source_rows.next() else {
+            return;
+        };
+        for out_row in out.chunks_exact_mut(columns).take(rows) {
+            let Some(bottom) = source_rows.next() else {
+                return;
+            };
+            interpolate_row(top, bottom, weights, out_row);
+            top = bottom;
+        }
+        return;
+    }
     let (top_scratch, bottom_scratch) = scratch.split_at_mut(scratch.len() / 2);
     for (row, out_row) in out.chunks_exact_mut(columns).take(rows).enumerate() {
         let yy = y0 + row as isize;
@@ -643,7 +724,8 @@ fn clamped_row(row: &[u8], x0: isize, out: &mut [u8]) {
 /// 256, so the sum is at most 255 · 256); `top` and `bottom` are one longer
 /// than `out`.
 #[inline]
-fn interpolate_row(top: &[u8], bottom: &[u8], [w00, w01, w10, w11]: [u16; 4], out: &mut [i16]) {
+fn interpolate_row(top: &[u8], bottom: &[u8], weights: [u16; 4], out: &mut [i16]) {
+    let [w00, w01, w10, w11] = weights;
     let columns = out.len();
     let (Some(a), Some(b), Some(c), Some(d)) = (
         top.get(..columns),
