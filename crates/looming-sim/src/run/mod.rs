@@ -3,7 +3,9 @@
 //!
 //! At each sensor sample `t_k = k / sample_rate_hz` the sensor measures
 //! the true state (an ideal divergence, or a rendered camera frame through
-//! the vision pipeline), the EKF steps with that measurement (predicting
+//! the vision pipeline), the EKF steps with that measurement — none once
+//! the landing is in its touchdown phase, where vision is unreliable —
+//! (predicting
 //! over the interval with the command it was told was held), the strategy
 //! computes the command μ_k from the measurement and the estimates, the EKF
 //! is told μ_k is held until `t_(k+1)` (the efference copy), and the
@@ -88,9 +90,14 @@ fn simulate_run(
     for sample_index in 0..total {
         let t_s = sample_index as f64 * sample_dt_s;
         let reading = sensor.measure(t_s, &vehicle)?;
+        let used_divergence_per_s = if controller.distrusts_vision() {
+            None
+        } else {
+            reading.divergence_per_s
+        };
         let estimate = ekf
             // The input is set right after, by `hold_input`.
-            .step(t_s, 0.0, reading.divergence_per_s)
+            .step(t_s, 0.0, used_divergence_per_s)
             .map_err(|source| SimError::Estimator { t_s, source })?;
         let command = controller
             .command(t_s, sample_dt_s, reading.divergence_per_s, &estimate.state)

@@ -2,7 +2,7 @@
 
 use looming_core::control::{ControlError, HeightGains, PiGains};
 use looming_core::estimation::StateAndCovariance;
-use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownConfig};
+use looming_core::landing::{Lander, LandingConfig, LandingStrategy, Phase, TouchdownConfig};
 
 use crate::scenario::{CosineInput, HeightGainsConfig, Scenario, Strategy};
 
@@ -93,6 +93,13 @@ impl Controller {
             touchdown,
             accel_limit_mps2,
         })))
+    }
+
+    /// True once the landing is in its touchdown phase: vision is
+    /// unreliable that close to the ground (the paper's Section 5.1), so
+    /// the estimator then predicts on the efference copy alone.
+    pub(crate) fn distrusts_vision(&self) -> bool {
+        matches!(self, Self::Landing(lander) if lander.phase() == Phase::Touchdown)
     }
 
     /// The command at `t_s` from the measurement and the posterior estimate.

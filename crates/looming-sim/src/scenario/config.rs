@@ -98,6 +98,18 @@ pub struct CameraSensorConfig {
     /// Deliver the low-passed divergence (the paper) rather than the raw.
     #[serde(default = "default_true")]
     pub use_filtered: bool,
+    /// Fewer tracked corners than this: no measurement for the frame.
+    #[serde(default = "default_min_tracks")]
+    pub min_tracks: usize,
+}
+
+/// Below about 20 tracks the divergence of a frame pair is dominated by a
+/// few bad tracks: on the checkerboard below 0.25 m, frames with 7–17
+/// tracks gave D = +0.2…+2.2 1/s while descending at D ≈ −0.5 1/s, and the
+/// EKF's velocity estimate followed (touchdown at 0.48 m/s instead of
+/// 0.20 m/s on fig6).
+fn default_min_tracks() -> usize {
+    20
 }
 
 fn default_width_px() -> usize {

@@ -62,6 +62,7 @@ impl CameraSensor {
         )?;
         let pipeline_config = PipelineConfig {
             low_pass_time_constant_s: config.low_pass_time_constant_s,
+            min_tracks: config.min_tracks,
             ..PipelineConfig::default()
         };
         Ok(Self {
