@@ -32,7 +32,7 @@
 //! the floor of 1 matters on smooth ground (the built-in `low-contrast`
 //! texture, ±8 gray levels, has no corner at all at 5 once mip-mapped),
 //! and corners found that low on pure noise do not survive the tracker's
-//! forward–backward check.
+//! correlation and forward–backward checks.
 //!
 //! Speed: the test first rejects on circle pixels 1 and 9, then 5 and 13
 //! (1-based, i.e. indices 0, 8, 4, 12), then checks the full 16-bit masks

@@ -30,7 +30,10 @@
 //!
 //! **Rejection.** A window whose smallest eigenvalue of `G / N` (N = window
 //! pixel count, gradients in gray levels per pixel) is below
-//! `min_eigenvalue` has too little texture to be tracked (`Lost`). With a
+//! `min_eigenvalue` has too little texture to be tracked (`Lost`), unless
+//! the window is isotropic (smallest eigenvalue at least
+//! [`MIN_EIGENVALUE_RATIO`] of the largest) and its smallest eigenvalue
+//! reaches the lower `min_eigenvalue_isotropic`. With a
 //! forward–backward threshold, each tracked point is tracked back from the
 //! current frame to the previous one, and the track is rejected
 //! (`ForwardBackwardFailed`) when it does not land within that many pixels
@@ -66,6 +69,10 @@ const VALUE_SCALE: f64 = (1u32 << VALUE_FRACTION_BITS) as f64;
 /// halved.
 const GRADIENT_SCALE: f64 = 2.0 * VALUE_SCALE;
 
+/// Ratio of the smallest to the largest eigenvalue of `G` above which a
+/// window counts as isotropic (see [`LkConfig::min_eigenvalue_isotropic`]).
+pub const MIN_EIGENVALUE_RATIO: f32 = 0.1;
+
 /// Largest window side accepted (pixels); larger values are clamped.
 pub const MAX_WINDOW_SIZE: usize = 63;
 
@@ -86,6 +93,11 @@ pub struct LkConfig {
     pub coarse_epsilon_px: f32,
     /// Smallest accepted eigenvalue of `G / N` ((gray levels / pixel)²).
     pub min_eigenvalue: f32,
+    /// Smaller accepted eigenvalue for isotropic windows (smallest
+    /// eigenvalue at least [`MIN_EIGENVALUE_RATIO`] of the largest), as on
+    /// smooth low-contrast ground; an edge, whose window slides along
+    /// itself (the aperture problem), still needs `min_eigenvalue`.
+    pub min_eigenvalue_isotropic: f32,
     /// Forward–backward threshold (level-0 pixels); `None` disables the
     /// check.
     pub forward_backward_threshold_px: Option<f32>,
@@ -104,12 +116,15 @@ pub struct LkConfig {
 }
 
 impl Default for LkConfig {
-    /// 11×11 window, 3 levels, 10 iterations, ε = 0.01 px, minimum
-    /// eigenvalue 0.02 (gray/px)², forward–backward threshold 0.5 px with
-    /// the backward track started from the starting point. The eigenvalue
-    /// bound only rejects nearly flat windows: smooth low-contrast ground
-    /// (±8 gray levels) has eigenvalues around 0.1 that track well without
-    /// noise; with noise, the forward–backward check does the rejecting.
+    /// 11×11 window, 3 levels, 10 iterations, ε = 0.01 px (0.03 px at the
+    /// coarser levels), minimum eigenvalue 0.5 (gray/px)², or 0.02 for
+    /// isotropic windows, correlation at least 0.5, forward–backward
+    /// threshold 0.5 px with the backward track started from the starting
+    /// point. Smooth low-contrast ground (±8 gray levels) has isotropic
+    /// windows with eigenvalues around 0.1 that track well without noise;
+    /// edges of the same strength (a checkerboard's) do not, because the
+    /// window slides along them, so they keep the 0.5 bound. With noise,
+    /// the correlation and forward–backward checks do the rejecting.
     fn default() -> Self {
         Self {
             window_size: 11,
@@ -117,7 +132,8 @@ impl Default for LkConfig {
             max_iterations: 10,
             epsilon_px: 0.01,
             coarse_epsilon_px: 0.03,
-            min_eigenvalue: 0.02,
+            min_eigenvalue: 0.5,
+            min_eigenvalue_isotropic: 0.02,
             forward_backward_threshold_px: Some(0.5),
             backward_from_start: true,
             min_correlation: Some(0.5),
@@ -387,9 +403,13 @@ impl LkTracker {
             let min_eigenvalue = 0.5 * (gxx + gyy)
                 - libm::sqrt((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));
             let min_eigenvalue_gray = min_eigenvalue / (GRADIENT_SCALE * GRADIENT_SCALE * pixels);
+            let max_eigenvalue = gxx + gyy - min_eigenvalue;
+            let isotropic = min_eigenvalue >= f64::from(MIN_EIGENVALUE_RATIO) * max_eigenvalue;
             // Written so that NaN fails too.
-            let textured =
-                min_eigenvalue_gray >= f64::from(self.config.min_eigenvalue) && determinant > 0.0;
+            let textured = determinant > 0.0
+                && (min_eigenvalue_gray >= f64::from(self.config.min_eigenvalue)
+                    || (isotropic
+                        && min_eigenvalue_gray >= f64::from(self.config.min_eigenvalue_isotropic)));
             if !textured {
                 solution.status = TrackStatus::Lost;
                 return solution;

@@ -447,6 +447,7 @@ mod tests {
                 epsilon_px: f32::NAN,
                 coarse_epsilon_px: f32::NAN,
                 min_eigenvalue: -1.0,
+                min_eigenvalue_isotropic: -1.0,
                 forward_backward_threshold_px: Some(f32::NAN),
                 backward_from_start: false,
                 min_correlation: Some(f32::NAN),

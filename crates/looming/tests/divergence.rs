@@ -169,7 +169,7 @@ fn accurate_on_grass_with_pixel_noise() {
 
 /// The built-in `low-contrast` ground (±8 gray levels, smooth at pixel
 /// level): with the former FAST threshold floor of 5 and minimum LK
-/// eigenvalue of 0.5 (gray/px)², no frame pair of these sequences was
+/// eigenvalue of 0.5 (gray/px)² for every window, no frame pair of these sequences was
 /// measured (FAST found no corner, then the windows were too flat). Now
 /// every pair is. From 0.3 m the texture is magnified to about 1.8 px per texel
 /// and the RMS error at D = −0.05 1/s is 0.007 1/s, above the bound, so
