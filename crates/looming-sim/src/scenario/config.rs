@@ -103,13 +103,15 @@ pub struct CameraSensorConfig {
     pub min_tracks: usize,
 }
 
-/// Below about 20 tracks the divergence of a frame pair is dominated by a
-/// few bad tracks: on the checkerboard below 0.25 m, frames with 7–17
-/// tracks gave D = +0.2…+2.2 1/s while descending at D ≈ −0.5 1/s, and the
-/// EKF's velocity estimate followed (touchdown at 0.48 m/s instead of
-/// 0.20 m/s on fig6).
+/// A frame pair's divergence from a handful of tracks is dominated by the
+/// bad ones. With an earlier LK eigenvalue bound, checkerboard frames below
+/// 0.25 m with 7–17 tracks gave D = +0.2…+2.2 1/s while descending at
+/// D ≈ −0.5 1/s, and the EKF's velocity followed (fig6 touchdown at
+/// 0.48 m/s instead of 0.20). A floor of 12 keeps such frames out and
+/// still measures ≥ 90 % of the frames above 0.3 m on every built-in
+/// texture; 20 measured only 154 of 172 on the checkerboard (fig6).
 fn default_min_tracks() -> usize {
-    20
+    12
 }
 
 fn default_width_px() -> usize {
