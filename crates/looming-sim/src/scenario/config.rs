@@ -134,8 +134,8 @@ fn default_supersampling() -> usize {
 }
 /// A short time constant: the EKF is the main filter, and a low-pass in
 /// front of it adds a lag its model does not know. Measured on fig8 with
-/// the camera on the fine texture: 0.1 s gives 9.8 % height error, 0.03 s
-/// 0.9 %.
+/// the camera on the fine texture: 0.1 s gives 10.1 % height error, 0.03 s
+/// 1.2 %.
 fn default_low_pass_s() -> f64 {
     0.03
 }
