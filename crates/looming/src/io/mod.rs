@@ -1,6 +1,7 @@
 //! File formats and safe output.
 
 pub mod atomic;
+pub mod csv_table;
 pub mod measurements;
 pub mod sequence;
 pub mod trace_csv;

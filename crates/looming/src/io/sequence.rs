@@ -18,10 +18,11 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use image::ImageEncoder as _;
 
 use crate::io::atomic::write_atomically;
+use crate::io::csv_table::CsvTable;
 
 /// Name of the index file in a sequence directory.
 pub const FRAMES_CSV: &str = "frames.csv";
@@ -107,76 +108,31 @@ pub fn read_sequence_index(dir: &Path, fps: Option<f64>) -> Result<SequenceIndex
 
 /// Reads and checks `frames.csv`.
 fn read_frames_csv(dir: &Path, csv_path: &Path) -> Result<SequenceIndex> {
-    let name = csv_path.display();
-    let bytes = std::fs::read(csv_path).with_context(|| format!("cannot read {name}"))?;
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(bytes.as_slice());
-    let headers = reader
-        .headers()
-        .with_context(|| format!("{name}: cannot read the header row"))?
-        .clone();
-    let find = |wanted: &str| headers.iter().position(|header| header == wanted);
-    let required = |wanted: &str| {
-        find(wanted).ok_or_else(|| {
-            anyhow!(
-                "{name}: missing column `{wanted}` (the header has: {})",
-                headers.iter().collect::<Vec<_>>().join(", ")
-            )
-        })
+    let table = CsvTable::read(csv_path, &["file", "t"])?;
+    let (file_column, t_column) = (table.required_column("file")?, table.required_column("t")?);
+    let (height_column, divergence_column) = (table.column("height"), table.column("divergence"));
+    let optional = |row, index: Option<usize>, column| -> Result<Option<f64>> {
+        index.map_or(Ok(None), |index| table.number(row, index, column))
     };
-    let (file_column, t_column) = (required("file")?, required("t")?);
-    let (height_column, divergence_column) = (find("height"), find("divergence"));
 
-    let mut frames: Vec<FrameEntry> = Vec::new();
-    for record in reader.records() {
-        let record = record.map_err(|error| {
-            let line = error.position().map_or(0, csv::Position::line);
-            anyhow!("{name} line {line}: {error}")
-        })?;
-        let line = record.position().map_or(0, csv::Position::line);
-        let number = |index: usize, column: &str| -> Result<Option<f64>> {
-            let text = record.get(index).unwrap_or("");
-            if text.is_empty() {
-                return Ok(None);
-            }
-            match text.parse::<f64>() {
-                Ok(value) if value.is_finite() => Ok(Some(value)),
-                _ => {
-                    bail!("{name} line {line}: column `{column}`: {text:?} is not a finite number")
-                }
-            }
-        };
-        let file = record.get(file_column).unwrap_or("");
+    let mut frames: Vec<FrameEntry> = Vec::with_capacity(table.rows().len());
+    for row in table.rows() {
+        let file = table.text(row, file_column);
         if file.is_empty() {
-            bail!("{name} line {line}: column `file` is empty");
+            bail!("{}: column `file` is empty", table.at(row));
         }
-        let t_s = number(t_column, "t")?
-            .ok_or_else(|| anyhow!("{name} line {line}: column `t` is empty"))?;
-        if let Some(previous) = frames.last()
-            && t_s <= previous.t_s
-        {
-            bail!(
-                "{name} line {line}: t = {t_s} s does not increase (previous row has t = {} s)",
-                previous.t_s
-            );
-        }
+        let t_s = table.required_number(row, t_column, "t")?;
+        table.check_increasing(row, frames.last().map(|previous| previous.t_s), t_s)?;
         frames.push(FrameEntry {
             path: dir.join(file),
-            origin: format!("{name} line {line} ({file})"),
+            origin: format!("{} ({file})", table.at(row)),
             t_s,
-            height_m: height_column
-                .map(|index| number(index, "height"))
-                .transpose()?
-                .flatten(),
-            divergence_per_s: divergence_column
-                .map(|index| number(index, "divergence"))
-                .transpose()?
-                .flatten(),
+            height_m: optional(row, height_column, "height")?,
+            divergence_per_s: optional(row, divergence_column, "divergence")?,
         });
     }
     if frames.is_empty() {
-        bail!("{name}: no frames after the header");
+        bail!("{}: no frames after the header", table.name());
     }
     Ok(SequenceIndex { frames })
 }
