@@ -31,6 +31,7 @@ use looming_sim::trajectory::mean_divergence_per_s;
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 
 use crate::io::atomic::write_atomically;
+use crate::io::csv_table::optional_cell;
 use crate::io::sequence::{FrameEntry, FrameLoader, read_sequence_index};
 
 /// Arguments of `looming divergence`.
@@ -88,21 +89,24 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         let Some(previous_entry) = previous.replace(entry) else {
             continue;
         };
-        let cell = |value: Option<f64>| value.map(|v| v.to_string()).unwrap_or_default();
         // Writing to a String cannot fail.
         let _ = write!(
             csv,
             "{},{},{},{},{},{},{}",
             entry.t_s,
-            cell(measurement.divergence_per_s),
-            cell(measurement.divergence_filtered_per_s),
+            optional_cell(measurement.divergence_per_s),
+            optional_cell(measurement.divergence_filtered_per_s),
             measurement.corners,
             measurement.tracked,
             measurement.quality.reason(),
             entry.t_s - previous_entry.t_s,
         );
         if has_truth {
-            let _ = write!(csv, ",{}", cell(true_divergence(previous_entry, entry)));
+            let _ = write!(
+                csv,
+                ",{}",
+                optional_cell(true_divergence(previous_entry, entry))
+            );
         }
         csv.push('\n');
     }

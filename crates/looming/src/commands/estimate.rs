@@ -17,6 +17,7 @@ use looming_core::estimation::{
 };
 
 use crate::io::atomic::write_atomically;
+use crate::io::csv_table::optional_cell;
 use crate::io::measurements::read_measurements;
 
 /// Arguments of `looming estimate`.
@@ -111,10 +112,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             .step(row.t_s, row.accel_mps2, row.divergence_per_s)
             .with_context(|| format!("{name} line {}", row.line))?;
         let state = out.state;
-        let innovation = out
-            .innovation_per_s
-            .map(|v| v.to_string())
-            .unwrap_or_default();
+        let innovation = optional_cell(out.innovation_per_s);
         // Writing to a String cannot fail.
         let _ = write!(
             csv,

@@ -6,6 +6,11 @@ use std::path::Path;
 
 use anyhow::{Context, Result, anyhow, bail};
 
+/// A cell for an optional value: its text, or empty when there is none.
+pub fn optional_cell<T: std::fmt::Display>(value: Option<T>) -> String {
+    value.map(|v| v.to_string()).unwrap_or_default()
+}
+
 /// One data row and its line in the file (1 = the header).
 #[derive(Debug, Clone)]
 pub struct CsvRow {

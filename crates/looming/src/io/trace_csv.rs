@@ -9,16 +9,10 @@ use std::fmt::Write as _;
 
 use looming_sim::trace::RunTrace;
 
+use super::csv_table::optional_cell;
+
 /// The header row.
 pub const TRACE_HEADER: &str = "run,t,height,velocity,divergence,divergence_measured,height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked,accel_bias_est";
-
-fn optional(value: Option<f64>) -> String {
-    value.map(|v| v.to_string()).unwrap_or_default()
-}
-
-fn count(value: Option<usize>) -> String {
-    value.map(|v| v.to_string()).unwrap_or_default()
-}
 
 /// The CSV text of `runs`.
 pub fn trace_csv(runs: &[RunTrace]) -> String {
@@ -37,16 +31,16 @@ pub fn trace_csv(runs: &[RunTrace]) -> String {
                 s.height_m,
                 s.velocity_mps,
                 s.divergence_per_s,
-                optional(s.divergence_measured_per_s),
+                optional_cell(s.divergence_measured_per_s),
                 s.height_est_m,
                 s.velocity_est_mps,
-                optional(s.innovation_per_s),
+                optional_cell(s.innovation_per_s),
                 s.accel_cmd_mps2,
-                optional(s.height_ref_m),
+                optional_cell(s.height_ref_m),
                 s.phase,
-                count(s.corners),
-                count(s.tracked),
-                optional(s.accel_bias_est_mps2)
+                optional_cell(s.corners),
+                optional_cell(s.tracked),
+                optional_cell(s.accel_bias_est_mps2)
             );
         }
     }
