@@ -18,8 +18,10 @@
 //! central difference of its own interpolated samples. Samples falling
 //! outside the image take the nearest edge pixel (clamping), so a corner
 //! whose window leaves the image is still tracked, as OpenCV does (kornia
-//! drops them). Window rows are padded to whole SIMD registers with zero
-//! gradient, so the loops vectorise without remainders.
+//! drops them). Window rows are stored one sample longer than the window,
+//! the extra column having zero gradient, so that every window operation
+//! (sampling, sums) is one flat vectorised loop over the whole window
+//! rather than a short loop per row.
 //!
 //! **Units and frames.** Positions are in level-0 pixels, `(0, 0)` the
 //! centre of the top-left pixel, `x` right and `y` down. `residual` is the
@@ -49,10 +51,6 @@
 use alloc::vec::Vec;
 
 use crate::{GrayImage, Pyramid};
-
-/// Window rows are stored padded to a multiple of this many samples (one
-/// SSE register of `i16`), so that row loops work on whole registers.
-const LANES: usize = 8;
 
 /// Bilinear weights are integers summing to `1 << WEIGHT_BITS` (position
 /// quantised to 1/256 px): `255 · 256` still fits a `u16`.
@@ -226,20 +224,21 @@ impl Track {
 #[derive(Debug, Clone)]
 pub struct LkTracker {
     config: LkConfig,
-    /// Window rows are stored `columns` wide: the window side rounded up to
-    /// a multiple of [`LANES`], padding columns having zero gradient.
-    columns: usize,
-    /// `n + 2` rounded up to a multiple of [`LANES`].
+    /// Window rows are stored `stride = n + 1` apart: one padding column
+    /// with zero gradient, so that every window loop runs over one flat
+    /// array.
+    stride: usize,
+    /// `n + 3`: the template's `n + 2` columns and one padding column.
     template_stride: usize,
     /// Template with a one-pixel border, `(n + 2) × template_stride`.
     template: Vec<i16>,
-    /// Template interior, `n × columns`.
+    /// Template interior, `n × stride`.
     template_inner: Vec<i16>,
     grad_x: Vec<i16>,
     grad_y: Vec<i16>,
     patch: Vec<i16>,
-    /// Clamped source rows for windows that leave the image.
-    row_scratch: Vec<u8>,
+    /// Source pixels of the grid being sampled, laid out with its stride.
+    source: Vec<u8>,
 }
 
 /// Result of one directional tracking run.
@@ -259,18 +258,19 @@ impl LkTracker {
         config.window_size = (config.window_size.clamp(3, MAX_WINDOW_SIZE)) | 1;
         config.levels = config.levels.clamp(1, crate::pyramid::MAX_LEVELS);
         let n = config.window_size;
-        let columns = n.div_ceil(LANES) * LANES;
-        let template_stride = (n + 2).div_ceil(LANES) * LANES;
+        let stride = n + 1;
+        let template_stride = n + 3;
         Self {
             config,
-            columns,
+            stride,
             template_stride,
             template: alloc::vec![0; (n + 2) * template_stride],
-            template_inner: alloc::vec![0; n * columns],
-            grad_x: alloc::vec![0; n * columns],
-            grad_y: alloc::vec![0; n * columns],
-            patch: alloc::vec![0; n * columns],
-            row_scratch: alloc::vec![0; 2 * (template_stride.max(columns) + 1)],
+            template_inner: alloc::vec![0; n * stride],
+            grad_x: alloc::vec![0; n * stride],
+            grad_y: alloc::vec![0; n * stride],
+            patch: alloc::vec![0; n * stride],
+            // The template is the larger grid.
+            source: alloc::vec![0; (n + 3) * template_stride + 1],
         }
     }
 
@@ -358,7 +358,7 @@ impl LkTracker {
             return solution;
         }
         let n = self.config.window_size;
-        let columns = self.columns;
+        let window_stride = self.stride;
         let half = (n / 2) as f32;
         let pixels = (n * n) as f64;
         // Displacement guess at the current level (pixels of that level).
@@ -376,20 +376,20 @@ impl LkTracker {
             let scale = 1.0 / (1u32 << level) as f32;
             let point = [from[0] * scale, from[1] * scale];
             // Template and its gradient, once per level: n + 2 columns are
-            // needed, sampled in whole registers.
+            // needed.
             let stride = self.template_stride;
             sample_fixed(
                 image_i,
                 (point[0] - half - 1.0, point[1] - half - 1.0),
                 (n + 2, stride),
                 &mut self.template,
-                &mut self.row_scratch,
+                &mut self.source,
             );
             for row in 0..n {
                 let above = &self.template[row * stride..(row + 1) * stride];
                 let centre = &self.template[(row + 1) * stride..(row + 2) * stride];
                 let below = &self.template[(row + 2) * stride..(row + 3) * stride];
-                let out = row * columns..(row + 1) * columns;
+                let out = row * window_stride..(row + 1) * window_stride;
                 template_row(
                     (above, centre, below),
                     &mut self.grad_x[out.clone()],
@@ -442,9 +442,9 @@ impl LkTracker {
                 sample_fixed(
                     image_j,
                     (target[0] - half, target[1] - half),
-                    (n, columns),
+                    (n, window_stride),
                     &mut self.patch,
-                    &mut self.row_scratch,
+                    &mut self.source,
                 );
                 let (bx, by) = mismatch(
                     &self.template_inner,
@@ -475,7 +475,7 @@ impl LkTracker {
                 if start.is_none() {
                     // Only forward tracks report a residual.
                     let (residual, correlation) =
-                        window_stats(&self.template_inner, &self.patch, n, columns);
+                        window_stats(&self.template_inner, &self.patch, n, window_stride);
                     solution.residual = residual;
                     solution.correlation = correlation;
                 }
@@ -622,33 +622,24 @@ fn window_stats(template: &[i16], patch: &[i16], n: usize, columns: usize) -> (f
     )
 }
 
-/// Bilinear samples of a `rows × columns` grid whose top-left sample is at
+/// Bilinear samples of a `rows × stride` grid whose top-left sample is at
 /// `(x, y)`, in fixed point (`VALUE_FRACTION_BITS` fractional bits),
-/// written row after row (`columns` apart, a multiple of [`LANES`]);
-/// coordinates outside the image are clamped to the edge. `scratch` (at
-/// least `2 · (columns + 1)` long) holds the clamped source rows of a window
-/// that sticks out of the image.
+/// written row after row, `stride` apart. The last column of each row is
+/// padding with an unspecified value: the grid is computed as one flat run
+/// of `rows · stride` samples over a copy of the source pixels laid out with
+/// the same stride, so that the whole window is one vectorised loop instead
+/// of one short loop per row. Coordinates outside the image are clamped to
+/// the edge. `source` (at least `(rows + 1) · stride + 1` long) receives
+/// the source pixels.
 fn sample_fixed(
     image: GrayImage<'_>,
     (x, y): (f32, f32),
-    (rows, columns): (usize, usize),
+    (rows, stride): (usize, usize),
     out: &mut [i16],
-    scratch: &mut [u8],
+    source: &mut [u8],
 ) {
     let one = 1i32 << WEIGHT_BITS;
-    let mut x_floor = libm::floorf(x);
-    let mut y_floor = libm::floorf(y);
-    let mut wx = libm::roundf((x - x_floor) * one as f32) as i32;
-    let mut wy = libm::roundf((y - y_floor) * one as f32) as i32;
-    if wx >= one {
-        wx = 0;
-        x_floor += 1.0;
-    }
-    if wy >= one {
-        wy = 0;
-        y_floor += 1.0;
-    }
-    let (wx, wy) = (wx.clamp(0, one), wy.clamp(0, one));
+    let ((x0, wx), (y0, wy)) = (fixed_position(x), fixed_position(y));
     // Floors keep w00 + w01 + w10 ≤ 256 so that w11 ≥ 0.
     let w00 = ((one - wx) * (one - wy)) >> WEIGHT_BITS;
     let w01 = (wx * (one - wy)) >> WEIGHT_BITS;
@@ -656,63 +647,54 @@ fn sample_fixed(
     let w11 = one - w00 - w01 - w10;
     let weights = [w00 as u16, w01 as u16, w10 as u16, w11 as u16];
     let (width, height) = (image.width() as isize, image.height() as isize);
-    let (x0, y0) = (x_floor as isize, y_floor as isize);
-    // The last sample reads pixel x0 + columns (and row y0 + rows).
-    let inside_x = x0 >= 0 && x0 + (columns as isize) < width;
+    // Source rows y0 ..= y0 + rows, columns x0 .. x0 + stride.
+    let inside_x = x0 >= 0 && x0 + (stride as isize) <= width;
     let inside_y = y0 >= 0 && y0 + (rows as isize) < height;
     if inside_x && inside_y {
-        // The common case: consecutive source rows straight from the image
-        // buffer, each row pair shared by two output rows.
-        let base = y0 as usize * image.stride() + x0 as usize;
-        let Some(window) = image.data().get(base..) else {
-            return;
-        };
-        let mut source_rows = window.chunks(image.stride().max(1));
-        let Some(mut top) = source_rows.next() else {
-            return;
-        };
-        for out_row in out.chunks_exact_mut(columns).take(rows) {
-            let Some(bottom) = source_rows.next() else {
-                return;
-            };
-            interpolate_row(top, bottom, weights, out_row);
-            top = bottom;
+        // The common case: straight copies of the image rows.
+        let image_stride = image.stride();
+        let base = y0 as usize * image_stride + x0 as usize;
+        for row in 0..=rows {
+            let start = base + row * image_stride;
+            if let (Some(destination), Some(pixels)) = (
+                source.get_mut(row * stride..(row + 1) * stride),
+                image.data().get(start..start + stride),
+            ) {
+                destination.copy_from_slice(pixels);
+            }
         }
+    } else {
+        let source_rows = source.chunks_exact_mut(stride.max(1)).take(rows + 1);
+        for (row, destination) in source_rows.enumerate() {
+            let yy = (y0 + row as isize).clamp(0, height - 1) as usize;
+            clamped_row(image.row(yy), x0, destination);
+        }
+    }
+    let len = rows * stride;
+    let (Some(top), Some(bottom), Some(out)) = (
+        source.get(..len + 1),
+        source.get(stride..stride + len + 1),
+        out.get_mut(..len),
+    ) else {
         return;
-    }
-    let (top_scratch, bottom_scratch) = scratch.split_at_mut(scratch.len() / 2);
-    for (row, out_row) in out.chunks_exact_mut(columns).take(rows).enumerate() {
-        let yy = y0 + row as isize;
-        let (y_top, y_bottom) = if inside_y {
-            (yy as usize, yy as usize + 1)
-        } else {
-            (
-                yy.clamp(0, height - 1) as usize,
-                (yy + 1).clamp(0, height - 1) as usize,
-            )
-        };
-        let (top_row, bottom_row) = (image.row(y_top), image.row(y_bottom));
-        if inside_x {
-            let start = x0 as usize;
-            let (Some(top), Some(bottom)) = (
-                top_row.get(start..start + columns + 1),
-                bottom_row.get(start..start + columns + 1),
-            ) else {
-                continue;
-            };
-            interpolate_row(top, bottom, weights, out_row);
-        } else {
-            let (Some(top), Some(bottom)) = (
-                top_scratch.get_mut(..columns + 1),
-                bottom_scratch.get_mut(..columns + 1),
-            ) else {
-                continue;
-            };
-            clamped_row(top_row, x0, top);
-            clamped_row(bottom_row, x0, bottom);
-            interpolate_row(top, bottom, weights, out_row);
-        }
-    }
+    };
+    interpolate(top, bottom, weights, out);
+}
+
+/// Splits a coordinate `v` (pixels) into its integer pixel and its
+/// fraction in 1/256 px, rounded to nearest (halves up) with the carry into
+/// the integer: `v ≈ integer + fraction / 256`, `fraction` in `0..256`.
+/// The same result as `floor` then `round` in `f32`, computed in `f64`
+/// without library calls: `v + 2²⁰` is exact there and positive, so
+/// truncation is the floor. Coordinates below `−2²⁰` or non-finite
+/// saturate (the sampler clamps to the image anyway).
+#[inline]
+fn fixed_position(v: f32) -> (isize, i32) {
+    const OFFSET_PX: i64 = 1 << 20;
+    let one = 1i64 << WEIGHT_BITS;
+    let scaled = ((f64::from(v) + OFFSET_PX as f64) * one as f64 + 0.5) as i64;
+    let integer = (scaled >> WEIGHT_BITS) - OFFSET_PX;
+    (integer as isize, (scaled & (one - 1)) as i32)
 }
 
 /// `out[i] = row[clamp(x0 + i, 0, width − 1)]`: edge pixels repeated left
@@ -742,16 +724,16 @@ fn clamped_row(row: &[u8], x0: isize, out: &mut [u8]) {
 /// `out[i] = (w00·top[i] + w01·top[i+1] + w10·bottom[i] + w11·bottom[i+1])
 /// >> (WEIGHT_BITS − VALUE_FRACTION_BITS)` in `u16` (the weights sum to
 /// 256, so the sum is at most 255 · 256); `top` and `bottom` are one longer
-/// than `out`.
+/// than `out` (`bottom` is `top` one grid row further on).
 #[inline]
-fn interpolate_row(top: &[u8], bottom: &[u8], weights: [u16; 4], out: &mut [i16]) {
+fn interpolate(top: &[u8], bottom: &[u8], weights: [u16; 4], out: &mut [i16]) {
     let [w00, w01, w10, w11] = weights;
-    let columns = out.len();
+    let len = out.len();
     let (Some(a), Some(b), Some(c), Some(d)) = (
-        top.get(..columns),
-        top.get(1..columns + 1),
-        bottom.get(..columns),
-        bottom.get(1..columns + 1),
+        top.get(..len),
+        top.get(1..len + 1),
+        bottom.get(..len),
+        bottom.get(1..len + 1),
     ) else {
         return;
     };
@@ -1050,16 +1032,44 @@ mod tests {
     }
 
     #[test]
+    fn fixed_position_matches_floor_and_round() {
+        let halves = [0.5f32 / 256.0, 1.5 / 256.0, 255.5 / 256.0, 0.0, 1.0 - 1e-7];
+        // Pseudo-random coordinates in ±350 px (a 64-bit LCG's top bits).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut values: Vec<f32> = (0..20_000)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 700.0
+            })
+            .collect();
+        values.extend(halves.iter().flat_map(|&h| [h, 17.0 + h, -3.0 + h, -h]));
+        for v in values {
+            let floor = v.floor();
+            let mut fraction = ((v - floor) * 256.0).round() as i32;
+            let mut integer = floor as isize;
+            if fraction >= 256 {
+                fraction = 0;
+                integer += 1;
+            }
+            assert_eq!(fixed_position(v), (integer, fraction), "{v}");
+        }
+    }
+
+    #[test]
     fn fixed_point_sampling_matches_bilinear() {
         let texture = Texture::new(2);
         let frame = render(&texture, 40, 30, 1.0, [0.0, 0.0]);
-        let mut fixed = [0i16; 8 * 8];
+        // 8 × 8 samples stored 9 apart (one padding column).
+        let mut fixed = [0i16; 8 * 9];
         let mut float = [0f32; 8 * 8];
-        let mut scratch = [0u8; 32];
+        let mut source = [0u8; 9 * 9 + 1];
         for (x, y) in [(3.3f32, 4.7f32), (-2.5, 1.25), (35.9, 26.1), (10.0, 10.0)] {
-            sample_fixed(frame.view(), (x, y), (8, 8), &mut fixed, &mut scratch);
+            sample_fixed(frame.view(), (x, y), (8, 9), &mut fixed, &mut source);
             sample_patch(frame.view(), x, y, 8, &mut float);
-            for (f, g) in fixed.iter().zip(&float) {
+            let real = fixed.chunks_exact(9).flat_map(|row| &row[..8]);
+            for (f, g) in real.zip(&float) {
                 let value = f64::from(*f) / VALUE_SCALE;
                 assert!(
                     (value - f64::from(*g)).abs() < 1.1,
