@@ -224,15 +224,19 @@ impl Track {
 #[derive(Debug, Clone)]
 pub struct LkTracker {
     config: LkConfig,
-    /// Window rows are stored `stride = n + 1` apart: one padding column
-    /// with zero gradient, so that every window loop runs over one flat
-    /// array.
+    /// Row stride of every window array: `n + 3`, the template's `n + 2`
+    /// columns and one more; in the `n × n` windows the last three columns
+    /// of each row are padding with zero gradient, so that every window
+    /// operation is one flat loop.
     stride: usize,
-    /// `n + 3`: the template's `n + 2` columns and one padding column.
-    template_stride: usize,
-    /// Template with a one-pixel border, `(n + 2) × template_stride`.
+    /// All ones on the `n × n` real cells of a window, zero on padding.
+    /// Its length, `n · stride` rounded up to a multiple of [`FLAT_BLOCK`]
+    /// (the tail is padding too), is that of every window array.
+    mask: Vec<i16>,
+    /// Template with a one-pixel border, `(n + 2)` rows of `stride`, and
+    /// slack so that the flat gradient loop stays in bounds.
     template: Vec<i16>,
-    /// Template interior, `n × stride`.
+    /// Template interior in window layout.
     template_inner: Vec<i16>,
     grad_x: Vec<i16>,
     grad_y: Vec<i16>,
@@ -258,19 +262,29 @@ impl LkTracker {
         config.window_size = (config.window_size.clamp(3, MAX_WINDOW_SIZE)) | 1;
         config.levels = config.levels.clamp(1, crate::pyramid::MAX_LEVELS);
         let n = config.window_size;
-        let stride = n + 1;
-        let template_stride = n + 3;
+        let stride = n + 3;
+        let window_len = (n * stride).div_ceil(FLAT_BLOCK) * FLAT_BLOCK;
+        let mask = (0..window_len)
+            .map(|k| {
+                if k / stride < n && k % stride < n {
+                    -1
+                } else {
+                    0
+                }
+            })
+            .collect();
         Self {
             config,
             stride,
-            template_stride,
-            template: alloc::vec![0; (n + 2) * template_stride],
-            template_inner: alloc::vec![0; n * stride],
-            grad_x: alloc::vec![0; n * stride],
-            grad_y: alloc::vec![0; n * stride],
-            patch: alloc::vec![0; n * stride],
-            // The template is the larger grid.
-            source: alloc::vec![0; (n + 3) * template_stride + 1],
+            mask,
+            // The gradient of cell k reads template[k + 2·stride + 1].
+            template: alloc::vec![0; window_len + 2 * stride + 2],
+            template_inner: alloc::vec![0; window_len],
+            grad_x: alloc::vec![0; window_len],
+            grad_y: alloc::vec![0; window_len],
+            patch: alloc::vec![0; window_len],
+            // A flat sampling of `len` cells reads source[len + stride].
+            source: alloc::vec![0; window_len + 3 * stride + 1],
         }
     }
 
@@ -358,7 +372,6 @@ impl LkTracker {
             return solution;
         }
         let n = self.config.window_size;
-        let window_stride = self.stride;
         let half = (n / 2) as f32;
         let pixels = (n * n) as f64;
         // Displacement guess at the current level (pixels of that level).
@@ -375,29 +388,23 @@ impl LkTracker {
             };
             let scale = 1.0 / (1u32 << level) as f32;
             let point = [from[0] * scale, from[1] * scale];
-            // Template and its gradient, once per level: n + 2 columns are
-            // needed.
-            let stride = self.template_stride;
+            // Template and its gradient, once per level.
+            let stride = self.stride;
+            let template_len = (n + 2) * stride;
             sample_fixed(
                 image_i,
                 (point[0] - half - 1.0, point[1] - half - 1.0),
-                (n + 2, stride),
-                &mut self.template,
+                stride,
+                &mut self.template[..template_len],
                 &mut self.source,
             );
-            for row in 0..n {
-                let above = &self.template[row * stride..(row + 1) * stride];
-                let centre = &self.template[(row + 1) * stride..(row + 2) * stride];
-                let below = &self.template[(row + 2) * stride..(row + 3) * stride];
-                let out = row * window_stride..(row + 1) * window_stride;
-                template_row(
-                    (above, centre, below),
-                    &mut self.grad_x[out.clone()],
-                    &mut self.grad_y[out.clone()],
-                    &mut self.template_inner[out],
-                    n,
-                );
-            }
+            template_gradient(
+                &self.template,
+                stride,
+                &self.mask,
+                (&mut self.grad_x, &mut self.grad_y),
+                &mut self.template_inner,
+            );
             let [gxx, gxy, gyy] = moments(&self.grad_x, &self.grad_y).map(|m| m as f64);
             let determinant = gxx * gyy - gxy * gxy;
             let min_eigenvalue = 0.5 * (gxx + gyy)
@@ -442,7 +449,7 @@ impl LkTracker {
                 sample_fixed(
                     image_j,
                     (target[0] - half, target[1] - half),
-                    (n, window_stride),
+                    stride,
                     &mut self.patch,
                     &mut self.source,
                 );
@@ -475,7 +482,7 @@ impl LkTracker {
                 if start.is_none() {
                     // Only forward tracks report a residual.
                     let (residual, correlation) =
-                        window_stats(&self.template_inner, &self.patch, n, window_stride);
+                        window_stats(&self.template_inner, &self.patch, &self.mask, n);
                     solution.residual = residual;
                     solution.correlation = correlation;
                 }
@@ -499,36 +506,42 @@ impl LkTracker {
     }
 }
 
-/// One template row: central differences (not halved) and the interior
-/// values of the `n` real columns; the padding columns of the gradients
-/// stay zero (set at construction), so they drop out of every sum.
+/// The template's central differences (not halved) and its interior, all
+/// in window layout: cell `k` of the window is template cell
+/// `k + stride + 1`. Padding cells get zero gradient (`mask`), so they drop
+/// out of every sum; their interior value is left unmasked.
 #[inline]
-fn template_row(
-    (above, centre, below): (&[i16], &[i16], &[i16]),
-    grad_x: &mut [i16],
-    grad_y: &mut [i16],
+fn template_gradient(
+    template: &[i16],
+    stride: usize,
+    mask: &[i16],
+    (grad_x, grad_y): (&mut [i16], &mut [i16]),
     inner: &mut [i16],
-    n: usize,
 ) {
-    let (Some(left), Some(middle), Some(right), Some(up), Some(down)) = (
-        centre.get(..n),
-        centre.get(1..n + 1),
-        centre.get(2..n + 2),
-        above.get(1..n + 1),
-        below.get(1..n + 1),
+    let len = mask.len();
+    let (Some(left), Some(right), Some(up), Some(down), Some(centre)) = (
+        template.get(stride..stride + len),
+        template.get(stride + 2..stride + 2 + len),
+        template.get(1..1 + len),
+        template.get(2 * stride + 1..2 * stride + 1 + len),
+        template.get(stride + 1..stride + 1 + len),
     ) else {
         return;
     };
-    for ((gx, &r), &l) in grad_x.iter_mut().zip(right).zip(left) {
-        *gx = r.wrapping_sub(l);
+    for (((gx, &r), &l), &m) in grad_x.iter_mut().zip(right).zip(left).zip(mask) {
+        *gx = r.wrapping_sub(l) & m;
     }
-    for ((gy, &d), &u) in grad_y.iter_mut().zip(down).zip(up) {
-        *gy = d.wrapping_sub(u);
+    for (((gy, &d), &u), &m) in grad_y.iter_mut().zip(down).zip(up).zip(mask) {
+        *gy = d.wrapping_sub(u) & m;
     }
-    if let Some(inner) = inner.get_mut(..n) {
-        inner.copy_from_slice(middle);
+    if let Some(inner) = inner.get_mut(..len) {
+        inner.copy_from_slice(centre);
     }
 }
+
+/// Flat window arrays are padded to a multiple of this many cells (two SSE
+/// registers of `i16`), so that their loops have no remainder.
+const FLAT_BLOCK: usize = 16;
 
 /// Products per exact `i32` partial sum: each product is at most
 /// `2040 · 2040 < 2²²`, so 512 of them stay below `2³¹`.
@@ -582,32 +595,29 @@ fn mismatch(template: &[i16], patch: &[i16], grad_x: &[i16], grad_y: &[i16]) -> 
     (total_x, total_y)
 }
 
-/// Mean `|t − p|` over the `n × n` window stored `columns` wide, in gray
-/// levels, and the zero-mean normalised cross-correlation of `t` and `p`
-/// (NaN when either window is flat).
-fn window_stats(template: &[i16], patch: &[i16], n: usize, columns: usize) -> (f32, f32) {
-    // Exact i32 sums per row (at most 63 products below 2²² each), i64
-    // across rows.
+/// Mean `|t − p|` over the `n × n` real cells of a window (`mask`), in
+/// gray levels, and the zero-mean normalised cross-correlation of `t` and
+/// `p` (NaN when either window is flat).
+fn window_stats(template: &[i16], patch: &[i16], mask: &[i16], n: usize) -> (f32, f32) {
+    // Exact i32 sums over blocks of at most PRODUCTS_PER_I32_SUM cells
+    // (each product below 2²²), i64 across blocks.
     let mut sums = [0i64; 6];
-    for (t_row, p_row) in template
-        .chunks_exact(columns)
-        .zip(patch.chunks_exact(columns))
-        .take(n)
-    {
-        let (Some(t_row), Some(p_row)) = (t_row.get(..n), p_row.get(..n)) else {
-            break;
-        };
-        let mut row = [0i32; 6];
-        for (&t, &p) in t_row.iter().zip(p_row) {
-            let (t, p) = (i32::from(t), i32::from(p));
-            row[0] += (t - p).abs();
-            row[1] += t;
-            row[2] += p;
-            row[3] += t * t;
-            row[4] += p * p;
-            row[5] += t * p;
+    let blocks = template
+        .chunks(PRODUCTS_PER_I32_SUM)
+        .zip(patch.chunks(PRODUCTS_PER_I32_SUM))
+        .zip(mask.chunks(PRODUCTS_PER_I32_SUM));
+    for ((t_block, p_block), m_block) in blocks {
+        let mut block = [0i32; 6];
+        for ((&t, &p), &m) in t_block.iter().zip(p_block).zip(m_block) {
+            let (t, p) = (i32::from(t & m), i32::from(p & m));
+            block[0] += (t - p).abs();
+            block[1] += t;
+            block[2] += p;
+            block[3] += t * t;
+            block[4] += p * p;
+            block[5] += t * p;
         }
-        for (sum, part) in sums.iter_mut().zip(row) {
+        for (sum, part) in sums.iter_mut().zip(block) {
             *sum += i64::from(part);
         }
     }
@@ -622,22 +632,27 @@ fn window_stats(template: &[i16], patch: &[i16], n: usize, columns: usize) -> (f
     )
 }
 
-/// Bilinear samples of a `rows × stride` grid whose top-left sample is at
-/// `(x, y)`, in fixed point (`VALUE_FRACTION_BITS` fractional bits),
-/// written row after row, `stride` apart. The last column of each row is
-/// padding with an unspecified value: the grid is computed as one flat run
-/// of `rows · stride` samples over a copy of the source pixels laid out with
-/// the same stride, so that the whole window is one vectorised loop instead
-/// of one short loop per row. Coordinates outside the image are clamped to
-/// the edge. `source` (at least `(rows + 1) · stride + 1` long) receives
+/// Bilinear samples of the grid whose top-left sample is at `(x, y)`, in
+/// fixed point (`VALUE_FRACTION_BITS` fractional bits), row after row,
+/// `stride` apart, filling `out`: rows of `stride − 1` exact samples, each
+/// followed by a padding cell of unspecified value (and a partial last row
+/// likewise unspecified). The grid is computed as one flat run over a copy
+/// of the source pixels laid out with the same stride, so that the whole
+/// window is one vectorised loop instead of one short loop per row.
+/// Coordinates outside the image are clamped to the edge. `source` (at
+/// least `out.len() + stride + 1` long, rounded up to whole rows) receives
 /// the source pixels.
 fn sample_fixed(
     image: GrayImage<'_>,
     (x, y): (f32, f32),
-    (rows, stride): (usize, usize),
+    stride: usize,
     out: &mut [i16],
     source: &mut [u8],
 ) {
+    let stride = stride.max(1);
+    let len = out.len();
+    // Whole rows of the output, and the source rows they read.
+    let rows = len.div_ceil(stride);
     let one = 1i32 << WEIGHT_BITS;
     let ((x0, wx), (y0, wy)) = (fixed_position(x), fixed_position(y));
     // Floors keep w00 + w01 + w10 ≤ 256 so that w11 ≥ 0.
@@ -664,18 +679,14 @@ fn sample_fixed(
             }
         }
     } else {
-        let source_rows = source.chunks_exact_mut(stride.max(1)).take(rows + 1);
+        let source_rows = source.chunks_exact_mut(stride).take(rows + 1);
         for (row, destination) in source_rows.enumerate() {
             let yy = (y0 + row as isize).clamp(0, height - 1) as usize;
             clamped_row(image.row(yy), x0, destination);
         }
     }
-    let len = rows * stride;
-    let (Some(top), Some(bottom), Some(out)) = (
-        source.get(..len + 1),
-        source.get(stride..stride + len + 1),
-        out.get_mut(..len),
-    ) else {
+    let (Some(top), Some(bottom)) = (source.get(..len + 1), source.get(stride..stride + len + 1))
+    else {
         return;
     };
     interpolate(top, bottom, weights, out);
@@ -1066,7 +1077,7 @@ mod tests {
         let mut float = [0f32; 8 * 8];
         let mut source = [0u8; 9 * 9 + 1];
         for (x, y) in [(3.3f32, 4.7f32), (-2.5, 1.25), (35.9, 26.1), (10.0, 10.0)] {
-            sample_fixed(frame.view(), (x, y), (8, 9), &mut fixed, &mut source);
+            sample_fixed(frame.view(), (x, y), 9, &mut fixed, &mut source);
             sample_patch(frame.view(), x, y, 8, &mut float);
             let real = fixed.chunks_exact(9).flat_map(|row| &row[..8]);
             for (f, g) in real.zip(&float) {
