@@ -263,7 +263,7 @@ impl LkTracker {
         config.levels = config.levels.clamp(1, crate::pyramid::MAX_LEVELS);
         let n = config.window_size;
         let stride = n + 3;
-        let window_len = (n * stride).div_ceil(FLAT_BLOCK) * FLAT_BLOCK;
+        let window_len = window_len(n, stride);
         let mask = (0..window_len)
             .map(|k| {
                 if k / stride < n && k % stride < n {
@@ -306,9 +306,32 @@ impl LkTracker {
     ) where
         P: IntoIterator<Item = [f32; 2]>,
     {
+        // The common window sizes get code compiled for their stride (row
+        // copies of constant length, loops of known trip count); any other
+        // size runs the same code with the stride read at run time.
+        match self.stride {
+            10 => self.track_points::<10, P>(previous, current, points, tracks),
+            12 => self.track_points::<12, P>(previous, current, points, tracks),
+            14 => self.track_points::<14, P>(previous, current, points, tracks),
+            18 => self.track_points::<18, P>(previous, current, points, tracks),
+            24 => self.track_points::<24, P>(previous, current, points, tracks),
+            _ => self.track_points::<0, P>(previous, current, points, tracks),
+        }
+    }
+
+    /// [`Self::track`] for windows of row stride `STRIDE` (0: `self.stride`).
+    fn track_points<const STRIDE: usize, P>(
+        &mut self,
+        previous: &Pyramid,
+        current: &Pyramid,
+        points: P,
+        tracks: &mut Vec<Track>,
+    ) where
+        P: IntoIterator<Item = [f32; 2]>,
+    {
         tracks.clear();
         for from in points {
-            let forward = self.solve(previous, current, from, None);
+            let forward = self.solve::<STRIDE>(previous, current, from, None);
             let mut track = Track {
                 from,
                 to: forward.to,
@@ -326,7 +349,7 @@ impl LkTracker {
                 self.config.forward_backward_threshold_px,
             ) {
                 let start = self.config.backward_from_start.then_some(from);
-                let backward = self.solve(current, previous, forward.to, start);
+                let backward = self.solve::<STRIDE>(current, previous, forward.to, start);
                 let dx = backward.to[0] - from[0];
                 let dy = backward.to[1] - from[1];
                 let error = libm::sqrtf(dx * dx + dy * dy);
@@ -342,7 +365,7 @@ impl LkTracker {
     /// Tracks one point from `previous` to `current`: through the pyramid
     /// from a zero displacement, or, with `start`, at full resolution only
     /// from that position of `current`.
-    fn solve(
+    fn solve<const STRIDE: usize>(
         &mut self,
         previous: &Pyramid,
         current: &Pyramid,
@@ -371,7 +394,34 @@ impl LkTracker {
         {
             return solution;
         }
-        let n = self.config.window_size;
+        let n = if STRIDE == 0 {
+            self.config.window_size
+        } else {
+            STRIDE - 3
+        };
+        let stride = if STRIDE == 0 { self.stride } else { STRIDE };
+        // Window slices of a length the compiler knows for a fixed STRIDE.
+        let len = window_len(n, stride);
+        let config = self.config;
+        let (
+            Some(mask),
+            Some(template),
+            Some(template_inner),
+            Some(grad_x),
+            Some(grad_y),
+            Some(patch),
+        ) = (
+            self.mask.get(..len),
+            self.template.get_mut(..len + 2 * stride + 2),
+            self.template_inner.get_mut(..len),
+            self.grad_x.get_mut(..len),
+            self.grad_y.get_mut(..len),
+            self.patch.get_mut(..len),
+        )
+        else {
+            return solution;
+        };
+        let source = &mut self.source[..];
         let half = (n / 2) as f32;
         let pixels = (n * n) as f64;
         // Displacement guess at the current level (pixels of that level).
@@ -389,23 +439,16 @@ impl LkTracker {
             let scale = 1.0 / (1u32 << level) as f32;
             let point = [from[0] * scale, from[1] * scale];
             // Template and its gradient, once per level.
-            let stride = self.stride;
             let template_len = (n + 2) * stride;
-            sample_fixed(
+            sample_fixed::<STRIDE>(
                 image_i,
                 (point[0] - half - 1.0, point[1] - half - 1.0),
                 stride,
-                &mut self.template[..template_len],
-                &mut self.source,
+                &mut template[..template_len],
+                source,
             );
-            template_gradient(
-                &self.template,
-                stride,
-                &self.mask,
-                (&mut self.grad_x, &mut self.grad_y),
-                &mut self.template_inner,
-            );
-            let [gxx, gxy, gyy] = moments(&self.grad_x, &self.grad_y).map(|m| m as f64);
+            template_gradient(template, stride, mask, (grad_x, grad_y), template_inner);
+            let [gxx, gxy, gyy] = moments(grad_x, grad_y).map(|m| m as f64);
             let determinant = gxx * gyy - gxy * gxy;
             let min_eigenvalue = 0.5 * (gxx + gyy)
                 - libm::sqrt((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));
@@ -414,9 +457,9 @@ impl LkTracker {
             let isotropic = min_eigenvalue >= f64::from(MIN_EIGENVALUE_RATIO) * max_eigenvalue;
             // Written so that NaN fails too.
             let textured = determinant > 0.0
-                && (min_eigenvalue_gray >= f64::from(self.config.min_eigenvalue)
+                && (min_eigenvalue_gray >= f64::from(config.min_eigenvalue)
                     || (isotropic
-                        && min_eigenvalue_gray >= f64::from(self.config.min_eigenvalue_isotropic)));
+                        && min_eigenvalue_gray >= f64::from(config.min_eigenvalue_isotropic)));
             if !textured {
                 solution.status = TrackStatus::Lost;
                 return solution;
@@ -428,12 +471,12 @@ impl LkTracker {
             let mut delta = [0.0f32; 2];
             let mut converged = false;
             let epsilon = if level > 0 {
-                self.config.coarse_epsilon_px.max(self.config.epsilon_px)
+                config.coarse_epsilon_px.max(config.epsilon_px)
             } else {
-                self.config.epsilon_px
+                config.epsilon_px
             };
             let epsilon_sq = epsilon * epsilon; // NaN: never converges
-            for _ in 0..self.config.max_iterations {
+            for _ in 0..config.max_iterations {
                 let target = [
                     point[0] + guess[0] + delta[0],
                     point[1] + guess[1] + delta[1],
@@ -446,19 +489,14 @@ impl LkTracker {
                     solution.status = TrackStatus::OutOfImage;
                     return solution;
                 }
-                sample_fixed(
+                sample_fixed::<STRIDE>(
                     image_j,
                     (target[0] - half, target[1] - half),
                     stride,
-                    &mut self.patch,
-                    &mut self.source,
+                    patch,
+                    source,
                 );
-                let (bx, by) = mismatch(
-                    &self.template_inner,
-                    &self.patch,
-                    &self.grad_x,
-                    &self.grad_y,
-                );
+                let (bx, by) = mismatch(template_inner, patch, grad_x, grad_y);
                 let (bx, by) = (bx as f64, by as f64);
                 let step = [
                     ((gyy * bx - gxy * by) * step_scale) as f32,
@@ -481,8 +519,7 @@ impl LkTracker {
                 guess = [guess[0] + delta[0], guess[1] + delta[1]];
                 if start.is_none() {
                     // Only forward tracks report a residual.
-                    let (residual, correlation) =
-                        window_stats(&self.template_inner, &self.patch, &self.mask, n);
+                    let (residual, correlation) = window_stats(template_inner, patch, mask, n);
                     solution.residual = residual;
                     solution.correlation = correlation;
                 }
@@ -537,6 +574,12 @@ fn template_gradient(
     if let Some(inner) = inner.get_mut(..len) {
         inner.copy_from_slice(centre);
     }
+}
+
+/// Length of the flat window arrays for an `n × n` window stored `stride`
+/// apart: `n · stride` rounded up to a multiple of [`FLAT_BLOCK`].
+const fn window_len(n: usize, stride: usize) -> usize {
+    (n * stride).div_ceil(FLAT_BLOCK) * FLAT_BLOCK
 }
 
 /// Flat window arrays are padded to a multiple of this many cells (two SSE
@@ -642,14 +685,14 @@ fn window_stats(template: &[i16], patch: &[i16], mask: &[i16], n: usize) -> (f32
 /// Coordinates outside the image are clamped to the edge. `source` (at
 /// least `out.len() + stride + 1` long, rounded up to whole rows) receives
 /// the source pixels.
-fn sample_fixed(
+fn sample_fixed<const STRIDE: usize>(
     image: GrayImage<'_>,
     (x, y): (f32, f32),
     stride: usize,
     out: &mut [i16],
     source: &mut [u8],
 ) {
-    let stride = stride.max(1);
+    let stride = if STRIDE == 0 { stride.max(1) } else { STRIDE };
     let len = out.len();
     // Whole rows of the output, and the source rows they read.
     let rows = len.div_ceil(stride);
@@ -1077,7 +1120,7 @@ mod tests {
         let mut float = [0f32; 8 * 8];
         let mut source = [0u8; 9 * 9 + 1];
         for (x, y) in [(3.3f32, 4.7f32), (-2.5, 1.25), (35.9, 26.1), (10.0, 10.0)] {
-            sample_fixed(frame.view(), (x, y), 9, &mut fixed, &mut source);
+            sample_fixed::<0>(frame.view(), (x, y), 9, &mut fixed, &mut source);
             sample_patch(frame.view(), x, y, 8, &mut float);
             let real = fixed.chunks_exact(9).flat_map(|row| &row[..8]);
             for (f, g) in real.zip(&float) {
