@@ -712,12 +712,11 @@ fn sample_fixed<const STRIDE: usize>(
         // The common case: straight copies of the image rows.
         let image_stride = image.stride();
         let base = y0 as usize * image_stride + x0 as usize;
-        for row in 0..=rows {
-            let start = base + row * image_stride;
-            if let (Some(destination), Some(pixels)) = (
-                source.get_mut(row * stride..(row + 1) * stride),
-                image.data().get(start..start + stride),
-            ) {
+        let image_rows = image.data().get(base..).unwrap_or_default();
+        let rows_in = image_rows.chunks(image_stride.max(1));
+        let rows_out = source.chunks_exact_mut(stride).take(rows + 1);
+        for (destination, pixels) in rows_out.zip(rows_in) {
+            if let Some(pixels) = pixels.get(..stride) {
                 destination.copy_from_slice(pixels);
             }
         }
