@@ -1085,6 +1085,47 @@ mod tests {
     }
 
     #[test]
+    fn specialised_strides_match_the_run_time_stride() {
+        // The code compiled for a fixed stride and the same code with the
+        // stride read at run time give identical tracks, for each window
+        // size that has a specialisation and one that has not.
+        let texture = Texture::new(4);
+        let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+        let b = render(&texture, W, H, 1.03, [1.7, -2.2]);
+        let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
+        pa.build(a.view(), 3);
+        pb.build(b.view(), 3);
+        let points: Vec<[f32; 2]> = (0..40)
+            .map(|k| [(k * 37 % 150) as f32 + 2.5, (k * 23 % 110) as f32 + 4.0])
+            .collect();
+        for window_size in [7, 9, 11, 13, 15, 21] {
+            let mut tracker = LkTracker::new(LkConfig {
+                window_size,
+                ..LkConfig::default()
+            });
+            let (mut specialised, mut run_time) = (Vec::new(), Vec::new());
+            tracker.track(&pa, &pb, points.iter().copied(), &mut specialised);
+            tracker.track_points::<0, _>(&pa, &pb, points.iter().copied(), &mut run_time);
+            // Bitwise, so that the NaN residual of a lost track compares.
+            let bits = |t: &Track| {
+                (
+                    t.from.map(f32::to_bits),
+                    t.to.map(f32::to_bits),
+                    t.status,
+                    t.residual.to_bits(),
+                )
+            };
+            let (s, r): (Vec<_>, Vec<_>) = (
+                specialised.iter().map(bits).collect(),
+                run_time.iter().map(bits).collect(),
+            );
+            assert_eq!(s, r, "window {window_size}");
+            let tracked = specialised.iter().filter(|t| t.is_tracked()).count();
+            assert!(tracked >= 20, "window {window_size}: {tracked} tracked");
+        }
+    }
+
+    #[test]
     fn fixed_position_matches_floor_and_round() {
         let halves = [0.5f32 / 256.0, 1.5 / 256.0, 255.5 / 256.0, 0.0, 1.0 - 1e-7];
         // Pseudo-random coordinates in ±350 px (a 64-bit LCG's top bits).

@@ -215,17 +215,19 @@ mod tests {
     }
 
     #[test]
-    fn matches_direct_convolution_on_odd_sizes() {
-        let (w, h) = (37, 29);
-        let data: Vec<u8> = (0..w * h).map(|i| ((i * 7919) % 251) as u8).collect();
-        let image = GrayImage::from_slice(&data, w, h).unwrap();
+    fn matches_direct_convolution_on_odd_and_even_sizes() {
+        // One pyramid reused over sizes, as a pipeline whose input changes.
         let mut pyramid = Pyramid::new();
-        pyramid.build(image, 3);
-        assert_eq!(pyramid.levels(), 3);
-        let expected = reference_pyr_down(image);
-        assert_eq!(pyramid.level(1).unwrap(), expected.view());
-        let expected2 = reference_pyr_down(expected.view());
-        assert_eq!(pyramid.level(2).unwrap(), expected2.view());
+        for (w, h) in [(37, 29), (36, 30), (33, 32), (64, 48), (41, 35)] {
+            let data: Vec<u8> = (0..w * h).map(|i| ((i * 7919) % 251) as u8).collect();
+            let image = GrayImage::from_slice(&data, w, h).unwrap();
+            pyramid.build(image, 3);
+            assert_eq!(pyramid.levels(), 3);
+            let expected = reference_pyr_down(image);
+            assert_eq!(pyramid.level(1).unwrap(), expected.view(), "{w}×{h}");
+            let expected2 = reference_pyr_down(expected.view());
+            assert_eq!(pyramid.level(2).unwrap(), expected2.view(), "{w}×{h}");
+        }
     }
 
     #[test]
