@@ -33,17 +33,52 @@
 //! P = (I − K H) P (I − K H)ᵀ + K r Kᵀ
 //! ```
 //!
+//! How the numbers are computed (each an exact rewriting; the results
+//! differ from the textbook order only by rounding, below 1e-12 relative on
+//! the bench log):
+//!
+//! - `K = P uᵀ · Z² / (u P uᵀ + r Z⁴)` with `u = [−Vz, Z] = Z² H`, so that
+//!   the two divisions (this one and `1/Z`) do not wait for each other.
+//! - The Joseph form as `A P Aᵀ + K r Kᵀ`, `A = I − K H`, with the rows of
+//!   `A P` computed as `P_i − K_i (P Hᵀ)ᵀ`: valid for any gain `K` (it is not
+//!   `P − K S Kᵀ`, which holds only for the optimal one), as accurate as the
+//!   matrix products when the update shrinks `P` by orders of magnitude
+//!   (where the expansion `P − K(PHᵀ)ᵀ − (PHᵀ)Kᵀ + K S Kᵀ` loses as many
+//!   digits as `P` shrinks: 8 of 16 for a factor 1e8), and symmetric by
+//!   construction (the off-diagonal entry is computed once).
+//! - Sums ordered so that the terms that depend on the previous step come
+//!   last: the step is a chain (each step needs the last one's result), so
+//!   its latency, not its operation count, sets the speed. For the same
+//!   reason the state is kept one number per 16-byte slot between steps,
+//!   so that no read of it can span two of the last step's writes (which
+//!   the store buffer cannot forward).
+//!
 //! ## Guards
 //!
-//! Every step is validated before anything changes: a non-finite or
-//! non-increasing time, a non-finite acceleration or measurement, a
-//! height estimate at or below zero, or a covariance that is not positive
-//! definite is reported as an [`EkfError`] and the filter is left exactly as
-//! it was. The covariance is kept symmetric by construction
-//! ([`Covariance2`]). Where on-board code prefers to keep running near the
+//! A step is refused with an [`EkfError`], leaving the filter exactly as it
+//! was, for the first of: a non-finite time, a non-finite acceleration, a
+//! non-finite measurement, a time not later than the last step's, a
+//! predicted height at or below zero (or NaN), then a covariance that is
+//! not positive definite (the predicted one without a measurement, the
+//! updated one with), a non-finite updated state, an updated height at or
+//! below zero. Where on-board code prefers to keep running near the
 //! ground, [`EkfConfig::height_floor_m`] clamps the height estimate to a
 //! floor instead of refusing the step (a documented departure from the
-//! paper's equations that only acts at the floor).
+//! paper's equations that only acts at the floor; a NaN height becomes the
+//! floor).
+//!
+//! The step does not test these one by one. It computes the whole step
+//! (predict, floor, update) without branching on the data, then makes one
+//! combined test: the sum of the inputs, the posterior state and the
+//! posterior determinant is finite; the time increased; the prior and
+//! posterior heights are positive; `var_height > 0` and `det > 0` (a
+//! positive, finite determinant and a positive `var_height` imply a
+//! positive `var_velocity` and finite entries). Only when this test fails
+//! does a cold function work out which of the errors above applies, in
+//! that order, by re-running the same prediction and update functions; it
+//! also accepts the rare valid step that the combined test doubts (a sum
+//! of huge finite numbers that overflows, a determinant beyond `f64::MAX`).
+//! The covariance is kept symmetric by construction ([`Covariance2`]).
 
 use super::{Covariance2, EkfError, StateAndCovariance};
 
@@ -140,11 +175,15 @@ pub struct StepOutput {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DivergenceEkf {
     config: EkfConfig,
-    state: StateAndCovariance,
+    /// The current estimate, one number per 16-byte slot (see [`Slots`]).
+    state: Slots,
     /// Time of the last accepted step (s); `None` before the first.
     last_t_s: Option<f64>,
     /// Acceleration given at the last step, held until the next (m/s²).
     held_accel_mps2: f64,
+    /// `config.height_floor_m`, or −∞ without a floor (kept so that the
+    /// step need not test the `Option`).
+    height_lower_bound_m: f64,
 }
 
 impl DivergenceEkf {
@@ -166,15 +205,16 @@ impl DivergenceEkf {
         initial.covariance.checked()?;
         Ok(Self {
             config,
-            state: initial,
+            state: Slots::from(initial),
             last_t_s: None,
             held_accel_mps2: 0.0,
+            height_lower_bound_m: config.height_floor_m.unwrap_or(f64::NEG_INFINITY),
         })
     }
 
     /// The current estimate.
-    pub fn state(&self) -> &StateAndCovariance {
-        &self.state
+    pub fn state(&self) -> StateAndCovariance {
+        self.state.get()
     }
 
     /// The tuning.
@@ -209,140 +249,255 @@ impl DivergenceEkf {
     /// Processes one sample: time `t_s` (s), acceleration `accel_mps2`
     /// commanded from `t_s` until the next step (m/s²), and the divergence
     /// measured at `t_s` (1/s) if any. See the module docs for the exact
-    /// order of operations. On error nothing changes.
+    /// order of operations, and for how the step is validated (one combined
+    /// test of the result, then a diagnosis only when it fails). On error
+    /// nothing changes.
+    #[inline]
     pub fn step(
         &mut self,
         t_s: f64,
         accel_mps2: f64,
         divergence_per_s: Option<f64>,
     ) -> Result<StepOutput, EkfError> {
-        check_step_inputs(t_s, accel_mps2, divergence_per_s)?;
-        let prior = match self.last_t_s {
-            None => self.state,
-            Some(previous_t_s) => {
-                let dt_s = t_s - previous_t_s;
-                // Both times are finite here, so `dt_s` is too.
-                if dt_s <= 0.0 {
-                    return Err(EkfError::NonIncreasingTime { previous_t_s, t_s });
-                }
-                self.predicted(dt_s, self.held_accel_mps2)?
+        let prior = self.prior(t_s);
+        let (posterior, innovation_per_s, innovation_var) = match divergence_per_s {
+            None => (prior.state, None, None),
+            Some(divergence_per_s) => {
+                let update = self.updated(&prior.state, divergence_per_s);
+                (
+                    update.state,
+                    Some(update.innovation_per_s),
+                    Some(update.innovation_var),
+                )
             }
         };
-        let output = match divergence_per_s {
-            None => {
-                prior.covariance.checked()?;
-                StepOutput {
-                    state: prior,
-                    innovation_per_s: None,
-                    innovation_var: None,
-                    accel_bias_mps2: None,
-                }
-            }
-            // The update checks the covariance it produces.
-            Some(divergence_per_s) => self.updated(&prior, divergence_per_s)?,
-        };
-        self.state = output.state;
+        let p = posterior.covariance;
+        let determinant = p.determinant();
+        // A sum of finite numbers is finite unless it overflows, and a sum
+        // with a NaN or ±∞ term is NaN or ±∞: `sum * 0.0 == 0.0` is false
+        // whenever a term is not finite (and, harmlessly, when a sum of
+        // huge finite terms overflows: the diagnosis then accepts).
+        let sum = t_s
+            + accel_mps2
+            + divergence_per_s.unwrap_or(0.0)
+            + posterior.height_m
+            + posterior.velocity_mps
+            + determinant;
+        let finite = sum * 0.0 == 0.0;
+        // var_height > 0 and a finite det > 0 imply var_velocity > 0 and
+        // all three entries finite (the test
+        // `fast_covariance_test_implies_positive_definite`).
+        let accepted = finite
+            && prior.time_increases
+            && prior.state.height_m > 0.0
+            && posterior.height_m > 0.0
+            && p.var_height > 0.0
+            && determinant > 0.0;
+        if !accepted {
+            // Nothing has changed yet: the diagnosis recomputes what it
+            // needs with the same functions, so that no intermediate has
+            // to stay live across the test.
+            self.diagnose(t_s, accel_mps2, divergence_per_s)?;
+        }
+        self.state = Slots::from(posterior);
         self.last_t_s = Some(t_s);
         self.held_accel_mps2 = accel_mps2;
-        Ok(output)
+        Ok(StepOutput {
+            state: posterior,
+            innovation_per_s,
+            innovation_var,
+            accel_bias_mps2: None,
+        })
     }
 
-    /// The prediction over `dt_s` with `accel_mps2` held (Eqs. 7–9).
-    fn predicted(&self, dt_s: f64, accel_mps2: f64) -> Result<StateAndCovariance, EkfError> {
+    /// The prior of a step at `t_s`: the current state on the first step,
+    /// else the prediction from the last step's time (Eqs. 7–9), with the
+    /// height floor applied. Not checked.
+    #[inline]
+    fn prior(&self, t_s: f64) -> Prior {
+        match self.last_t_s {
+            None => Prior {
+                raw_height_m: self.state.height_m.0,
+                state: self.state.get(),
+                time_increases: true,
+            },
+            Some(previous_t_s) => {
+                let dt_s = t_s - previous_t_s;
+                let predicted = self.predicted(dt_s, self.held_accel_mps2);
+                Prior {
+                    raw_height_m: predicted.height_m,
+                    state: StateAndCovariance {
+                        height_m: self.floored(predicted.height_m),
+                        ..predicted
+                    },
+                    time_increases: dt_s > 0.0,
+                }
+            }
+        }
+    }
+
+    /// The height after the floor, as `guarded_height` gives it when it
+    /// accepts; without a floor, the height itself, or −∞ for NaN (either
+    /// way not > 0 when `guarded_height` would refuse it).
+    #[inline]
+    fn floored(&self, height_m: f64) -> f64 {
+        let floor_m = self.height_lower_bound_m;
+        // NaN → floor, like `f64::max`; written as a comparison so that it
+        // compiles to one `maxsd`.
+        if floor_m < height_m {
+            height_m
+        } else {
+            floor_m
+        }
+    }
+
+    /// The prediction over `dt_s` with `accel_mps2` held (Eqs. 7–9), before
+    /// any guard.
+    #[inline]
+    fn predicted(&self, dt_s: f64, accel_mps2: f64) -> StateAndCovariance {
         let StateAndCovariance {
             height_m,
             velocity_mps,
             covariance,
-        } = self.state;
+        } = self.state.get();
         let dt2 = dt_s * dt_s;
-        let height_m = height_m + velocity_mps * dt_s + 0.5 * accel_mps2 * dt2;
-        let velocity_mps = velocity_mps + accel_mps2 * dt_s;
         let (a, b, c) = (
             covariance.var_height,
             covariance.cov_height_velocity,
             covariance.var_velocity,
         );
         let q = self.config.accel_noise_var;
-        let covariance = Covariance2 {
-            var_height: a + 2.0 * dt_s * b + dt2 * c + q * 0.25 * dt2 * dt2,
-            cov_height_velocity: b + dt_s * c + q * 0.5 * dt2 * dt_s,
-            var_velocity: c + q * dt2,
-        };
-        // Positive definiteness is checked once per step, on the covariance
-        // the step returns (see `step`).
-        self.guard_height(StateAndCovariance {
-            height_m,
-            velocity_mps,
-            covariance,
-        })
+        // Each sum is ordered so that the terms that arrive last (the
+        // previous step's posterior) are added last and in parallel.
+        StateAndCovariance {
+            height_m: (height_m + 0.5 * accel_mps2 * dt2) + velocity_mps * dt_s,
+            velocity_mps: velocity_mps + accel_mps2 * dt_s,
+            covariance: Covariance2 {
+                var_height: ((a + q * 0.25 * dt2 * dt2) + dt2 * c) + 2.0 * dt_s * b,
+                cov_height_velocity: (b + q * 0.5 * dt2 * dt_s) + dt_s * c,
+                var_velocity: c + q * dt2,
+            },
+        }
     }
 
-    /// The measurement update with `divergence_per_s` (Eqs. 10–13).
-    fn updated(
-        &self,
-        prior: &StateAndCovariance,
-        divergence_per_s: f64,
-    ) -> Result<StepOutput, EkfError> {
-        let (z, v) = (prior.height_m, prior.velocity_mps);
-        let p = prior.covariance.to_matrix();
+    /// The measurement update of `prior` with `divergence_per_s`
+    /// (Eqs. 10–13), height floor applied, not checked.
+    #[inline]
+    fn updated(&self, prior: &StateAndCovariance, divergence_per_s: f64) -> Update {
+        let StateAndCovariance {
+            height_m: z,
+            velocity_mps: v,
+            covariance:
+                Covariance2 {
+                    var_height: a,
+                    cov_height_velocity: b,
+                    var_velocity: c,
+                },
+        } = *prior;
         let r = self.config.divergence_noise_var;
         // Eq. 11, H = [−Vz/Z², 1/Z] = u/Z² with u = [−Vz, Z]. Written this
         // way the gain needs one division that does not wait for another:
         // K = P Hᵀ / S = P uᵀ · Z² / (u P uᵀ + r Z⁴).
         let inv_z = 1.0 / z;
         let z2 = z * z;
-        let u = [-v, z];
-        let p_ut = [
-            p[0][0] * u[0] + p[0][1] * u[1],
-            p[1][0] * u[0] + p[1][1] * u[1],
-        ];
-        let u_p_ut = u[0] * p_ut[0] + u[1] * p_ut[1];
-        let gain_scale = z2 / (u_p_ut + r * z2 * z2);
+        let p_ut = [b * z - a * v, c * z - b * v];
+        // u P uᵀ = a Vz² − 2 b Vz Z + c Z², summed straight from the prior
+        // rather than as u · (P uᵀ), which would put two more dependent
+        // operations between the prior and the division.
+        let var_part = a * (v * v) - b * (2.0 * v * z);
+        let u_p_ut = var_part + c * z2;
+        let gain_scale = z2 / (var_part + (c * z2 + r * z2 * z2));
         // Eq. 10.
         let gain = [p_ut[0] * gain_scale, p_ut[1] * gain_scale];
         let inv_z2 = inv_z * inv_z;
-        let h = [u[0] * inv_z2, u[1] * inv_z2];
+        // P Hᵀ and S = H P Hᵀ + r.
+        let p_ht = [p_ut[0] * inv_z2, p_ut[1] * inv_z2];
         let innovation_var = u_p_ut * inv_z2 * inv_z2 + r;
-        let predicted_divergence = v * inv_z;
         // Eq. 12.
-        let innovation_per_s = divergence_per_s - predicted_divergence;
+        let innovation_per_s = divergence_per_s - v * inv_z;
         let height_m = z + gain[0] * innovation_per_s;
         let velocity_mps = v + gain[1] * innovation_per_s;
-        // Eq. 13, Joseph form: A P Aᵀ + K r Kᵀ with A = I − K H.
-        let a = [
+        // Eq. 13, Joseph form A P Aᵀ + K r Kᵀ with A = I − K H, for any K:
+        // the rows of A P are P_i − K_i (P Hᵀ)ᵀ (H P = (P Hᵀ)ᵀ, P being
+        // symmetric), then P'_ij = (A P)_i · A_j + r K_i K_j. Each entry
+        // depends on K through three multiply-add levels instead of the
+        // five of two matrix products and a sum, and, unlike the expansion
+        // P − K(PHᵀ)ᵀ − (PHᵀ)Kᵀ + K S Kᵀ, it keeps the accuracy of the
+        // product form when the update shrinks P by orders of magnitude.
+        // The off-diagonal entry is (A P)_0 · A_1 + r K_0 K_1, symmetric by
+        // construction.
+        let h = [-v * inv_z2, z * inv_z2];
+        let rows_a = [
             [1.0 - gain[0] * h[0], -gain[0] * h[1]],
             [-gain[1] * h[0], 1.0 - gain[1] * h[1]],
         ];
-        let ap = multiply(a, p);
-        let mut joseph = multiply_transposed(ap, a);
-        for (row, gain_row) in joseph.iter_mut().zip(gain) {
-            for (entry, gain_col) in row.iter_mut().zip(gain) {
-                *entry += gain_row * r * gain_col;
-            }
+        let rows_ap = [
+            [a - gain[0] * p_ht[0], b - gain[0] * p_ht[1]],
+            [b - gain[1] * p_ht[0], c - gain[1] * p_ht[1]],
+        ];
+        let joseph = |i: usize, j: usize| {
+            (rows_ap[i][0] * rows_a[j][0] + rows_ap[i][1] * rows_a[j][1]) + r * gain[i] * gain[j]
+        };
+        let covariance = Covariance2 {
+            var_height: joseph(0, 0),
+            cov_height_velocity: joseph(0, 1),
+            var_velocity: joseph(1, 1),
+        };
+        Update {
+            state: StateAndCovariance {
+                height_m: self.floored(height_m),
+                velocity_mps,
+                covariance,
+            },
+            raw_height_m: height_m,
+            innovation_per_s,
+            innovation_var,
         }
-        let covariance = Covariance2::from_matrix_symmetrised(joseph).checked()?;
-        if !(height_m.is_finite() && velocity_mps.is_finite()) {
-            return Err(EkfError::HeightNotPositive { height_m });
-        }
-        let state = self.guard_height(StateAndCovariance {
-            height_m,
-            velocity_mps,
-            covariance,
-        })?;
-        Ok(StepOutput {
-            state,
-            innovation_per_s: Some(innovation_per_s),
-            innovation_var: Some(innovation_var),
-            accel_bias_mps2: None,
-        })
     }
 
-    /// Applies the height floor, or refuses a non-positive height.
-    fn guard_height(&self, state: StateAndCovariance) -> Result<StateAndCovariance, EkfError> {
-        Ok(StateAndCovariance {
-            height_m: guarded_height(self.config.height_floor_m, state.height_m)?,
-            ..state
-        })
+    /// Why the step `(t_s, accel_mps2, divergence_per_s)` that failed the
+    /// fast test must be refused: the first failing check, in the order of
+    /// the module docs (inputs, time, predicted height, then the
+    /// covariance and the posterior state), or `Ok` when the fast test was
+    /// only conservative and the step is valid after all. The prior and the
+    /// update are recomputed by the same functions as in [`Self::step`]
+    /// (deterministic, so the same numbers), not by a second copy of the
+    /// math.
+    #[cold]
+    #[inline(never)]
+    fn diagnose(
+        &self,
+        t_s: f64,
+        accel_mps2: f64,
+        divergence_per_s: Option<f64>,
+    ) -> Result<(), EkfError> {
+        check_step_inputs(t_s, accel_mps2, divergence_per_s)?;
+        let floor_m = self.config.height_floor_m;
+        if let Some(previous_t_s) = self.last_t_s {
+            // Both times are finite here, so the difference is not NaN.
+            if t_s - previous_t_s <= 0.0 {
+                return Err(EkfError::NonIncreasingTime { previous_t_s, t_s });
+            }
+        }
+        let prior = self.prior(t_s);
+        if self.last_t_s.is_some() {
+            guarded_height(floor_m, prior.raw_height_m)?;
+        }
+        match divergence_per_s {
+            None => {
+                prior.state.covariance.checked()?;
+            }
+            Some(divergence_per_s) => {
+                let update = self.updated(&prior.state, divergence_per_s);
+                update.state.covariance.checked()?;
+                let height_m = update.raw_height_m;
+                if !(height_m.is_finite() && update.state.velocity_mps.is_finite()) {
+                    return Err(EkfError::HeightNotPositive { height_m });
+                }
+                guarded_height(floor_m, height_m)?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -377,36 +532,85 @@ pub(super) fn guarded_height(floor_m: Option<f64>, height_m: f64) -> Result<f64,
     }
 }
 
-/// `m · n` for 2×2 matrices.
-fn multiply(m: [[f64; 2]; 2], n: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
-    [
-        [
-            m[0][0] * n[0][0] + m[0][1] * n[1][0],
-            m[0][0] * n[0][1] + m[0][1] * n[1][1],
-        ],
-        [
-            m[1][0] * n[0][0] + m[1][1] * n[1][0],
-            m[1][0] * n[0][1] + m[1][1] * n[1][1],
-        ],
-    ]
+/// One `f64` alone in 16 bytes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(16))]
+struct Slot(f64);
+
+/// The filter's state as it is kept between steps: each number in its own
+/// 16-byte slot, so that the compiler cannot merge two neighbours into one
+/// 128-bit load or store. Each step reads what the previous one wrote: a
+/// 128-bit read that spans two 64-bit writes (or the halves of two 128-bit
+/// writes) cannot be forwarded from the store buffer and waits until the
+/// writes reach the cache, which costs tens of cycles on the loop-carried
+/// path; single 64-bit reads always forward.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Slots {
+    height_m: Slot,
+    velocity_mps: Slot,
+    var_height: Slot,
+    cov_height_velocity: Slot,
+    var_velocity: Slot,
 }
 
-/// `m · nᵀ` for 2×2 matrices.
-fn multiply_transposed(m: [[f64; 2]; 2], n: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
-    [
-        [
-            m[0][0] * n[0][0] + m[0][1] * n[0][1],
-            m[0][0] * n[1][0] + m[0][1] * n[1][1],
-        ],
-        [
-            m[1][0] * n[0][0] + m[1][1] * n[0][1],
-            m[1][0] * n[1][0] + m[1][1] * n[1][1],
-        ],
-    ]
+impl From<StateAndCovariance> for Slots {
+    #[inline]
+    fn from(state: StateAndCovariance) -> Self {
+        let c = state.covariance;
+        Self {
+            height_m: Slot(state.height_m),
+            velocity_mps: Slot(state.velocity_mps),
+            var_height: Slot(c.var_height),
+            cov_height_velocity: Slot(c.cov_height_velocity),
+            var_velocity: Slot(c.var_velocity),
+        }
+    }
+}
+
+impl Slots {
+    #[inline]
+    fn get(&self) -> StateAndCovariance {
+        StateAndCovariance {
+            height_m: self.height_m.0,
+            velocity_mps: self.velocity_mps.0,
+            covariance: Covariance2 {
+                var_height: self.var_height.0,
+                cov_height_velocity: self.cov_height_velocity.0,
+                var_velocity: self.var_velocity.0,
+            },
+        }
+    }
+}
+
+/// The prior of one step, before any check.
+#[derive(Debug, Clone, Copy)]
+struct Prior {
+    /// The predicted height before the floor (m); the current height on the
+    /// first step.
+    raw_height_m: f64,
+    /// What the update starts from: the prediction with the height floored
+    /// (without a floor, a NaN height reads −∞), or the current state on
+    /// the first step.
+    state: StateAndCovariance,
+    /// The time increased since the last step (true on the first step).
+    time_increases: bool,
+}
+
+/// The result of one measurement update, before any check.
+#[derive(Debug, Clone, Copy)]
+struct Update {
+    /// The posterior, height floored as in [`Prior::state`].
+    state: StateAndCovariance,
+    /// The posterior height before the floor (m).
+    raw_height_m: f64,
+    /// `D − Vz/Z` at the prior (1/s).
+    innovation_per_s: f64,
+    /// `S = H P Hᵀ + r` (1/s²).
+    innovation_var: f64,
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
@@ -487,6 +691,385 @@ mod tests {
             Err(EkfError::HeightNotPositive { .. })
         ));
         assert_eq!(ekf, before);
+    }
+
+    /// The step as it was before the fast path (checks interleaved with
+    /// the math, Joseph form as three matrix products), kept as the
+    /// reference for the order of the errors.
+    #[derive(Debug, Clone, PartialEq)]
+    struct Reference {
+        config: EkfConfig,
+        state: StateAndCovariance,
+        last_t_s: Option<f64>,
+        held_accel_mps2: f64,
+    }
+
+    impl Reference {
+        fn new(config: EkfConfig, state: StateAndCovariance) -> Self {
+            Self {
+                config,
+                state,
+                last_t_s: None,
+                held_accel_mps2: 0.0,
+            }
+        }
+
+        fn step(&mut self, t_s: f64, accel: f64, d: Option<f64>) -> Result<StepOutput, EkfError> {
+            check_step_inputs(t_s, accel, d)?;
+            let floor = self.config.height_floor_m;
+            let prior = match self.last_t_s {
+                None => self.state,
+                Some(previous_t_s) => {
+                    let dt = t_s - previous_t_s;
+                    if dt <= 0.0 {
+                        return Err(EkfError::NonIncreasingTime { previous_t_s, t_s });
+                    }
+                    let StateAndCovariance {
+                        height_m: z,
+                        velocity_mps: v,
+                        covariance: p,
+                    } = self.state;
+                    let (a, b, c) = (p.var_height, p.cov_height_velocity, p.var_velocity);
+                    let (dt2, q, mu) = (dt * dt, self.config.accel_noise_var, self.held_accel_mps2);
+                    StateAndCovariance {
+                        height_m: guarded_height(floor, z + v * dt + 0.5 * mu * dt2)?,
+                        velocity_mps: v + mu * dt,
+                        covariance: Covariance2 {
+                            var_height: a + 2.0 * dt * b + dt2 * c + q * 0.25 * dt2 * dt2,
+                            cov_height_velocity: b + dt * c + q * 0.5 * dt2 * dt,
+                            var_velocity: c + q * dt2,
+                        },
+                    }
+                }
+            };
+            let output = match d {
+                None => StepOutput {
+                    state: StateAndCovariance {
+                        covariance: prior.covariance.checked()?,
+                        ..prior
+                    },
+                    innovation_per_s: None,
+                    innovation_var: None,
+                    accel_bias_mps2: None,
+                },
+                Some(d) => {
+                    let (z, v) = (prior.height_m, prior.velocity_mps);
+                    let p = prior.covariance.to_matrix();
+                    let r = self.config.divergence_noise_var;
+                    let h = [-v / (z * z), 1.0 / z];
+                    let p_ht = [
+                        p[0][0] * h[0] + p[0][1] * h[1],
+                        p[1][0] * h[0] + p[1][1] * h[1],
+                    ];
+                    let s = h[0] * p_ht[0] + h[1] * p_ht[1] + r;
+                    let k = [p_ht[0] / s, p_ht[1] / s];
+                    let e = d - v / z;
+                    let (z, v) = (z + k[0] * e, v + k[1] * e);
+                    let a = [
+                        [1.0 - k[0] * h[0], -k[0] * h[1]],
+                        [-k[1] * h[0], 1.0 - k[1] * h[1]],
+                    ];
+                    let ap = [
+                        [
+                            a[0][0] * p[0][0] + a[0][1] * p[1][0],
+                            a[0][0] * p[0][1] + a[0][1] * p[1][1],
+                        ],
+                        [
+                            a[1][0] * p[0][0] + a[1][1] * p[1][0],
+                            a[1][0] * p[0][1] + a[1][1] * p[1][1],
+                        ],
+                    ];
+                    let mut joseph = [[0.0; 2]; 2];
+                    for i in 0..2 {
+                        for j in 0..2 {
+                            joseph[i][j] =
+                                ap[i][0] * a[j][0] + ap[i][1] * a[j][1] + k[i] * r * k[j];
+                        }
+                    }
+                    let covariance = Covariance2::from_matrix_symmetrised(joseph).checked()?;
+                    if !(z.is_finite() && v.is_finite()) {
+                        return Err(EkfError::HeightNotPositive { height_m: z });
+                    }
+                    StepOutput {
+                        state: StateAndCovariance {
+                            height_m: guarded_height(floor, z)?,
+                            velocity_mps: v,
+                            covariance,
+                        },
+                        innovation_per_s: Some(e),
+                        innovation_var: Some(s),
+                        accel_bias_mps2: None,
+                    }
+                }
+            };
+            self.state = output.state;
+            self.last_t_s = Some(t_s);
+            self.held_accel_mps2 = accel;
+            Ok(output)
+        }
+    }
+
+    /// Equal, or both NaN, or within 1e-9 relative.
+    fn near(a: f64, b: f64) -> bool {
+        (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+    }
+
+    fn same_state(a: &StateAndCovariance, b: &StateAndCovariance) -> bool {
+        near(a.height_m, b.height_m)
+            && near(a.velocity_mps, b.velocity_mps)
+            && near(a.covariance.var_height, b.covariance.var_height)
+            && near(
+                a.covariance.cov_height_velocity,
+                b.covariance.cov_height_velocity,
+            )
+            && near(a.covariance.var_velocity, b.covariance.var_velocity)
+    }
+
+    /// Same error variant with the same payload (to rounding).
+    fn same_error(a: &EkfError, b: &EkfError) -> bool {
+        use EkfError::*;
+        match (*a, *b) {
+            (NonFiniteTime { t_s: x }, NonFiniteTime { t_s: y }) => near(x, y),
+            (
+                NonIncreasingTime {
+                    previous_t_s: p,
+                    t_s: x,
+                },
+                NonIncreasingTime {
+                    previous_t_s: q,
+                    t_s: y,
+                },
+            ) => near(p, q) && near(x, y),
+            (NonFiniteInput { accel_mps2: x }, NonFiniteInput { accel_mps2: y }) => near(x, y),
+            (
+                NonFiniteMeasurement {
+                    divergence_per_s: x,
+                },
+                NonFiniteMeasurement {
+                    divergence_per_s: y,
+                },
+            ) => near(x, y),
+            (HeightNotPositive { height_m: x }, HeightNotPositive { height_m: y }) => near(x, y),
+            (
+                CovarianceNotPositiveDefinite {
+                    var_height: a0,
+                    cov_height_velocity: a1,
+                    var_velocity: a2,
+                },
+                CovarianceNotPositiveDefinite {
+                    var_height: b0,
+                    cov_height_velocity: b1,
+                    var_velocity: b2,
+                },
+            ) => near(a0, b0) && near(a1, b1) && near(a2, b2),
+            _ => false,
+        }
+    }
+
+    /// One step's arguments: time, acceleration, divergence.
+    type Row = (f64, f64, Option<f64>);
+
+    /// Runs `steps` on the filter and on the reference; every result must
+    /// agree (same error, or outputs within 1e-9), and a refused step must
+    /// leave the filter exactly as it was. Returns the last result.
+    fn agree(
+        config: EkfConfig,
+        initial: StateAndCovariance,
+        steps: &[Row],
+    ) -> Result<StepOutput, EkfError> {
+        let mut ekf = DivergenceEkf::new(config, initial).unwrap();
+        let mut reference = Reference::new(config, initial);
+        let mut last = Err(EkfError::NonFiniteTime { t_s: f64::NAN });
+        for &(t_s, accel, d) in steps {
+            let before = ekf.clone();
+            let got = ekf.step(t_s, accel, d);
+            let want = reference.step(t_s, accel, d);
+            match (&got, &want) {
+                (Ok(g), Ok(w)) => {
+                    assert!(same_state(&g.state, &w.state), "{g:?} vs {w:?}");
+                    assert_eq!(g.innovation_per_s.is_some(), w.innovation_per_s.is_some());
+                    if let (Some(x), Some(y)) = (g.innovation_per_s, w.innovation_per_s) {
+                        // A difference of near-equal numbers: compare to D.
+                        assert!(
+                            (x - y).abs() <= 1e-9 * d.unwrap().abs().max(x.abs()),
+                            "{x} vs {y}"
+                        );
+                    }
+                    assert!(near(
+                        g.innovation_var.unwrap_or(0.0),
+                        w.innovation_var.unwrap_or(0.0)
+                    ));
+                    assert!(same_state(&ekf.state(), &reference.state));
+                }
+                (Err(g), Err(w)) => {
+                    assert!(same_error(g, w), "step {t_s} {accel} {d:?}: {g:?} vs {w:?}");
+                    assert_eq!(ekf, before, "a refused step changed the filter");
+                }
+                _ => panic!("step {t_s} {accel} {d:?}: {got:?} vs {want:?}"),
+            }
+            last = got;
+        }
+        last
+    }
+
+    #[test]
+    fn errors_and_their_order_match_the_reference() {
+        use EkfError::*;
+        let (nan, inf) = (f64::NAN, f64::INFINITY);
+        let no_floor = EkfConfig::default();
+        let floor = EkfConfig {
+            height_floor_m: Some(0.05),
+            ..EkfConfig::default()
+        };
+        let start = initial(2.0, -0.3);
+        let warm = (0.0, 0.0, Some(-0.15));
+        // (config, bad step after `warm`, expected error variant).
+        let cases: &[(EkfConfig, Row, &str)] = &[
+            // Inputs first, in the order time, input, measurement, even when
+            // the time also does not increase.
+            (no_floor, (nan, nan, Some(nan)), "NonFiniteTime"),
+            (no_floor, (inf, 0.0, None), "NonFiniteTime"),
+            (no_floor, (-inf, 0.0, Some(0.1)), "NonFiniteTime"),
+            (no_floor, (-1.0, nan, Some(nan)), "NonFiniteInput"),
+            (no_floor, (0.1, -inf, None), "NonFiniteInput"),
+            (no_floor, (-1.0, 0.0, Some(nan)), "NonFiniteMeasurement"),
+            (no_floor, (0.1, 0.0, Some(inf)), "NonFiniteMeasurement"),
+            (floor, (0.1, 0.0, Some(-inf)), "NonFiniteMeasurement"),
+            // Then the time, before the prediction it would give.
+            (no_floor, (0.0, 0.0, None), "NonIncreasingTime"),
+            (no_floor, (-5.0, 0.0, Some(0.1)), "NonIncreasingTime"),
+            (floor, (-0.0, 0.0, Some(0.1)), "NonIncreasingTime"),
+            // Then the predicted height (10 s at −0.3 m/s from 2 m), with
+            // or without a measurement.
+            (no_floor, (10.0, 0.0, None), "HeightNotPositive"),
+            (no_floor, (10.0, 0.0, Some(-0.1)), "HeightNotPositive"),
+            // A NaN predicted height (dt² overflows, 0·∞): refused without
+            // a floor, floored with one, and then the covariance fails.
+            (no_floor, (1e300, 0.0, None), "HeightNotPositive"),
+            (floor, (1e300, 0.0, None), "CovarianceNotPositiveDefinite"),
+            (
+                floor,
+                (1e300, 0.0, Some(-0.1)),
+                "CovarianceNotPositiveDefinite",
+            ),
+            // A posterior height below zero.
+            (no_floor, (0.05, 0.0, Some(-40.0)), "HeightNotPositive"),
+        ];
+        for &(config, bad, expected) in cases {
+            let result = agree(config, start, &[warm, bad]);
+            let error = result.expect_err(expected);
+            assert!(
+                format!("{error:?}").starts_with(expected),
+                "{bad:?}: {error:?}"
+            );
+        }
+        // A finite covariance but a posterior state that overflows (a
+        // large velocity variance, so that |K| > 1).
+        let uncertain = StateAndCovariance {
+            covariance: Covariance2::diagonal(4.0, 100.0),
+            ..start
+        };
+        for config in [no_floor, floor] {
+            for d in [f64::MAX, -f64::MAX] {
+                let result = agree(config, uncertain, &[(0.0, 0.0, Some(d))]);
+                assert!(
+                    matches!(result, Err(HeightNotPositive { .. })),
+                    "{d}: {result:?}"
+                );
+            }
+        }
+        // Where the floor clamps instead, both accept.
+        for bad in [
+            (10.0, 0.0, None),
+            (10.0, 0.0, Some(-0.1)),
+            (0.05, 0.0, Some(-40.0)),
+        ] {
+            let out = agree(floor, start, &[warm, bad]).unwrap();
+            assert!(out.state.height_m >= 0.05, "{bad:?}: {out:?}");
+        }
+        // Before the first step there is no time to compare with, and the
+        // state is used as it is (even below the floor).
+        let low = initial(0.01, 0.0);
+        let out = agree(floor, low, &[(-3.0, 1.0, None)]).unwrap();
+        assert_eq!(out.state, low);
+        assert!(agree(floor, low, &[(-3.0, 1.0, Some(0.0))]).is_ok());
+        assert!(matches!(
+            agree(no_floor, start, &[(nan, 0.0, None)]),
+            Err(NonFiniteTime { .. })
+        ));
+    }
+
+    #[test]
+    fn a_valid_step_the_fast_test_doubts_is_accepted() {
+        // det = 1e400 overflows to ∞: the fast test refuses it, the
+        // diagnosis finds the covariance positive definite after all (all
+        // entries finite, det > 0), as the reference does.
+        let huge = StateAndCovariance {
+            covariance: Covariance2::diagonal(1e200, 1e200),
+            ..initial(2.0, -0.3)
+        };
+        let out = agree(EkfConfig::default(), huge, &[(0.0, 0.0, None)]).unwrap();
+        assert!(out.state.covariance.determinant().is_infinite());
+    }
+
+    #[test]
+    fn agrees_with_the_reference_over_a_long_random_run() {
+        let config = EkfConfig {
+            accel_noise_var: 1e-3,
+            divergence_noise_var: 1e-5,
+            height_floor_m: Some(0.05),
+        };
+        let mut noise = crate::rng::SplitMix64::new(11);
+        let mut steps = std::vec::Vec::new();
+        let mut t_s = 0.0;
+        for k in 0..3000 {
+            let accel = 0.3 * (k as f64 * 0.01).sin();
+            let d = (k % 13 != 0).then(|| -0.1 + 0.05 * noise.next_gaussian());
+            steps.push((t_s, accel, d));
+            t_s += 0.02 + 0.03 * noise.next_f64();
+        }
+        // `agree` compares every step at 1e-9.
+        agree(config, initial(5.0, -0.2), &steps).unwrap();
+    }
+
+    #[test]
+    fn fast_covariance_test_implies_positive_definite() {
+        let values = [
+            f64::NEG_INFINITY,
+            -f64::MAX,
+            -1.0,
+            -f64::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            f64::MIN_POSITIVE * 1e-10,
+            f64::MIN_POSITIVE,
+            1e-200,
+            0.5,
+            1.0,
+            2.0,
+            1e154,
+            1e200,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for var_height in values {
+            for cov_height_velocity in values {
+                for var_velocity in values {
+                    let c = Covariance2 {
+                        var_height,
+                        cov_height_velocity,
+                        var_velocity,
+                    };
+                    let det = c.determinant();
+                    // The test of `DivergenceEkf::step`.
+                    let fast = var_height > 0.0 && det > 0.0 && det * 0.0 == 0.0;
+                    if fast {
+                        assert!(c.is_positive_definite(), "{c:?}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

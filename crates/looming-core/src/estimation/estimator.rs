@@ -67,7 +67,7 @@ impl Estimator {
     /// The estimate of [Z, Vz].
     pub fn state(&self) -> StateAndCovariance {
         match self {
-            Self::Paper(filter) => *filter.state(),
+            Self::Paper(filter) => filter.state(),
             Self::Bias(filter) => filter.state(),
         }
     }
