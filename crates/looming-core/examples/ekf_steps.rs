@@ -9,10 +9,16 @@
 //!
 //! Instructions per step: the difference of two runs with different step
 //! counts, divided by the difference of the counts (this removes start-up).
-//! Prints the wall time per step to stderr (a rough figure: the
-//! criterion bench is the measurement). With `log` instead of `update`, prints every posterior of one 3000-row
-//! replay as CSV (t, height, velocity, innovation, var_height,
-//! cov_height_velocity, var_velocity), to compare two builds' numbers.
+//!
+//! Also prints the wall time per step to stderr (a rough figure: the
+//! criterion bench is the measurement). Other modes:
+//!
+//! - `pair`: steps two independent filters in turn. If the time per step
+//!   stays the same, the loop is bound by throughput, not by the
+//!   step-to-step dependency chain.
+//! - `log`: prints every posterior of one 3000-row replay as CSV (t,
+//!   height, velocity, innovation, var_height, cov_height_velocity,
+//!   var_velocity, divergence), to compare two builds' numbers.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
@@ -65,7 +71,7 @@ fn main() {
             let s = out.state;
             let c = s.covariance;
             println!(
-                "{t_s:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                "{t_s:e},{:e},{:e},{:e},{:e},{:e},{:e},{divergence:e}",
                 s.height_m,
                 s.velocity_mps,
                 out.innovation_per_s.unwrap(),
@@ -74,6 +80,39 @@ fn main() {
                 c.var_velocity
             );
         }
+        return;
+    }
+    if mode == "pair" {
+        let mut other = DivergenceEkf::new(config, initial).unwrap();
+        let (mut index, mut t_s) = (0, 0.0);
+        let started = std::time::Instant::now();
+        for _ in 0..steps / 2 {
+            let (accel, divergence) = rows[index];
+            let a = ekf.step(
+                black_box(t_s),
+                black_box(accel),
+                black_box(Some(divergence)),
+            );
+            let b = other.step(
+                black_box(t_s),
+                black_box(accel),
+                black_box(Some(divergence)),
+            );
+            black_box(&a);
+            black_box(&b);
+            index += 1;
+            t_s += DT_S;
+            if index == ROWS {
+                index = 0;
+                t_s = 0.0;
+                ekf = DivergenceEkf::new(config, initial).unwrap();
+                other = DivergenceEkf::new(config, initial).unwrap();
+            }
+        }
+        eprintln!(
+            "{:.2} ns/step",
+            started.elapsed().as_secs_f64() * 1e9 / steps as f64
+        );
         return;
     }
     let with_measurement = mode == "update";
