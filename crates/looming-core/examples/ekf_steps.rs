@@ -14,8 +14,10 @@
 //! criterion bench is the measurement). Other modes:
 //!
 //! - `pair`: steps two independent filters in turn. If the time per step
-//!   stays the same, the loop is bound by throughput, not by the
-//!   step-to-step dependency chain.
+//!   drops, the single loop was bound by the step-to-step dependency
+//!   chain. If it stays the same, it is bound by throughput, or the
+//!   out-of-order window (a few hundred instructions, about one step) does
+//!   not reach the other filter's step: inconclusive on its own.
 //! - `log`: prints every posterior of one 3000-row replay as CSV (t,
 //!   height, velocity, innovation, var_height, cov_height_velocity,
 //!   var_velocity, divergence), to compare two builds' numbers.
