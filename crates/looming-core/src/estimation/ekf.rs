@@ -69,8 +69,8 @@
 //!
 //! The step does not test these one by one. It computes the whole step
 //! (predict, floor, update) without branching on the data, then makes one
-//! combined test: the sum of the inputs, the posterior state and the
-//! posterior determinant is finite; the time increased; the prior and
+//! combined test: the sum of the inputs, the posterior state (its height
+//! taken before the floor) and the posterior determinant is finite; the time increased; the prior and
 //! posterior heights are positive; `var_height > 0` and `det > 0` (a
 //! positive, finite determinant and a positive `var_height` imply a
 //! positive `var_velocity` and finite entries). Only when this test fails
@@ -260,12 +260,18 @@ impl DivergenceEkf {
         divergence_per_s: Option<f64>,
     ) -> Result<StepOutput, EkfError> {
         let prior = self.prior(t_s);
-        let (posterior, innovation_per_s, innovation_var) = match divergence_per_s {
-            None => (prior.state, None, None),
+        // `raw_height_m`: the updated height before the floor, which must
+        // be finite (the floor would turn −∞ or NaN into a finite height).
+        // Without a measurement the reference checks no state finiteness:
+        // the prior height stands in (a non-finite one only sends the step
+        // to the diagnosis, which decides as before).
+        let (posterior, raw_height_m, innovation_per_s, innovation_var) = match divergence_per_s {
+            None => (prior.state, prior.state.height_m, None, None),
             Some(divergence_per_s) => {
                 let update = self.updated(&prior.state, divergence_per_s);
                 (
                     update.state,
+                    update.raw_height_m,
                     Some(update.innovation_per_s),
                     Some(update.innovation_var),
                 )
@@ -280,7 +286,7 @@ impl DivergenceEkf {
         let sum = t_s
             + accel_mps2
             + divergence_per_s.unwrap_or(0.0)
-            + posterior.height_m
+            + raw_height_m
             + posterior.velocity_mps
             + determinant;
         let finite = sum * 0.0 == 0.0;
@@ -978,6 +984,23 @@ mod tests {
                 );
             }
         }
+        // An updated height that overflows to −∞ while the velocity stays
+        // finite (|K_0| > 2, |K_1| < 1): refused even with a floor, which
+        // would otherwise turn −∞ into a finite height.
+        let skewed = StateAndCovariance {
+            height_m: 0.5,
+            velocity_mps: 0.0,
+            covariance: Covariance2 {
+                var_height: 100.0,
+                cov_height_velocity: 1.0,
+                var_velocity: 0.2,
+            },
+        };
+        let result = agree(floor, skewed, &[(0.0, 0.0, Some(-1e308))]);
+        assert!(
+            matches!(result, Err(HeightNotPositive { height_m }) if height_m == f64::NEG_INFINITY),
+            "{result:?}"
+        );
         // Where the floor clamps instead, both accept.
         for bad in [
             (10.0, 0.0, None),
