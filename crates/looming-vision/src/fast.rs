@@ -34,10 +34,14 @@
 //! and corners found that low on pure noise do not survive the tracker's
 //! correlation and forward–backward checks.
 //!
-//! Speed: the test first rejects on circle pixels 1 and 9, then 5 and 13
-//! (1-based, i.e. indices 0, 8, 4, 12), then checks the full 16-bit masks
-//! with shift-and tricks. Rows are processed as slices; all buffers are kept
-//! between frames.
+//! Speed: a vectorised prefilter over each row (a 9-arc holds one pixel of
+//! each opposite pair (0, 8), (4, 12), (2, 10), (6, 14)) flags the few
+//! pixels that can be corners; each 16-pixel block with a flagged pixel then
+//! gets the exact test and the score of all 16 pixels at once in byte-vector
+//! minima and maxima (no per-pixel gathering of the circle, no bit masks).
+//! Scores live in a ring of three rows; a row is suppressed as soon as the
+//! next one is known, walking only its corners, and only written scores are
+//! cleared. All buffers are kept between frames.
 
 use alloc::vec::Vec;
 
@@ -175,69 +179,151 @@ pub fn corner_score(image: GrayImage<'_>, x: usize, y: usize) -> u8 {
     {
         return 0;
     }
-    let center = i16::from(image.get(x, y).unwrap_or(0));
-    let mut diffs = [0i16; 16];
-    for (diff, (dx, dy)) in diffs.iter_mut().zip(CIRCLE) {
+    let centre = image.get(x, y).unwrap_or(0);
+    let values = CIRCLE.map(|(dx, dy)| {
         let px = (x as isize + dx) as usize;
         let py = (y as isize + dy) as usize;
-        *diff = i16::from(image.get(px, py).unwrap_or(0)) - center;
-    }
-    score_from_diffs(&diffs)
+        image.get(px, py).unwrap_or(0)
+    });
+    score_from_values(values, centre)
 }
 
-/// Score from the 16 differences `I_k − I_p`: the best over the 16 arcs of
-/// 9 of `max(min(d), −max(d))`, minus 1. Sliding minima/maxima by doubling
-/// (runs of 2, 4, 8, then 9) over the circularly extended differences.
+/// The 16 circle values around `(x, 3)` of the 7-row band `rows`, in
+/// [`CIRCLE`] order; `None` when the circle leaves a row.
+#[inline(always)]
+fn circle_values(rows: &[&[u8]; 7], x: usize) -> Option<[u8; 16]> {
+    let left = x.checked_sub(CIRCLE_RADIUS)?;
+    // The 7×7 neighbourhood, one bounds check per row.
+    let b: [&[u8; 7]; 7] = [
+        rows[0].get(left..)?.first_chunk::<7>()?,
+        rows[1].get(left..)?.first_chunk::<7>()?,
+        rows[2].get(left..)?.first_chunk::<7>()?,
+        rows[3].get(left..)?.first_chunk::<7>()?,
+        rows[4].get(left..)?.first_chunk::<7>()?,
+        rows[5].get(left..)?.first_chunk::<7>()?,
+        rows[6].get(left..)?.first_chunk::<7>()?,
+    ];
+    // CIRCLE, as (row, column) of the block, packed into one 128-bit word
+    // (which keeps the compiler's vectoriser on the byte-vector path).
+    let pack = |bytes: [u8; 8]| u64::from_le_bytes(bytes);
+    let low = pack([
+        b[0][3], b[0][4], b[1][5], b[2][6], b[3][6], b[4][6], b[5][5], b[6][4],
+    ]);
+    let high = pack([
+        b[6][3], b[6][2], b[5][1], b[4][0], b[3][0], b[2][0], b[1][1], b[0][2],
+    ]);
+    Some(core::hint::black_box((u128::from(high) << 64) | u128::from(low)).to_le_bytes())
+}
+
+/// `values` rotated left by `K` lanes: lane `i` holds `values[(i + K) % 16]`.
+#[inline(always)]
+fn rotate<const K: usize>(values: [u8; 16]) -> [u8; 16] {
+    core::array::from_fn(|i| values[(i + K) % 16])
+}
+
+#[inline(always)]
+fn lanewise_min(a: [u8; LANES], b: [u8; LANES]) -> [u8; LANES] {
+    core::array::from_fn(|i| a[i].min(b[i]))
+}
+
+#[inline(always)]
+fn lanewise_max(a: [u8; LANES], b: [u8; LANES]) -> [u8; LANES] {
+    core::array::from_fn(|i| a[i].max(b[i]))
+}
+
+/// The best bright 9-arc of the circular `values`: the largest, over the
+/// 16 arcs of 9 contiguous lanes, of the arc's minimum. Sliding minima by
+/// doubling (runs of 2, 4, 8, then 9) on whole 16-lane rotations, then a
+/// maximum over the lanes, also by doubling; written lane-wise so that it
+/// compiles to a few byte-vector minima, maxima and shifts.
+#[inline(always)]
+fn best_arc_min(values: [u8; 16]) -> u8 {
+    let min2 = lanewise_min(values, rotate::<1>(values));
+    let min4 = lanewise_min(min2, rotate::<2>(min2));
+    let min8 = lanewise_min(min4, rotate::<4>(min4));
+    let min9 = lanewise_min(min8, rotate::<8>(values));
+    let max = lanewise_max(min9, rotate::<8>(min9));
+    let max = lanewise_max(max, rotate::<4>(max));
+    let max = lanewise_max(max, rotate::<2>(max));
+    let max = lanewise_max(max, rotate::<1>(max));
+    max[0]
+}
+
+/// The best dark 9-arc: the smallest, over the 16 arcs, of the arc's
+/// maximum ([`best_arc_min`] with minima and maxima swapped).
+#[inline(always)]
+fn best_arc_max(values: [u8; 16]) -> u8 {
+    let max2 = lanewise_max(values, rotate::<1>(values));
+    let max4 = lanewise_max(max2, rotate::<2>(max2));
+    let max8 = lanewise_max(max4, rotate::<4>(max4));
+    let max9 = lanewise_max(max8, rotate::<8>(values));
+    let min = lanewise_min(max9, rotate::<8>(max9));
+    let min = lanewise_min(min, rotate::<4>(min));
+    let min = lanewise_min(min, rotate::<2>(min));
+    let min = lanewise_min(min, rotate::<1>(min));
+    min[0]
+}
+
+/// Exact segment test and score of pixel `x` of the band's middle row:
+/// its score when it is a corner at `threshold` (≥ 1), else `None`.
+///
+/// With `v` the circle values and `c` the centre, the best bright arc has
+/// contrast `max over arcs of min(v) − c` and the best dark arc `c − min
+/// over arcs of max(v)`; the score is the larger minus 1, and the pixel is
+/// a corner at `t` exactly when that larger one exceeds `t`.
 #[inline]
-fn score_from_diffs(diffs: &[i16; 16]) -> u8 {
-    let mut extended = [0i16; 32];
-    extended[..16].copy_from_slice(diffs);
-    extended[16..].copy_from_slice(diffs);
-    let mut min2 = [0i16; 31];
-    let mut max2 = [0i16; 31];
-    for i in 0..31 {
-        min2[i] = extended[i].min(extended[i + 1]);
-        max2[i] = extended[i].max(extended[i + 1]);
-    }
-    let mut min4 = [0i16; 29];
-    let mut max4 = [0i16; 29];
-    for i in 0..29 {
-        min4[i] = min2[i].min(min2[i + 2]);
-        max4[i] = max2[i].max(max2[i + 2]);
-    }
-    let mut best = i16::MIN;
-    for i in 0..16 {
-        let min9 = min4[i].min(min4[i + 4]).min(extended[i + 8]);
-        let max9 = max4[i].max(max4[i + 4]).max(extended[i + 8]);
-        best = best.max(min9).max(-max9);
-    }
-    (best - 1).clamp(0, 255) as u8
+fn full_test(rows: &[&[u8]; 7], x: usize, threshold: u8) -> Option<u8> {
+    let values = circle_values(rows, x)?;
+    let centre = *rows[3].get(x)?;
+    let best = best_arc_contrast(values, centre);
+    (best > i16::from(threshold)).then(|| (best - 1) as u8)
 }
 
-/// Vectorisable first test over a row: for each `x` in `border..width −
-/// border`, bit 0 of `flags` says "a bright arc is possible", bit 1 "a dark
-/// arc is possible". A 9-arc contains at least one pixel of each opposite
-/// pair (0, 8), (4, 12), (2, 10), (6, 14), all brighter (or darker) than
-/// the threshold. Comparisons on saturated `u8` are exact: `v > 255` and
+/// `max(max over arcs of min(v) − c, c − min over arcs of max(v))`: the
+/// largest `t + 1` at which the pixel is a corner (≤ 0 when it is none at
+/// any threshold).
+#[inline(always)]
+fn best_arc_contrast(values: [u8; 16], centre: u8) -> i16 {
+    let bright = i16::from(best_arc_min(values)) - i16::from(centre);
+    let dark = i16::from(centre) - i16::from(best_arc_max(values));
+    bright.max(dark)
+}
+
+/// FAST score from the circle values and the centre (0: not a corner).
+#[inline]
+fn score_from_values(values: [u8; 16], centre: u8) -> u8 {
+    (best_arc_contrast(values, centre) - 1).clamp(0, 255) as u8
+}
+
+/// Pixels per block of the vectorised test.
+const LANES: usize = 16;
+
+/// Pixels of a band row read for one block: the block and 3 either side.
+const SPAN: usize = LANES + 2 * CIRCLE_RADIUS;
+
+/// Vectorisable first test over `flags.len()` pixels of the band's middle
+/// row from `x0`: bit 0 of `flags` says "a bright arc is possible", bit 1
+/// "a dark arc is possible". A 9-arc holds one pixel of each opposite pair
+/// (0, 8), (4, 12), (2, 10), (6, 14), so a bright arc needs the smallest of
+/// the four pair maxima above `c + t`, a dark one the largest of the pair
+/// minima below `c − t`. Saturating `u8` arithmetic is exact: `v > 255` and
 /// `v < 0` are impossible.
 #[inline]
-fn prefilter_row(rows: &[&[u8]; 7], border: usize, threshold: u8, flags: &mut [u8]) {
+fn prefilter(band: &[&[u8]; 7], x0: usize, threshold: u8, flags: &mut [u8]) {
     let n = flags.len();
-    let centre = &rows[3][border..][..n];
-    let p0 = &rows[0][border..][..n];
-    let p8 = &rows[6][border..][..n];
-    let p4 = &rows[3][border + 3..][..n];
-    let p12 = &rows[3][border - 3..][..n];
-    let p2 = &rows[1][border + 2..][..n];
-    let p10 = &rows[5][border - 2..][..n];
-    let p6 = &rows[5][border + 2..][..n];
-    let p14 = &rows[1][border - 2..][..n];
+    let centre = &band[3][x0..][..n];
+    let p0 = &band[0][x0..][..n];
+    let p8 = &band[6][x0..][..n];
+    let p4 = &band[3][x0 + 3..][..n];
+    let p12 = &band[3][x0 - 3..][..n];
+    let p2 = &band[1][x0 + 2..][..n];
+    let p10 = &band[5][x0 - 2..][..n];
+    let p6 = &band[5][x0 + 2..][..n];
+    let p14 = &band[1][x0 - 2..][..n];
     for i in 0..n {
         let c = centre[i];
         let high = c.saturating_add(threshold);
         let low = c.saturating_sub(threshold);
-        // "One of each opposite pair is brighter" for all four pairs is
-        // "the smallest of the pair maxima is brighter"; likewise darker.
         let pairs = [
             (p0[i], p8[i]),
             (p4[i], p12[i]),
@@ -254,84 +340,136 @@ fn prefilter_row(rows: &[&[u8]; 7], border: usize, threshold: u8, flags: &mut [u
     }
 }
 
-/// Full segment test of a prefiltered pixel; its score if a corner.
-#[inline]
-fn full_test(rows: &[&[u8]; 7], x: usize, threshold: u8, flag: u8) -> Option<u8> {
-    // The 7×7 neighbourhood, one bounds check per row.
-    let mut block = [[0u8; 7]; 7];
-    for (dst, row) in block.iter_mut().zip(rows) {
-        *dst = *row.get(x - CIRCLE_RADIUS..)?.first_chunk::<7>()?;
+/// Exact segment test of the [`LANES`] pixels `x0..x0 + LANES` of the
+/// band's middle row at once (lane `i` is pixel `x0 + i`), in byte-vector
+/// operations: each lane's score when it is a corner at `threshold` (≥ 1),
+/// else 0. `bright` / `dark` say whether any lane passed that polarity of
+/// the [`prefilter`]; a polarity none passed is not computed (it cannot
+/// give a corner's best arc: the other polarity then exceeds the
+/// threshold). `None` when the circles leave the band.
+///
+/// Per lane: the best bright arc has contrast `max over arcs of min(v) − c`,
+/// the best dark one `c − min over arcs of max(v)` (saturated at 0); the
+/// pixel is a corner when the larger exceeds the threshold, and its score
+/// is that contrast minus 1. Arc minima by doubling over the circle (runs
+/// of 2, 4, 8, then 9), each step one byte-vector minimum per circle pixel.
+#[inline(always)]
+fn block_scores(
+    band: &[&[u8]; 7],
+    x0: usize,
+    threshold: u8,
+    bright: bool,
+    dark: bool,
+) -> Option<[u8; LANES]> {
+    let left = x0.checked_sub(CIRCLE_RADIUS)?;
+    let mut windows = [&[0u8; SPAN]; 7];
+    for (window, row) in windows.iter_mut().zip(band) {
+        *window = row.get(left..)?.first_chunk::<SPAN>()?;
     }
-    let centre = i16::from(block[3][3]);
-    let t = i16::from(threshold);
-    let mut diffs = [0i16; 16];
-    for (diff, (dx, dy)) in diffs.iter_mut().zip(CIRCLE) {
-        let v = block[(dy + 3) as usize][(dx + 3) as usize];
-        *diff = i16::from(v) - centre;
-    }
-    let mut bright = 0u32;
-    let mut dark = 0u32;
-    for (k, &d) in diffs.iter().enumerate() {
-        bright |= u32::from(d > t) << k;
-        dark |= u32::from(d < -t) << k;
-    }
-    let corner = (flag & 1 != 0 && has_arc(bright)) || (flag & 2 != 0 && has_arc(dark));
-    corner.then(|| score_from_diffs(&diffs).max(1))
-}
-
-/// 3×3 non-maximum test of the score map (see the module docs). Corners
-/// are at least [`CIRCLE_RADIUS`] from the edge, so all neighbours exist.
-#[inline]
-fn is_local_max(scores: &[u8], width: usize, x: usize, y: usize, score: u8) -> bool {
-    let at = |xx: usize, yy: usize| scores.get(yy * width + xx).copied().unwrap_or(0);
-    let before = [
-        at(x - 1, y - 1),
-        at(x, y - 1),
-        at(x + 1, y - 1),
-        at(x - 1, y),
+    // Lanes of row `r` shifted by `dx`: constant indices into fixed-size
+    // windows, so no further checks.
+    let shifted = |r: usize, dx: isize| -> Option<[u8; LANES]> {
+        let from = CIRCLE_RADIUS.checked_add_signed(dx)?;
+        windows[r].get(from..)?.first_chunk::<LANES>().copied()
+    };
+    let centre = shifted(3, 0)?;
+    let circle: [[u8; LANES]; 16] = [
+        shifted(0, 0)?,
+        shifted(0, 1)?,
+        shifted(1, 2)?,
+        shifted(2, 3)?,
+        shifted(3, 3)?,
+        shifted(4, 3)?,
+        shifted(5, 2)?,
+        shifted(6, 1)?,
+        shifted(6, 0)?,
+        shifted(6, -1)?,
+        shifted(5, -2)?,
+        shifted(4, -3)?,
+        shifted(3, -3)?,
+        shifted(2, -3)?,
+        shifted(1, -2)?,
+        shifted(0, -1)?,
     ];
-    let after = [
-        at(x + 1, y),
-        at(x - 1, y + 1),
-        at(x, y + 1),
-        at(x + 1, y + 1),
-    ];
-    before.iter().all(|&s| score > s) && after.iter().all(|&s| score >= s)
-}
-
-/// Calls `f(index, value)` for each non-zero byte, skipping zero runs eight
-/// bytes at a time.
-#[inline]
-fn for_each_nonzero<F: FnMut(usize, u8)>(bytes: &[u8], mut f: F) {
-    const WORD: usize = 8;
-    let (words, rest) = bytes.as_chunks::<WORD>();
-    for (word_index, word) in words.iter().enumerate() {
-        if u64::from_ne_bytes(*word) == 0 {
-            continue;
-        }
-        for (lane, &value) in word.iter().enumerate() {
-            if value != 0 {
-                f(word_index * WORD + lane, value);
-            }
+    let mut contrast = [0u8; LANES];
+    if bright {
+        let best = best_arcs(&circle, lanewise_min, lanewise_max);
+        for ((c, &b), &p) in contrast.iter_mut().zip(&best).zip(&centre) {
+            *c = b.saturating_sub(p);
         }
     }
-    let base = words.len() * WORD;
-    for (lane, &value) in rest.iter().enumerate() {
-        if value != 0 {
-            f(base + lane, value);
+    if dark {
+        let best = best_arcs(&circle, lanewise_max, lanewise_min);
+        for ((c, &b), &p) in contrast.iter_mut().zip(&best).zip(&centre) {
+            *c = (*c).max(p.saturating_sub(b));
         }
     }
+    Some(contrast.map(|c| if c > threshold { c - 1 } else { 0 }))
 }
 
-/// True when the 16-bit circular `mask` has 9 contiguous set bits.
+/// Lane-wise `outer` over the 16 arcs of `inner` over each arc's 9 circle
+/// pixels (bright: `inner` = min, `outer` = max).
+#[inline(always)]
+fn best_arcs<I, O>(circle: &[[u8; LANES]; 16], inner: I, outer: O) -> [u8; LANES]
+where
+    I: Fn([u8; LANES], [u8; LANES]) -> [u8; LANES],
+    O: Fn([u8; LANES], [u8; LANES]) -> [u8; LANES],
+{
+    let mut run2 = [[0u8; LANES]; 16];
+    for (k, run) in run2.iter_mut().enumerate() {
+        *run = inner(circle[k], circle[(k + 1) % 16]);
+    }
+    let mut run4 = [[0u8; LANES]; 16];
+    for (k, run) in run4.iter_mut().enumerate() {
+        *run = inner(run2[k], run2[(k + 2) % 16]);
+    }
+    let mut run8 = [[0u8; LANES]; 16];
+    for (k, run) in run8.iter_mut().enumerate() {
+        *run = inner(run4[k], run4[(k + 4) % 16]);
+    }
+    let mut run9 = [[0u8; LANES]; 16];
+    for (k, run) in run9.iter_mut().enumerate() {
+        *run = inner(run8[k], circle[(k + 8) % 16]);
+    }
+    // Balanced reduction over the 16 arcs.
+    let mut width = 8;
+    while width > 0 {
+        for k in 0..width {
+            run9[k] = outer(run9[k], run9[k + width]);
+        }
+        width /= 2;
+    }
+    run9[0]
+}
+
+/// 3×3 non-maximum test (see the module docs) of `score` at column `x` of
+/// the middle one of three consecutive score rows. Corners are at least
+/// [`CIRCLE_RADIUS`] from the edge, so all neighbours exist.
 #[inline]
-fn has_arc(mask: u32) -> bool {
-    let m = mask | (mask << 16);
-    let r2 = m & (m >> 1);
-    let r4 = r2 & (r2 >> 2);
-    let r8 = r4 & (r4 >> 4);
-    let r9 = r8 & (m >> 8);
-    r9 & 0xFFFF != 0
+fn is_local_max(above: &[u8], row: &[u8], below: &[u8], x: usize, score: u8) -> bool {
+    let three = |r: &[u8]| -> [u8; 3] {
+        r.get(x.wrapping_sub(1)..)
+            .and_then(|r| r.first_chunk::<3>())
+            .copied()
+            .unwrap_or([0; 3])
+    };
+    let [a0, a1, a2] = three(above);
+    let [left, _, right] = three(row);
+    let [b0, b1, b2] = three(below);
+    score > a0.max(a1).max(a2).max(left) && score >= right.max(b0).max(b1).max(b2)
+}
+
+/// Calls `f(lane)` for each non-zero byte of `bytes`, lowest lane first.
+#[inline(always)]
+fn for_each_nonzero_lane<F: FnMut(usize)>(bytes: [u8; LANES], mut f: F) {
+    // One bit per lane: the high bit of each non-zero byte, gathered.
+    const HIGH: u128 = u128::from_ne_bytes([0x80; LANES]);
+    let word = u128::from_le_bytes(bytes);
+    let mut nonzero = (((word & !HIGH) + !HIGH) | word) & HIGH;
+    while nonzero != 0 {
+        f(nonzero.trailing_zeros() as usize / 8);
+        nonzero &= nonzero - 1;
+    }
 }
 
 /// FAST-9 detector owning its buffers and its adaptive threshold.
@@ -356,8 +494,12 @@ pub struct FastDetector {
     config: FastConfig,
     threshold: u8,
     last_threshold: u8,
-    scores: Vec<u8>,
-    row_has_corner: Vec<bool>,
+    /// Scores of three consecutive rows (ring, row `y` in slot `y % 3`;
+    /// 0 = not a corner), for the suppression.
+    ring: Vec<u8>,
+    /// Columns of the corners of each ring slot, to clear them.
+    ring_columns: [Vec<u32>; 3],
+    /// Prefilter flags of the current row.
     row_flags: Vec<u8>,
     width: usize,
     height: usize,
@@ -373,8 +515,8 @@ impl FastDetector {
             config,
             threshold: 1,
             last_threshold: 1,
-            scores: Vec::new(),
-            row_has_corner: Vec::new(),
+            ring: Vec::new(),
+            ring_columns: [Vec::new(), Vec::new(), Vec::new()],
             row_flags: Vec::new(),
             width: 0,
             height: 0,
@@ -476,82 +618,182 @@ impl FastDetector {
     /// Segment test at `threshold` (raised to at least 1) and, if
     /// configured, non-maximum suppression. Returns the candidates in raster
     /// order. Does not touch the adaptive threshold.
+    ///
+    /// Rows are tested one at a time into a ring of three score rows; row
+    /// `y − 1` is suppressed as soon as row `y` is known, walking only its
+    /// corners. Only the written scores are cleared again.
     pub fn detect_candidates(&mut self, image: GrayImage<'_>, threshold: u8) -> &[Corner] {
         let threshold = threshold.max(1);
-        self.score_map(image, threshold);
-        self.candidates.clear();
-        let (width, height) = (self.width, self.height);
-        for y in 0..height {
-            if !self.row_has_corner.get(y).copied().unwrap_or(false) {
-                continue;
-            }
-            let row = &self.scores[y * width..(y + 1) * width];
-            let nms = self.config.nonmax_suppression;
-            let scores = &self.scores;
-            let candidates = &mut self.candidates;
-            for_each_nonzero(row, |x, score| {
-                if !nms || is_local_max(scores, width, x, y, score) {
-                    candidates.push(Corner {
-                        x: x as u32,
-                        y: y as u32,
-                        score,
-                    });
-                }
-            });
-        }
-        &self.candidates
-    }
-
-    /// Fills `self.scores` (0 = not a corner) for the whole image.
-    fn score_map(&mut self, image: GrayImage<'_>, threshold: u8) {
         let (width, height) = (image.width(), image.height());
         if width != self.width || height != self.height {
             self.width = width;
             self.height = height;
-            self.scores.clear();
-            self.scores.resize(width * height, 0);
-            self.row_has_corner.clear();
-            self.row_has_corner.resize(height, false);
+            self.ring.clear();
+            self.ring.resize(3 * width, 0);
+            for columns in &mut self.ring_columns {
+                columns.clear();
+                columns.reserve(width);
+            }
             self.row_flags.clear();
             self.row_flags.resize(width, 0);
             // At most one survivor per 2×2 block: no growth later.
             self.candidates
                 .reserve((width.div_ceil(2) + 1) * (height.div_ceil(2) + 1));
         }
+        for slot in 0..3 {
+            self.clear_slot(slot);
+        }
+        self.candidates.clear();
         let border = self.config.border_px.max(CIRCLE_RADIUS);
         if width < 2 * border + 1 || height < 2 * border + 1 {
-            self.scores.fill(0);
-            self.row_has_corner.fill(false);
+            return &self.candidates;
+        }
+        let nms = self.config.nonmax_suppression;
+        let last = height - border - 1;
+        for y in border..=last {
+            self.clear_slot(y % 3);
+            self.test_row(image, y, border, threshold);
+            if nms && y > border {
+                self.suppress_row(y - 1);
+            }
+        }
+        if nms {
+            // The row below the last one has no corners.
+            self.clear_slot((last + 1) % 3);
+            self.suppress_row(last);
+        }
+        &self.candidates
+    }
+
+    /// Zeroes the scores of ring slot `slot` and forgets its corners.
+    fn clear_slot(&mut self, slot: usize) {
+        let width = self.width;
+        let Some(scores) = self.ring.get_mut(slot * width..(slot + 1) * width) else {
+            return;
+        };
+        if let Some(columns) = self.ring_columns.get_mut(slot) {
+            for &x in columns.iter() {
+                if let Some(score) = scores.get_mut(x as usize) {
+                    *score = 0;
+                }
+            }
+            columns.clear();
+        }
+    }
+
+    /// Segment test of row `y` (at least `border` from every edge) into
+    /// ring slot `y % 3`; without suppression, its corners go straight to
+    /// the candidates.
+    fn test_row(&mut self, image: GrayImage<'_>, y: usize, border: usize, threshold: u8) {
+        let width = self.width;
+        let slot = y % 3;
+        let nms = self.config.nonmax_suppression;
+        let (Some(scores), Some(columns), Some(flags)) = (
+            self.ring.get_mut(slot * width..(slot + 1) * width),
+            self.ring_columns.get_mut(slot),
+            self.row_flags.get_mut(..width - 2 * border),
+        ) else {
+            return;
+        };
+        let candidates = &mut self.candidates;
+        let mut found = |x: usize, score: u8| {
+            if nms {
+                if let Some(s) = scores.get_mut(x) {
+                    *s = score;
+                    columns.push(x as u32);
+                }
+            } else {
+                candidates.push(Corner {
+                    x: x as u32,
+                    y: y as u32,
+                    score,
+                });
+            }
+        };
+        // All seven rows exactly `width` long (known to the compiler, so
+        // one bounds check per block serves them all).
+        let row = |dy: usize| image.row(y + dy - CIRCLE_RADIUS).get(..width);
+        let (Some(r0), Some(r1), Some(r2), Some(r3), Some(r4), Some(r5), Some(r6)) =
+            (row(0), row(1), row(2), row(3), row(4), row(5), row(6))
+        else {
+            return;
+        };
+        let band = [r0, r1, r2, r3, r4, r5, r6];
+        let n = width - 2 * border;
+        if n < LANES {
+            // Narrow image: pixel by pixel.
+            for x in border..width - border {
+                if let Some(score) = full_test(&band, x, threshold) {
+                    found(x, score);
+                }
+            }
             return;
         }
-        let n = width - 2 * border;
-        for y in 0..height {
-            let out_row = &mut self.scores[y * width..(y + 1) * width];
-            out_row.fill(0);
-            self.row_has_corner[y] = false;
-            if y < border || y >= height - border {
+        // Whole blocks, then the last `LANES` pixels (overlapping), so that
+        // the vectorised loop has no scalar remainder.
+        let whole = n - n % LANES;
+        prefilter(&band, border, threshold, &mut flags[..whole]);
+        if whole < n {
+            prefilter(
+                &band,
+                border + n - LANES,
+                threshold,
+                &mut flags[n - LANES..],
+            );
+        }
+        const BRIGHT: u128 = u128::from_ne_bytes([1; LANES]);
+        const DARK: u128 = u128::from_ne_bytes([2; LANES]);
+        let mut done = 0;
+        while done < n {
+            // The last block overlaps the one before it; its lanes before
+            // `done` are skipped.
+            let skip = done;
+            let start = done.min(n - LANES);
+            done = start + LANES;
+            let Some(block) = flags.get(start..).and_then(|f| f.first_chunk::<LANES>()) else {
+                break;
+            };
+            let word = u128::from_ne_bytes(*block);
+            if word == 0 {
                 continue;
             }
-            let rows: [&[u8]; 7] = [
-                image.row(y - 3),
-                image.row(y - 2),
-                image.row(y - 1),
-                image.row(y),
-                image.row(y + 1),
-                image.row(y + 2),
-                image.row(y + 3),
-            ];
-            let flags = &mut self.row_flags[..n];
-            prefilter_row(&rows, border, threshold, flags);
-            let mut any = false;
-            for_each_nonzero(flags, |offset, flag| {
-                let x = border + offset;
-                if let Some(score) = full_test(&rows, x, threshold, flag) {
-                    out_row[x] = score;
-                    any = true;
-                }
-            });
-            self.row_has_corner[y] = any;
+            let x0 = border + start;
+            let (bright, dark) = (word & BRIGHT != 0, word & DARK != 0);
+            if let Some(scores) = block_scores(&band, x0, threshold, bright, dark) {
+                for_each_nonzero_lane(scores, |lane| {
+                    if lane + start >= skip {
+                        found(x0 + lane, scores[lane]);
+                    }
+                });
+            }
+        }
+    }
+
+    /// Appends the corners of row `y` (ring slot `y % 3`) that survive the
+    /// 3×3 suppression; rows `y − 1` and `y + 1` are in the other slots.
+    fn suppress_row(&mut self, y: usize) {
+        let width = self.width;
+        let slot = |row: usize| row % 3 * width..(row % 3 + 1) * width;
+        let (Some(above), Some(row), Some(below)) = (
+            self.ring.get(slot(y + 2)),
+            self.ring.get(slot(y)),
+            self.ring.get(slot(y + 1)),
+        ) else {
+            return;
+        };
+        let Some(columns) = self.ring_columns.get(y % 3) else {
+            return;
+        };
+        for &x in columns {
+            let x = x as usize;
+            let score = row.get(x).copied().unwrap_or(0);
+            if is_local_max(above, row, below, x, score) {
+                self.candidates.push(Corner {
+                    x: x as u32,
+                    y: y as u32,
+                    score,
+                });
+            }
         }
     }
 
@@ -815,6 +1057,71 @@ mod tests {
         assert!(detector.detect(blank.view()).is_empty());
         let blank = GrayBuffer::new(50, 40).unwrap();
         assert!(detector.detect(blank.view()).is_empty());
+    }
+
+    /// Random image with few gray levels (ties and corners are common).
+    fn random_image(seed: u64, width: usize, height: usize, levels: u32) -> Vec<u8> {
+        let mut rng = looming_core::rng::SplitMix64::new(seed);
+        let step = 255 / (levels - 1);
+        (0..width * height)
+            .map(|_| (rng.next_below(levels) * step) as u8)
+            .collect()
+    }
+
+    #[test]
+    fn reused_detector_matches_reference_across_frames_and_sizes() {
+        // The score ring is cleared lazily: frames of several sizes and
+        // thresholds through one detector must each match the reference.
+        let mut detector = FastDetector::new(FastConfig::default());
+        let frames = [
+            (render(&Texture::new(2), 80, 60, 1.0, [0.0, 0.0]), 12),
+            (render(&Texture::new(4), 80, 60, 1.3, [2.5, 1.0]), 6),
+            (render(&Texture::new(4), 80, 60, 1.3, [2.5, 1.0]), 30),
+            (render(&Texture::new(3), 45, 70, 0.8, [0.0, 3.0]), 9),
+            (render(&Texture::new(2), 80, 60, 1.0, [0.0, 0.0]), 12),
+        ];
+        for nms in [true, false] {
+            detector.config.nonmax_suppression = nms;
+            for (frame, threshold) in &frames {
+                let fast = detector
+                    .detect_candidates(frame.view(), *threshold)
+                    .to_vec();
+                let reference = reference_candidates(frame.view(), *threshold, 4, nms);
+                assert!(!reference.is_empty());
+                assert_eq!(fast, reference, "nms {nms}, threshold {threshold}");
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Wider images than `fast_equals_reference`: several vector blocks
+        /// per row, an overlapping last block, borders above 3.
+        #[test]
+        fn wide_fast_equals_reference(
+            seed in any::<u64>(),
+            width in 20usize..90,
+            height in 7usize..30,
+            threshold in 0u8..80,
+            nms in any::<bool>(),
+            levels in 2u32..6,
+            border in 3usize..7,
+        ) {
+            let data = random_image(seed, width, height, levels);
+            let image = GrayImage::from_slice(&data, width, height).unwrap();
+            let mut detector = FastDetector::new(FastConfig {
+                nonmax_suppression: nms,
+                border_px: border,
+                ..FastConfig::default()
+            });
+            // Twice through the same detector: buffers from the first call
+            // must not leak into the second.
+            for t in [threshold, threshold / 2] {
+                let fast = detector.detect_candidates(image, t).to_vec();
+                let reference = reference_candidates(image, t, border, nms);
+                prop_assert_eq!(fast, reference);
+            }
+        }
     }
 
     proptest! {
