@@ -504,6 +504,8 @@ pub struct FastDetector {
     width: usize,
     height: usize,
     candidates: Vec<Corner>,
+    /// Scratch for sorting the candidates.
+    sorted: Vec<Corner>,
     selected: Vec<Corner>,
     cell_counts: Vec<usize>,
 }
@@ -521,6 +523,7 @@ impl FastDetector {
             width: 0,
             height: 0,
             candidates: Vec::new(),
+            sorted: Vec::new(),
             selected: Vec::new(),
             cell_counts: Vec::new(),
         };
@@ -637,8 +640,9 @@ impl FastDetector {
             self.row_flags.clear();
             self.row_flags.resize(width, 0);
             // At most one survivor per 2×2 block: no growth later.
-            self.candidates
-                .reserve((width.div_ceil(2) + 1) * (height.div_ceil(2) + 1));
+            let survivors = (width.div_ceil(2) + 1) * (height.div_ceil(2) + 1);
+            self.candidates.reserve(survivors);
+            self.sorted.reserve(survivors);
         }
         for slot in 0..3 {
             self.clear_slot(slot);
@@ -797,6 +801,39 @@ impl FastDetector {
         }
     }
 
+    /// Sorts the candidates strongest first, ties in raster order: a stable
+    /// counting sort on the score of the raster-ordered candidates.
+    fn sort_candidates(&mut self) {
+        let mut starts = [0usize; 256];
+        for c in &self.candidates {
+            starts[usize::from(c.score)] += 1;
+        }
+        // Bucket `s` starts after all the higher scores.
+        let mut next = 0;
+        for count in starts.iter_mut().rev() {
+            let here = next;
+            next += *count;
+            *count = here;
+        }
+        self.sorted.clear();
+        self.sorted.resize(
+            self.candidates.len(),
+            Corner {
+                x: 0,
+                y: 0,
+                score: 0,
+            },
+        );
+        for &c in &self.candidates {
+            let slot = &mut starts[usize::from(c.score)];
+            if let Some(dst) = self.sorted.get_mut(*slot) {
+                *dst = c;
+            }
+            *slot += 1;
+        }
+        core::mem::swap(&mut self.candidates, &mut self.sorted);
+    }
+
     /// Picks the kept corners from the candidates (see the module docs).
     fn select(&mut self, width: usize, height: usize) {
         self.selected.clear();
@@ -808,12 +845,7 @@ impl FastDetector {
         if self.selected.capacity() < wanted {
             self.selected.reserve(wanted);
         }
-        self.candidates.sort_unstable_by(|a, b| {
-            b.score
-                .cmp(&a.score)
-                .then(a.y.cmp(&b.y))
-                .then(a.x.cmp(&b.x))
-        });
+        self.sort_candidates();
         let cols = self.config.grid_cols.clamp(1, MAX_GRID_CELLS_PER_SIDE);
         let rows = self.config.grid_rows.clamp(1, MAX_GRID_CELLS_PER_SIDE);
         let cells = cols * rows;
@@ -845,6 +877,7 @@ impl FastDetector {
             self.selected.push(*candidate);
             candidate.score = 0;
         }
+        let first_pass = self.selected.len();
         // Pass 2: fill up without the quota.
         for candidate in self.candidates.iter() {
             if self.selected.len() >= max {
@@ -855,14 +888,13 @@ impl FastDetector {
             }
             self.selected.push(*candidate);
         }
-        // Restore the scores of the taken candidates.
-        for kept in &self.selected {
-            if let Some(c) = self
-                .candidates
-                .iter_mut()
-                .find(|c| c.score == 0 && c.x == kept.x && c.y == kept.y)
-            {
-                c.score = kept.score;
+        // Restore the scores of the candidates taken in pass 1: the only
+        // ones with score 0, in the order they were taken.
+        let mut taken = self.selected[..first_pass].iter();
+        for candidate in self.candidates.iter_mut().filter(|c| c.score == 0) {
+            match taken.next() {
+                Some(kept) => candidate.score = kept.score,
+                None => break,
             }
         }
         self.selected.sort_unstable_by(|a, b| {
@@ -1066,6 +1098,113 @@ mod tests {
         (0..width * height)
             .map(|_| (rng.next_below(levels) * step) as u8)
             .collect()
+    }
+
+    /// The selection as first written (comparison sort, restore by
+    /// search): returns the sorted candidates and the kept corners.
+    fn reference_select(
+        config: &FastConfig,
+        mut candidates: Vec<Corner>,
+        width: usize,
+        height: usize,
+    ) -> (Vec<Corner>, Vec<Corner>) {
+        let mut selected: Vec<Corner> = Vec::new();
+        let max = config.max_corners;
+        if max == 0 || candidates.is_empty() {
+            return (candidates, selected);
+        }
+        candidates.sort_by(|a, b| {
+            b.score
+                .cmp(&a.score)
+                .then(a.y.cmp(&b.y))
+                .then(a.x.cmp(&b.x))
+        });
+        let cols = config.grid_cols.clamp(1, MAX_GRID_CELLS_PER_SIDE);
+        let rows = config.grid_rows.clamp(1, MAX_GRID_CELLS_PER_SIDE);
+        let mut cell_counts = vec![0usize; cols * rows];
+        let quota = max.div_ceil(cols * rows);
+        let min_distance = config.min_distance_px.max(0.0);
+        let min_distance_sq = min_distance * min_distance;
+        let far_enough = |selected: &[Corner], c: &Corner| {
+            min_distance_sq <= 0.0
+                || selected.iter().all(|s| {
+                    let dx = s.x as f32 - c.x as f32;
+                    let dy = s.y as f32 - c.y as f32;
+                    dx * dx + dy * dy >= min_distance_sq
+                })
+        };
+        for candidate in candidates.iter_mut() {
+            if selected.len() >= max {
+                break;
+            }
+            let cell_x = (candidate.x as usize * cols / width.max(1)).min(cols - 1);
+            let cell_y = (candidate.y as usize * rows / height.max(1)).min(rows - 1);
+            let cell = cell_y * cols + cell_x;
+            if cell_counts[cell] >= quota || !far_enough(&selected, candidate) {
+                continue;
+            }
+            cell_counts[cell] += 1;
+            selected.push(*candidate);
+            candidate.score = 0;
+        }
+        for candidate in candidates.iter() {
+            if selected.len() >= max {
+                break;
+            }
+            if candidate.score == 0 || !far_enough(&selected, candidate) {
+                continue;
+            }
+            selected.push(*candidate);
+        }
+        for kept in &selected {
+            if let Some(c) = candidates
+                .iter_mut()
+                .find(|c| c.score == 0 && c.x == kept.x && c.y == kept.y)
+            {
+                c.score = kept.score;
+            }
+        }
+        selected.sort_by(|a, b| {
+            b.score
+                .cmp(&a.score)
+                .then(a.y.cmp(&b.y))
+                .then(a.x.cmp(&b.x))
+        });
+        (candidates, selected)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        #[test]
+        fn selection_equals_reference(
+            seed in any::<u64>(),
+            texture in 1u64..6,
+            threshold in 1u8..40,
+            max_corners in 0usize..80,
+            min_distance_px in 0.0f32..12.0,
+            grid_cols in 1usize..6,
+            grid_rows in 1usize..5,
+            nms in any::<bool>(),
+        ) {
+            let shift = [(seed % 7) as f64 * 0.7, (seed / 7 % 5) as f64 * 1.3];
+            let frame = render(&Texture::new(texture), 96, 72, 1.0, shift);
+            let config = FastConfig {
+                threshold,
+                nonmax_suppression: nms,
+                min_distance_px,
+                max_corners,
+                grid_cols,
+                grid_rows,
+                adaptive: None,
+                ..FastConfig::default()
+            };
+            let mut detector = FastDetector::new(config);
+            let raw = detector.detect_candidates(frame.view(), threshold).to_vec();
+            let (sorted, kept) = reference_select(&config, raw, 96, 72);
+            let corners = detector.detect(frame.view()).to_vec();
+            prop_assert_eq!(corners, kept);
+            prop_assert_eq!(detector.candidates(), &sorted[..]);
+        }
     }
 
     #[test]
