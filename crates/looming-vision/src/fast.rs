@@ -308,7 +308,7 @@ const SPAN: usize = LANES + 2 * CIRCLE_RADIUS;
 /// the four pair maxima above `c + t`, a dark one the largest of the pair
 /// minima below `c − t`. Saturating `u8` arithmetic is exact: `v > 255` and
 /// `v < 0` are impossible.
-#[inline]
+#[inline(always)]
 fn prefilter(band: &[&[u8]; 7], x0: usize, threshold: u8, flags: &mut [u8]) {
     let n = flags.len();
     let centre = &band[3][x0..][..n];
@@ -322,8 +322,6 @@ fn prefilter(band: &[&[u8]; 7], x0: usize, threshold: u8, flags: &mut [u8]) {
     let p14 = &band[1][x0 - 2..][..n];
     for i in 0..n {
         let c = centre[i];
-        let high = c.saturating_add(threshold);
-        let low = c.saturating_sub(threshold);
         let pairs = [
             (p0[i], p8[i]),
             (p4[i], p12[i]),
@@ -336,7 +334,10 @@ fn prefilter(band: &[&[u8]; 7], x0: usize, threshold: u8, flags: &mut [u8]) {
             min_of_max = min_of_max.min(a.max(b));
             max_of_min = max_of_min.max(a.min(b));
         }
-        flags[i] = u8::from(min_of_max > high) | (u8::from(max_of_min < low) << 1);
+        // Margins above c + t and below c − t (0 when none), as bits.
+        let bright = min_of_max.saturating_sub(c.saturating_add(threshold));
+        let dark = c.saturating_sub(threshold).saturating_sub(max_of_min);
+        flags[i] = bright.min(1) | (dark.min(1) << 1);
     }
 }
 
@@ -657,7 +658,7 @@ impl FastDetector {
         for y in border..=last {
             self.clear_slot(y % 3);
             self.test_row(image, y, border, threshold);
-            if nms && y > border {
+            if nms && y > border && !self.ring_columns[(y - 1) % 3].is_empty() {
                 self.suppress_row(y - 1);
             }
         }
