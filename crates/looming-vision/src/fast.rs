@@ -715,8 +715,7 @@ impl FastDetector {
                 });
             }
         };
-        // All seven rows exactly `width` long (known to the compiler, so
-        // one bounds check per block serves them all).
+        // All seven rows exactly `width` long.
         let row = |dy: usize| image.row(y + dy - CIRCLE_RADIUS).get(..width);
         let (Some(r0), Some(r1), Some(r2), Some(r3), Some(r4), Some(r5), Some(r6)) =
             (row(0), row(1), row(2), row(3), row(4), row(5), row(6))
