@@ -1,0 +1,265 @@
+//! The FAST-9 segment test and score, per pixel and for 16 pixels at
+//! once (see the parent module for the definitions).
+//!
+//! [`prefilter`] flags, over a row, the pixels that can be corners (a 9-arc
+//! holds one pixel of each opposite pair of the circle); [`block_scores`]
+//! then computes the exact score of 16 consecutive pixels in byte-vector
+//! minima and maxima over the nine arcs, for the blocks that have a flagged
+//! pixel. [`score_from_values`] is the same arc formula for one pixel.
+
+use super::CIRCLE_RADIUS;
+
+/// The 16 circle values around `(x, 3)` of the 7-row band `rows`, in
+/// [`CIRCLE`] order; `None` when the circle leaves a row.
+#[inline(always)]
+pub(super) fn circle_values(rows: &[&[u8]; 7], x: usize) -> Option<[u8; 16]> {
+    let left = x.checked_sub(CIRCLE_RADIUS)?;
+    // The 7×7 neighbourhood, one bounds check per row.
+    let b: [&[u8; 7]; 7] = [
+        rows[0].get(left..)?.first_chunk::<7>()?,
+        rows[1].get(left..)?.first_chunk::<7>()?,
+        rows[2].get(left..)?.first_chunk::<7>()?,
+        rows[3].get(left..)?.first_chunk::<7>()?,
+        rows[4].get(left..)?.first_chunk::<7>()?,
+        rows[5].get(left..)?.first_chunk::<7>()?,
+        rows[6].get(left..)?.first_chunk::<7>()?,
+    ];
+    // CIRCLE, as (row, column) of the block, packed into one 128-bit word
+    // (which keeps the compiler's vectoriser on the byte-vector path).
+    let pack = |bytes: [u8; 8]| u64::from_le_bytes(bytes);
+    let low = pack([
+        b[0][3], b[0][4], b[1][5], b[2][6], b[3][6], b[4][6], b[5][5], b[6][4],
+    ]);
+    let high = pack([
+        b[6][3], b[6][2], b[5][1], b[4][0], b[3][0], b[2][0], b[1][1], b[0][2],
+    ]);
+    Some(core::hint::black_box((u128::from(high) << 64) | u128::from(low)).to_le_bytes())
+}
+
+/// `values` rotated left by `K` lanes: lane `i` holds `values[(i + K) % 16]`.
+#[inline(always)]
+pub(super) fn rotate<const K: usize>(values: [u8; 16]) -> [u8; 16] {
+    core::array::from_fn(|i| values[(i + K) % 16])
+}
+
+#[inline(always)]
+pub(super) fn lanewise_min(a: [u8; LANES], b: [u8; LANES]) -> [u8; LANES] {
+    core::array::from_fn(|i| a[i].min(b[i]))
+}
+
+#[inline(always)]
+pub(super) fn lanewise_max(a: [u8; LANES], b: [u8; LANES]) -> [u8; LANES] {
+    core::array::from_fn(|i| a[i].max(b[i]))
+}
+
+/// The best bright 9-arc of the circular `values`: the largest, over the
+/// 16 arcs of 9 contiguous lanes, of the arc's minimum. Sliding minima by
+/// doubling (runs of 2, 4, 8, then 9) on whole 16-lane rotations, then a
+/// maximum over the lanes, also by doubling; written lane-wise so that it
+/// compiles to a few byte-vector minima, maxima and shifts.
+#[inline(always)]
+pub(super) fn best_arc_min(values: [u8; 16]) -> u8 {
+    let min2 = lanewise_min(values, rotate::<1>(values));
+    let min4 = lanewise_min(min2, rotate::<2>(min2));
+    let min8 = lanewise_min(min4, rotate::<4>(min4));
+    let min9 = lanewise_min(min8, rotate::<8>(values));
+    let max = lanewise_max(min9, rotate::<8>(min9));
+    let max = lanewise_max(max, rotate::<4>(max));
+    let max = lanewise_max(max, rotate::<2>(max));
+    let max = lanewise_max(max, rotate::<1>(max));
+    max[0]
+}
+
+/// The best dark 9-arc: the smallest, over the 16 arcs, of the arc's
+/// maximum ([`best_arc_min`] with minima and maxima swapped).
+#[inline(always)]
+pub(super) fn best_arc_max(values: [u8; 16]) -> u8 {
+    let max2 = lanewise_max(values, rotate::<1>(values));
+    let max4 = lanewise_max(max2, rotate::<2>(max2));
+    let max8 = lanewise_max(max4, rotate::<4>(max4));
+    let max9 = lanewise_max(max8, rotate::<8>(values));
+    let min = lanewise_min(max9, rotate::<8>(max9));
+    let min = lanewise_min(min, rotate::<4>(min));
+    let min = lanewise_min(min, rotate::<2>(min));
+    let min = lanewise_min(min, rotate::<1>(min));
+    min[0]
+}
+
+/// Exact segment test and score of pixel `x` of the band's middle row:
+/// its score when it is a corner at `threshold` (≥ 1), else `None`.
+///
+/// With `v` the circle values and `c` the centre, the best bright arc has
+/// contrast `max over arcs of min(v) − c` and the best dark arc `c − min
+/// over arcs of max(v)`; the score is the larger minus 1, and the pixel is
+/// a corner at `t` exactly when that larger one exceeds `t`.
+#[inline]
+pub(super) fn full_test(rows: &[&[u8]; 7], x: usize, threshold: u8) -> Option<u8> {
+    let values = circle_values(rows, x)?;
+    let centre = *rows[3].get(x)?;
+    let best = best_arc_contrast(values, centre);
+    (best > i16::from(threshold)).then(|| (best - 1) as u8)
+}
+
+/// `max(max over arcs of min(v) − c, c − min over arcs of max(v))`: the
+/// largest `t + 1` at which the pixel is a corner (≤ 0 when it is none at
+/// any threshold).
+#[inline(always)]
+pub(super) fn best_arc_contrast(values: [u8; 16], centre: u8) -> i16 {
+    let bright = i16::from(best_arc_min(values)) - i16::from(centre);
+    let dark = i16::from(centre) - i16::from(best_arc_max(values));
+    bright.max(dark)
+}
+
+/// FAST score from the circle values and the centre (0: not a corner).
+#[inline]
+pub(super) fn score_from_values(values: [u8; 16], centre: u8) -> u8 {
+    (best_arc_contrast(values, centre) - 1).clamp(0, 255) as u8
+}
+
+/// Pixels per block of the vectorised test.
+pub(super) const LANES: usize = 16;
+
+/// Pixels of a band row read for one block: the block and 3 either side.
+pub(super) const SPAN: usize = LANES + 2 * CIRCLE_RADIUS;
+
+/// Vectorisable first test over `flags.len()` pixels of the band's middle
+/// row from `x0`: bit 0 of `flags` says "a bright arc is possible", bit 1
+/// "a dark arc is possible". A 9-arc holds one pixel of each opposite pair
+/// (0, 8), (4, 12), (2, 10), (6, 14), so a bright arc needs the smallest of
+/// the four pair maxima above `c + t`, a dark one the largest of the pair
+/// minima below `c − t`. Saturating `u8` arithmetic is exact: `v > 255` and
+/// `v < 0` are impossible.
+#[inline(always)]
+pub(super) fn prefilter(band: &[&[u8]; 7], x0: usize, threshold: u8, flags: &mut [u8]) {
+    let n = flags.len();
+    let centre = &band[3][x0..][..n];
+    let p0 = &band[0][x0..][..n];
+    let p8 = &band[6][x0..][..n];
+    let p4 = &band[3][x0 + 3..][..n];
+    let p12 = &band[3][x0 - 3..][..n];
+    let p2 = &band[1][x0 + 2..][..n];
+    let p10 = &band[5][x0 - 2..][..n];
+    let p6 = &band[5][x0 + 2..][..n];
+    let p14 = &band[1][x0 - 2..][..n];
+    for i in 0..n {
+        let c = centre[i];
+        let pairs = [
+            (p0[i], p8[i]),
+            (p4[i], p12[i]),
+            (p2[i], p10[i]),
+            (p6[i], p14[i]),
+        ];
+        let mut min_of_max = u8::MAX;
+        let mut max_of_min = u8::MIN;
+        for (a, b) in pairs {
+            min_of_max = min_of_max.min(a.max(b));
+            max_of_min = max_of_min.max(a.min(b));
+        }
+        // Margins above c + t and below c − t (0 when none), as bits.
+        let bright = min_of_max.saturating_sub(c.saturating_add(threshold));
+        let dark = c.saturating_sub(threshold).saturating_sub(max_of_min);
+        flags[i] = bright.min(1) | (dark.min(1) << 1);
+    }
+}
+
+/// Exact segment test of the [`LANES`] pixels `x0..x0 + LANES` of the
+/// band's middle row at once (lane `i` is pixel `x0 + i`), in byte-vector
+/// operations: each lane's score when it is a corner at `threshold` (≥ 1),
+/// else 0. `bright` / `dark` say whether any lane passed that polarity of
+/// the [`prefilter`]; a polarity none passed is not computed (it cannot
+/// give a corner's best arc: the other polarity then exceeds the
+/// threshold). `None` when the circles leave the band.
+///
+/// Per lane: the best bright arc has contrast `max over arcs of min(v) − c`,
+/// the best dark one `c − min over arcs of max(v)` (saturated at 0); the
+/// pixel is a corner when the larger exceeds the threshold, and its score
+/// is that contrast minus 1. Arc minima by doubling over the circle (runs
+/// of 2, 4, 8, then 9), each step one byte-vector minimum per circle pixel.
+#[inline(always)]
+pub(super) fn block_scores(
+    band: &[&[u8]; 7],
+    x0: usize,
+    threshold: u8,
+    bright: bool,
+    dark: bool,
+) -> Option<[u8; LANES]> {
+    let left = x0.checked_sub(CIRCLE_RADIUS)?;
+    let mut windows = [&[0u8; SPAN]; 7];
+    for (window, row) in windows.iter_mut().zip(band) {
+        *window = row.get(left..)?.first_chunk::<SPAN>()?;
+    }
+    // Lanes of row `r` shifted by `dx`: constant indices into fixed-size
+    // windows, so no further checks.
+    let shifted = |r: usize, dx: isize| -> Option<[u8; LANES]> {
+        let from = CIRCLE_RADIUS.checked_add_signed(dx)?;
+        windows[r].get(from..)?.first_chunk::<LANES>().copied()
+    };
+    let centre = shifted(3, 0)?;
+    let circle: [[u8; LANES]; 16] = [
+        shifted(0, 0)?,
+        shifted(0, 1)?,
+        shifted(1, 2)?,
+        shifted(2, 3)?,
+        shifted(3, 3)?,
+        shifted(4, 3)?,
+        shifted(5, 2)?,
+        shifted(6, 1)?,
+        shifted(6, 0)?,
+        shifted(6, -1)?,
+        shifted(5, -2)?,
+        shifted(4, -3)?,
+        shifted(3, -3)?,
+        shifted(2, -3)?,
+        shifted(1, -2)?,
+        shifted(0, -1)?,
+    ];
+    let mut contrast = [0u8; LANES];
+    if bright {
+        let best = best_arcs(&circle, lanewise_min, lanewise_max);
+        for ((c, &b), &p) in contrast.iter_mut().zip(&best).zip(&centre) {
+            *c = b.saturating_sub(p);
+        }
+    }
+    if dark {
+        let best = best_arcs(&circle, lanewise_max, lanewise_min);
+        for ((c, &b), &p) in contrast.iter_mut().zip(&best).zip(&centre) {
+            *c = (*c).max(p.saturating_sub(b));
+        }
+    }
+    Some(contrast.map(|c| if c > threshold { c - 1 } else { 0 }))
+}
+
+/// Lane-wise `outer` over the 16 arcs of `inner` over each arc's 9 circle
+/// pixels (bright: `inner` = min, `outer` = max).
+#[inline(always)]
+pub(super) fn best_arcs<I, O>(circle: &[[u8; LANES]; 16], inner: I, outer: O) -> [u8; LANES]
+where
+    I: Fn([u8; LANES], [u8; LANES]) -> [u8; LANES],
+    O: Fn([u8; LANES], [u8; LANES]) -> [u8; LANES],
+{
+    let mut run2 = [[0u8; LANES]; 16];
+    for (k, run) in run2.iter_mut().enumerate() {
+        *run = inner(circle[k], circle[(k + 1) % 16]);
+    }
+    let mut run4 = [[0u8; LANES]; 16];
+    for (k, run) in run4.iter_mut().enumerate() {
+        *run = inner(run2[k], run2[(k + 2) % 16]);
+    }
+    let mut run8 = [[0u8; LANES]; 16];
+    for (k, run) in run8.iter_mut().enumerate() {
+        *run = inner(run4[k], run4[(k + 4) % 16]);
+    }
+    let mut run9 = [[0u8; LANES]; 16];
+    for (k, run) in run9.iter_mut().enumerate() {
+        *run = inner(run8[k], circle[(k + 8) % 16]);
+    }
+    // Balanced reduction over the 16 arcs.
+    let mut width = 8;
+    while width > 0 {
+        for k in 0..width {
+            run9[k] = outer(run9[k], run9[k + width]);
+        }
+        width /= 2;
+    }
+    run9[0]
+}
