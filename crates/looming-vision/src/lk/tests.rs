@@ -1,0 +1,338 @@
+//! Tests of the tracker on rendered frames with known motion, and of its
+//! sampling.
+#![allow(clippy::unwrap_used)]
+
+use super::sampling::{clamped_row, fixed_position};
+use super::*;
+use crate::GrayImage;
+use crate::synthetic::{Texture, map_point, render};
+use crate::{FastConfig, FastDetector};
+
+const W: usize = 160;
+const H: usize = 120;
+
+/// Tracks FAST corners of frame (1, 0) into frame (scale, t) and returns
+/// the errors of the tracked ones and the number of points.
+fn track_errors(seed: u64, scale: f64, translation: [f64; 2]) -> (Vec<f32>, usize) {
+    let texture = Texture::new(seed);
+    let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+    let b = render(&texture, W, H, scale, translation);
+    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
+    pa.build(a.view(), 3);
+    pb.build(b.view(), 3);
+    let mut detector = FastDetector::new(FastConfig {
+        adaptive: None,
+        threshold: 12,
+        ..FastConfig::default()
+    });
+    let points: Vec<[f32; 2]> = detector
+        .detect(a.view())
+        .iter()
+        .map(|c| [c.x as f32, c.y as f32])
+        .collect();
+    let mut tracker = LkTracker::new(LkConfig::default());
+    let mut tracks = Vec::new();
+    tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
+    let errors = tracks
+        .iter()
+        .filter(|t| t.is_tracked())
+        .map(|t| {
+            let truth = map_point(
+                [f64::from(t.from[0]), f64::from(t.from[1])],
+                W,
+                H,
+                (1.0, [0.0, 0.0]),
+                (scale, translation),
+            );
+            let dx = f64::from(t.to[0]) - truth[0];
+            let dy = f64::from(t.to[1]) - truth[1];
+            (dx * dx + dy * dy).sqrt() as f32
+        })
+        .collect();
+    (errors, points.len())
+}
+
+fn summary(errors: &mut [f32]) -> (f32, f32) {
+    errors.sort_by(f32::total_cmp);
+    let median = errors[errors.len() / 2];
+    let p90 = errors[errors.len() * 9 / 10];
+    (median, p90)
+}
+
+#[test]
+fn recovers_subpixel_and_large_translations() {
+    for (seed, t) in [
+        (1, [0.3, -0.2]),
+        (2, [1.37, 0.61]),
+        (3, [-2.8, 3.45]),
+        (4, [6.2, -4.7]),
+    ] {
+        let (mut errors, points) = track_errors(seed, 1.0, t);
+        assert!(
+            errors.len() * 10 >= points * 9,
+            "{} of {points}",
+            errors.len()
+        );
+        let (median, p90) = summary(&mut errors);
+        eprintln!("translation {t:?}: median {median}, p90 {p90}");
+        assert!(
+            median < 0.05 && p90 < 0.05,
+            "t {t:?}: median {median}, p90 {p90}"
+        );
+    }
+}
+
+#[test]
+fn recovers_scalings() {
+    for (seed, s) in [(5, 1.01), (6, 1.02), (7, 0.98), (8, 1.03)] {
+        let (mut errors, points) = track_errors(seed, s, [0.0, 0.0]);
+        assert!(
+            errors.len() * 10 >= points * 9,
+            "{} of {points}",
+            errors.len()
+        );
+        let (median, p90) = summary(&mut errors);
+        eprintln!("scale {s}: median {median}, p90 {p90}");
+        // At 3 % per frame the window itself is distorted by ±0.15 px.
+        let p90_bound = if (s - 1.0f64).abs() > 0.025 {
+            0.1
+        } else {
+            0.05
+        };
+        assert!(
+            median < 0.05 && p90 < p90_bound,
+            "s {s}: median {median}, p90 {p90}"
+        );
+    }
+}
+
+#[test]
+fn tracks_windows_that_leave_the_image() {
+    let texture = Texture::new(9);
+    let t = [0.6, -0.4];
+    let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+    let b = render(&texture, W, H, 1.0, t);
+    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
+    pa.build(a.view(), 3);
+    pb.build(b.view(), 3);
+    let mut tracker = LkTracker::new(LkConfig::default());
+    let mut tracks = Vec::new();
+    // Points 2–4 px from the edges: their 11×11 windows stick out.
+    let points = [[3.0, 60.0], [80.0, 2.0], [156.0, 40.0], [100.0, 116.0]];
+    tracker.track(&pa, &pb, points, &mut tracks);
+    let mut ok = 0;
+    for track in &tracks {
+        if track.is_tracked() {
+            ok += 1;
+            let dx = track.to[0] - track.from[0] - t[0] as f32;
+            let dy = track.to[1] - track.from[1] - t[1] as f32;
+            assert!(dx.hypot(dy) < 0.15, "{track:?}");
+        }
+    }
+    assert!(ok >= 3, "{tracks:?}");
+}
+
+#[test]
+fn forward_backward_rejects_occluded_points() {
+    let texture = Texture::new(11);
+    let other = Texture::new(12);
+    let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+    let mut b = render(&texture, W, H, 1.0, [0.5, 0.5]);
+    let occluder = render(&other, W, H, 1.0, [0.0, 0.0]);
+    for y in 0..H {
+        b.row_mut(y)[..W / 2].copy_from_slice(&occluder.view().row(y)[..W / 2]);
+    }
+    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
+    pa.build(a.view(), 3);
+    pb.build(b.view(), 3);
+    let mut detector = FastDetector::new(FastConfig::default());
+    let points: Vec<[f32; 2]> = detector
+        .detect(a.view())
+        .iter()
+        .map(|c| [c.x as f32, c.y as f32])
+        .collect();
+    let mut tracker = LkTracker::new(LkConfig::default());
+    let mut tracks = Vec::new();
+    tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
+    let mut rejected = 0;
+    for track in &tracks {
+        if track.from[0] < (W / 2 - 8) as f32 {
+            if track.is_tracked() {
+                let dx = track.to[0] - track.from[0] - 0.5;
+                let dy = track.to[1] - track.from[1] - 0.5;
+                // A track accepted in the occluded half must still be right
+                // by chance (texture matches are possible but rare).
+                assert!(dx.hypot(dy) > 1.0 || dx.hypot(dy) < 0.5);
+            } else {
+                rejected += 1;
+            }
+        }
+    }
+    assert!(rejected >= 10, "only {rejected} rejected: {tracks:?}");
+    // The full pyramidal backward track rejects them as well.
+    let mut full = LkTracker::new(LkConfig {
+        backward_from_start: false,
+        ..LkConfig::default()
+    });
+    let mut full_tracks = Vec::new();
+    full.track(&pa, &pb, points.iter().copied(), &mut full_tracks);
+    let occluded_rejected = |ts: &[Track]| {
+        ts.iter()
+            .filter(|t| t.from[0] < (W / 2 - 8) as f32 && !t.is_tracked())
+            .count()
+    };
+    assert!(occluded_rejected(&full_tracks) >= 10);
+    // The check itself: without it, more occluded points are accepted.
+    let mut loose = LkTracker::new(LkConfig {
+        forward_backward_threshold_px: None,
+        ..LkConfig::default()
+    });
+    let mut loose_tracks = Vec::new();
+    loose.track(&pa, &pb, points.iter().copied(), &mut loose_tracks);
+    let accepted = |ts: &[Track]| ts.iter().filter(|t| t.is_tracked()).count();
+    assert!(accepted(&loose_tracks) > accepted(&tracks));
+    assert!(
+        tracks
+            .iter()
+            .any(|t| t.status == TrackStatus::ForwardBackwardFailed)
+    );
+}
+
+#[test]
+fn flat_window_is_lost_and_far_points_leave_the_image() {
+    let flat = crate::GrayBuffer::new(64, 48).unwrap();
+    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
+    pa.build(flat.view(), 3);
+    pb.build(flat.view(), 3);
+    let mut tracker = LkTracker::new(LkConfig::default());
+    let mut tracks = Vec::new();
+    tracker.track(&pa, &pb, [[30.0, 20.0], [f32::NAN, 1.0]], &mut tracks);
+    assert_eq!(tracks[0].status, TrackStatus::Lost);
+    assert!(!tracks[1].is_tracked());
+
+    let texture = Texture::new(3);
+    let a = render(&texture, 64, 48, 1.0, [0.0, 0.0]);
+    let b = render(&texture, 64, 48, 1.0, [-3.0, 0.0]);
+    pa.build(a.view(), 3);
+    pb.build(b.view(), 3);
+    tracker.track(&pa, &pb, [[1.0, 20.0], [1e9, 1e9]], &mut tracks);
+    assert_eq!(tracks[0].status, TrackStatus::OutOfImage);
+    assert!(!tracks[1].is_tracked());
+}
+
+#[test]
+fn clamped_rows_repeat_the_edges() {
+    let row: Vec<u8> = (10..20).collect();
+    for x0 in [-30isize, -12, -3, 0, 4, 8, 9, 10, 25] {
+        let mut out = [0u8; 12];
+        clamped_row(&row, x0, &mut out);
+        for (i, &value) in out.iter().enumerate() {
+            let expected = row[(x0 + i as isize).clamp(0, 9) as usize];
+            assert_eq!(value, expected, "x0 {x0}, i {i}");
+        }
+    }
+}
+
+#[test]
+fn specialised_strides_match_the_run_time_stride() {
+    // The code compiled for a fixed stride and the same code with the
+    // stride read at run time give identical tracks, for each window
+    // size that has a specialisation and one that has not.
+    let texture = Texture::new(4);
+    let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+    let b = render(&texture, W, H, 1.03, [1.7, -2.2]);
+    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
+    pa.build(a.view(), 3);
+    pb.build(b.view(), 3);
+    let points: Vec<[f32; 2]> = (0..40)
+        .map(|k| [(k * 37 % 150) as f32 + 2.5, (k * 23 % 110) as f32 + 4.0])
+        .collect();
+    for window_size in [7, 9, 11, 13, 15, 21] {
+        let mut tracker = LkTracker::new(LkConfig {
+            window_size,
+            ..LkConfig::default()
+        });
+        let (mut specialised, mut run_time) = (Vec::new(), Vec::new());
+        tracker.track(&pa, &pb, points.iter().copied(), &mut specialised);
+        tracker.track_points::<0, _>(&pa, &pb, points.iter().copied(), &mut run_time);
+        // Bitwise, so that the NaN residual of a lost track compares.
+        let bits = |t: &Track| {
+            (
+                t.from.map(f32::to_bits),
+                t.to.map(f32::to_bits),
+                t.status,
+                t.residual.to_bits(),
+            )
+        };
+        let (s, r): (Vec<_>, Vec<_>) = (
+            specialised.iter().map(bits).collect(),
+            run_time.iter().map(bits).collect(),
+        );
+        assert_eq!(s, r, "window {window_size}");
+        let tracked = specialised.iter().filter(|t| t.is_tracked()).count();
+        assert!(tracked >= 20, "window {window_size}: {tracked} tracked");
+    }
+}
+
+#[test]
+fn fixed_position_matches_floor_and_round() {
+    let halves = [0.5f32 / 256.0, 1.5 / 256.0, 255.5 / 256.0, 0.0, 1.0 - 1e-7];
+    // Pseudo-random coordinates in ±350 px (a 64-bit LCG's top bits).
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut values: Vec<f32> = (0..20_000)
+        .map(|_| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 700.0
+        })
+        .collect();
+    values.extend(halves.iter().flat_map(|&h| [h, 17.0 + h, -3.0 + h, -h]));
+    for v in values {
+        let floor = v.floor();
+        let mut fraction = ((v - floor) * 256.0).round() as i32;
+        let mut integer = floor as isize;
+        if fraction >= 256 {
+            fraction = 0;
+            integer += 1;
+        }
+        assert_eq!(fixed_position(v), (integer, fraction), "{v}");
+    }
+}
+
+#[test]
+fn fixed_point_sampling_matches_bilinear() {
+    let texture = Texture::new(2);
+    let frame = render(&texture, 40, 30, 1.0, [0.0, 0.0]);
+    // 8 × 8 samples stored 9 apart (one padding column).
+    let mut fixed = [0i16; 8 * 9];
+    let mut float = [0f32; 8 * 8];
+    let mut source = [0u8; 9 * 9 + 1];
+    for (x, y) in [(3.3f32, 4.7f32), (-2.5, 1.25), (35.9, 26.1), (10.0, 10.0)] {
+        sample_fixed::<0>(frame.view(), (x, y), 9, &mut fixed, &mut source);
+        sample_patch(frame.view(), x, y, 8, &mut float);
+        let real = fixed.chunks_exact(9).flat_map(|row| &row[..8]);
+        for (f, g) in real.zip(&float) {
+            let value = f64::from(*f) / VALUE_SCALE;
+            assert!(
+                (value - f64::from(*g)).abs() < 1.1,
+                "{value} vs {g} at {x},{y}"
+            );
+        }
+    }
+}
+
+#[test]
+fn sampling_is_exact_on_integer_positions_and_clamps() {
+    let data: Vec<u8> = (0..20).collect();
+    let image = GrayImage::from_slice(&data, 5, 4).unwrap();
+    let mut out = [0.0f32; 4];
+    sample_patch(image, 1.0, 1.0, 2, &mut out);
+    assert_eq!(out, [6.0, 7.0, 11.0, 12.0]);
+    sample_patch(image, 0.5, 0.0, 2, &mut out);
+    assert_eq!(out, [0.5, 1.5, 5.5, 6.5]);
+    sample_patch(image, -2.0, -2.0, 2, &mut out);
+    assert_eq!(out, [0.0, 0.0, 0.0, 0.0]);
+    sample_patch(image, 3.5, 3.0, 2, &mut out);
+    assert_eq!(out, [18.5, 19.0, 18.5, 19.0]);
+}
