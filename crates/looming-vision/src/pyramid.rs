@@ -113,18 +113,23 @@ fn reflect101(index: isize, len: usize) -> usize {
 
 /// Blurs `source` by `[1 4 6 4 1]/16` in both directions and keeps every
 /// other pixel, writing `target` (already sized `⌈w/2⌉ × ⌈h/2⌉`).
+///
+/// Per output row, the vertical pass sums five source rows separately for
+/// the even and the odd source columns: each pair of bytes is read as one
+/// little-endian `u16` and split with a mask and a shift, which vectorises
+/// to whole-register operations, so the sums never need to be
+/// deinterleaved. With `V(x)` the vertical sum at source column `x`,
+/// `even[k] = V(2k − 2)` and `odd[k] = V(2k − 1)` (indices outside the row
+/// reflected), and the horizontal pass reads them contiguously.
 fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u16>) {
     let width = source.width();
     let height = source.height();
     let target_width = target.width();
-    // Layout: vertical sums padded by two on each side, then their even and
-    // odd entries apart, so that the horizontal pass reads contiguous data.
-    let padded_len = width + 4;
     let half_len = target_width + 2;
     scratch.clear();
-    scratch.resize(padded_len + 2 * half_len, 0);
-    let (padded, halves) = scratch.split_at_mut(padded_len);
-    let (even, odd) = halves.split_at_mut(half_len);
+    scratch.resize(2 * half_len, 0);
+    let (even, odd) = scratch.split_at_mut(half_len);
+    let pairs = width / 2;
     for target_y in 0..target.height() {
         let y = 2 * target_y as isize;
         let rows = [
@@ -134,42 +139,66 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
             source.row(reflect101(y + 1, height)),
             source.row(reflect101(y + 2, height)),
         ];
-        // Vertical pass into padded[2..width + 2] (at most 16 · 255).
-        let column = &mut padded[2..width + 2];
-        for (((((value, &r0), &r1), &r2), &r3), &r4) in column
+        let words = rows.map(|row| row.as_chunks::<2>().0);
+        // Vertical pass over column pairs (at most 16 · 255 each).
+        let (Some(even_inner), Some(odd_inner)) =
+            (even.get_mut(1..1 + pairs), odd.get_mut(1..1 + pairs))
+        else {
+            continue;
+        };
+        let [p0, p1, p2, p3, p4] = words;
+        for ((((((e, o), &w0), &w1), &w2), &w3), &w4) in even_inner
             .iter_mut()
-            .zip(rows[0])
-            .zip(rows[1])
-            .zip(rows[2])
-            .zip(rows[3])
-            .zip(rows[4])
+            .zip(odd_inner.iter_mut())
+            .zip(p0)
+            .zip(p1)
+            .zip(p2)
+            .zip(p3)
+            .zip(p4)
         {
-            let outer = u16::from(r0) + u16::from(r4);
-            let inner = u16::from(r1) + u16::from(r3);
-            *value = outer + 4 * inner + 6 * u16::from(r2);
+            let [w0, w1, w2, w3, w4] = [w0, w1, w2, w3, w4].map(u16::from_le_bytes);
+            let low = |v: u16| v & 0xFF;
+            let high = |v: u16| v >> 8;
+            *e = low(w0) + low(w4) + 4 * (low(w1) + low(w3)) + 6 * low(w2);
+            *o = high(w0) + high(w4) + 4 * (high(w1) + high(w3)) + 6 * high(w2);
         }
-        for pad in 0..2 {
-            padded[1 - pad] = padded[2 + reflect101(-(pad as isize) - 1, width)];
-            padded[width + 2 + pad] = padded[2 + reflect101((width + pad) as isize, width)];
+        // The last even column of an odd-width row, then the reflected
+        // entries at both ends.
+        let vertical = |x: usize| {
+            let [r0, r1, r2, r3, r4] = rows.map(|row| u16::from(row.get(x).copied().unwrap_or(0)));
+            r0 + r4 + 4 * (r1 + r3) + 6 * r2
+        };
+        if !width.is_multiple_of(2)
+            && let Some(e) = even.get_mut(1 + pairs)
+        {
+            *e = vertical(width - 1);
         }
-        // Deinterleave: even[k] = padded[2k], odd[k] = padded[2k + 1].
-        // Pairs without bounds checks; for an odd width the last even entry
-        // is the unpaired remainder.
-        let pairs = padded.chunks_exact(2);
-        let remainder = pairs.remainder().first().copied();
-        let mut count = 0;
-        for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(pairs) {
-            if let [a, b] = *pair {
-                *e = a;
-                *o = b;
+        let sum_at = |even: &[u16], odd: &[u16], x: usize| {
+            if x.is_multiple_of(2) {
+                even.get(1 + x / 2).copied().unwrap_or(0)
+            } else {
+                odd.get(1 + x / 2).copied().unwrap_or(0)
             }
-            count += 1;
+        };
+        // even[k] = V(2k − 2) is outside the row for k = 0 and for
+        // 2k − 2 ≥ width, odd[k] = V(2k − 1) for k = 0 and 2k − 1 ≥ width:
+        // a few entries at each end.
+        let even_outside = core::iter::once(0).chain(width.div_ceil(2) + 1..half_len);
+        for k in even_outside {
+            let value = sum_at(even, odd, reflect101(2 * k as isize - 2, width));
+            if let Some(e) = even.get_mut(k) {
+                *e = value;
+            }
         }
-        if let (Some(value), Some(e)) = (remainder, even.get_mut(count)) {
-            *e = value;
+        let odd_outside = core::iter::once(0).chain((width + 2) / 2..half_len);
+        for k in odd_outside {
+            let value = sum_at(even, odd, reflect101(2 * k as isize - 1, width));
+            if let Some(o) = odd.get_mut(k) {
+                *o = value;
+            }
         }
-        // Horizontal pass: out[x] = p[2x] + 4p[2x+1] + 6p[2x+2] + 4p[2x+3]
-        // + p[2x+4] ≤ 16 · 16 · 255 = 65280, still a u16 (+128 too).
+        // Horizontal pass: out[x] = V(2x−2) + 4V(2x−1) + 6V(2x) + 4V(2x+1)
+        // + V(2x+2) ≤ 16 · 16 · 255 = 65280, still a u16 (+128 too).
         let out = target.row_mut(target_y);
         let (Some(e0), Some(e1), Some(e2), Some(o0), Some(o1)) = (
             even.get(..target_width),
@@ -227,6 +256,15 @@ mod tests {
             assert_eq!(pyramid.level(1).unwrap(), expected.view(), "{w}×{h}");
             let expected2 = reference_pyr_down(expected.view());
             assert_eq!(pyramid.level(2).unwrap(), expected2.view(), "{w}×{h}");
+        }
+        // The smallest sizes with a second level: the reflected ends meet.
+        for (w, h) in [(15, 15), (16, 17), (17, 16), (18, 19), (19, 18)] {
+            let data: Vec<u8> = (0..w * h).map(|i| ((i * 104_729) % 253) as u8).collect();
+            let image = GrayImage::from_slice(&data, w, h).unwrap();
+            pyramid.build(image, 3);
+            assert_eq!(pyramid.levels(), 2, "{w}×{h}");
+            let expected = reference_pyr_down(image);
+            assert_eq!(pyramid.level(1).unwrap(), expected.view(), "{w}×{h}");
         }
     }
 
