@@ -42,6 +42,8 @@ pub mod robust;
 
 use alloc::vec::Vec;
 
+use looming_core::rng::SplitMix64;
+
 use crate::Track;
 pub use flow_fit::{FlowField, FlowFit, FlowFitConfig};
 pub use pairs::{PairSampling, PairsConfig, PairsMean};
@@ -178,6 +180,49 @@ impl DivergenceEstimator {
         self.pairs.reset();
         self.robust.reset();
         self.flow_fit.reset();
+    }
+}
+
+/// Calls `f` with [`pair_ratio`] of each pair of `tracks` that `sampling`
+/// chooses and that is at least `min_baseline_px` long: every pair once
+/// (`i < j`), or `pairs` random pairs of distinct points drawn from `rng`
+/// (with replacement). The estimators share this so that they see the
+/// same pairs for the same seed.
+pub(crate) fn for_each_pair_ratio<F: FnMut(f64)>(
+    tracks: &[Track],
+    sampling: PairSampling,
+    rng: &mut SplitMix64,
+    min_baseline_px: f64,
+    mut f: F,
+) {
+    match sampling {
+        PairSampling::All => {
+            for (i, a) in tracks.iter().enumerate() {
+                for b in &tracks[i + 1..] {
+                    if let Some(r) = pair_ratio(a, b, min_baseline_px) {
+                        f(r);
+                    }
+                }
+            }
+        }
+        PairSampling::Random { pairs } => {
+            if tracks.len() < 2 {
+                return;
+            }
+            let n = u32::try_from(tracks.len()).unwrap_or(u32::MAX);
+            for _ in 0..pairs {
+                let i = rng.next_below(n);
+                let mut j = rng.next_below(n - 1);
+                if j >= i {
+                    j += 1;
+                }
+                if let (Some(a), Some(b)) = (tracks.get(i as usize), tracks.get(j as usize))
+                    && let Some(r) = pair_ratio(a, b, min_baseline_px)
+                {
+                    f(r);
+                }
+            }
+        }
     }
 }
 

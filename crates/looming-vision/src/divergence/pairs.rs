@@ -10,7 +10,7 @@
 
 use looming_core::rng::SplitMix64;
 
-use super::{DivergenceEstimate, pair_ratio};
+use super::{DivergenceEstimate, for_each_pair_ratio};
 use crate::Track;
 
 /// How pairs are chosen.
@@ -89,36 +89,10 @@ impl PairsMean {
         }
         let baseline = self.config.min_baseline_px;
         let (mut sum, mut count) = (0.0f64, 0usize);
-        match self.config.sampling {
-            PairSampling::All => {
-                for (i, a) in tracks.iter().enumerate() {
-                    for b in &tracks[i + 1..] {
-                        if let Some(r) = pair_ratio(a, b, baseline) {
-                            sum += r;
-                            count += 1;
-                        }
-                    }
-                }
-            }
-            PairSampling::Random { pairs } => {
-                let n = u32::try_from(tracks.len()).unwrap_or(u32::MAX);
-                for _ in 0..pairs {
-                    let i = self.rng.next_below(n);
-                    let mut j = self.rng.next_below(n - 1);
-                    if j >= i {
-                        j += 1;
-                    }
-                    let (Some(a), Some(b)) = (tracks.get(i as usize), tracks.get(j as usize))
-                    else {
-                        continue;
-                    };
-                    if let Some(r) = pair_ratio(a, b, baseline) {
-                        sum += r;
-                        count += 1;
-                    }
-                }
-            }
-        }
+        for_each_pair_ratio(tracks, self.config.sampling, &mut self.rng, baseline, |r| {
+            sum += r;
+            count += 1;
+        });
         (count > 0).then(|| DivergenceEstimate {
             divergence_per_s: sum / count as f64 / dt_s,
             samples: count,

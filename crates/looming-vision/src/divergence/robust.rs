@@ -11,7 +11,7 @@ use alloc::vec::Vec;
 
 use looming_core::rng::SplitMix64;
 
-use super::{DivergenceEstimate, pair_ratio};
+use super::{DivergenceEstimate, PairSampling, for_each_pair_ratio};
 use crate::Track;
 
 /// Which robust statistic of the ratios.
@@ -106,29 +106,15 @@ impl RobustPairs {
         let all_pairs = n.saturating_mul(n - 1) / 2;
         self.ratios.clear();
         self.ratios.reserve(all_pairs.min(max_pairs));
-        if all_pairs <= max_pairs {
-            for (i, a) in tracks.iter().enumerate() {
-                for b in &tracks[i + 1..] {
-                    if let Some(r) = pair_ratio(a, b, baseline) {
-                        self.ratios.push(r);
-                    }
-                }
-            }
+        let sampling = if all_pairs <= max_pairs {
+            PairSampling::All
         } else {
-            let n = u32::try_from(n).unwrap_or(u32::MAX);
-            for _ in 0..max_pairs {
-                let i = self.rng.next_below(n);
-                let mut j = self.rng.next_below(n - 1);
-                if j >= i {
-                    j += 1;
-                }
-                if let (Some(a), Some(b)) = (tracks.get(i as usize), tracks.get(j as usize))
-                    && let Some(r) = pair_ratio(a, b, baseline)
-                {
-                    self.ratios.push(r);
-                }
-            }
-        }
+            PairSampling::Random { pairs: max_pairs }
+        };
+        let ratios = &mut self.ratios;
+        for_each_pair_ratio(tracks, sampling, &mut self.rng, baseline, |r| {
+            ratios.push(r);
+        });
         let count = self.ratios.len();
         let statistic = match self.config.statistic {
             RobustStatistic::Median => median(&mut self.ratios)?,
