@@ -11,46 +11,16 @@
 //! Run: `cargo bench -p looming-core --bench ekf`.
 #![allow(missing_docs, clippy::unwrap_used)]
 
+mod common;
+
 use std::hint::black_box;
 
+use common::{DT_S, ROWS, config, initial, log};
 use criterion::{Criterion, criterion_group, criterion_main};
-use looming_core::estimation::{Covariance2, DivergenceEkf, EkfConfig, StateAndCovariance};
-use looming_core::model::DoubleIntegrator;
-use looming_core::rng::SplitMix64;
-
-const DT_S: f64 = 0.05;
-const ROWS: usize = 3000;
-
-/// (accel, divergence) rows at 20 Hz.
-fn log() -> Vec<(f64, f64)> {
-    let mut vehicle = DoubleIntegrator::new(5.0, 0.0);
-    let mut noise = SplitMix64::new(1);
-    (0..ROWS)
-        .map(|k| {
-            let t = k as f64 * DT_S;
-            let accel = -0.1 * (std::f64::consts::TAU * t / 25.0).cos()
-                - 0.2 * (std::f64::consts::TAU * t / 7.0).cos();
-            let divergence = vehicle.divergence_per_s() + 0.001 * noise.next_gaussian();
-            vehicle.step(accel, DT_S);
-            (accel, divergence)
-        })
-        .collect()
-}
-
-fn initial() -> StateAndCovariance {
-    StateAndCovariance {
-        height_m: 7.5,
-        velocity_mps: -0.5,
-        covariance: Covariance2::diagonal(9.0, 1.0),
-    }
-}
+use looming_core::estimation::DivergenceEkf;
 
 fn ekf_step(c: &mut Criterion) {
-    let config = EkfConfig {
-        accel_noise_var: 1e-5,
-        divergence_noise_var: 1e-6,
-        height_floor_m: Some(0.05),
-    };
+    let config = config();
     let rows = log();
     for (name, with_measurement) in [("ekf predict+update", true), ("ekf predict only", false)] {
         c.bench_function(name, |b| {
@@ -125,6 +95,8 @@ fn bare_step(s: &mut BareState, (q, r): (f64, f64), t_s: f64, accel: f64, diverg
 
 fn bare_math_floor(c: &mut Criterion) {
     let rows = log();
+    let tuning = config();
+    let noise = (tuning.accel_noise_var, tuning.divergence_noise_var);
     let start = initial();
     let initial_state = BareState {
         z: start.height_m,
@@ -143,7 +115,7 @@ fn bare_math_floor(c: &mut Criterion) {
             let (accel, divergence) = rows[index];
             let innovation = bare_step(
                 &mut state,
-                (1e-5, 1e-6),
+                noise,
                 black_box(t_s),
                 black_box(accel),
                 black_box(divergence),

@@ -23,30 +23,13 @@
 //!   var_velocity, divergence), to compare two builds' numbers.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use std::hint::black_box;
 
-use looming_core::estimation::{Covariance2, DivergenceEkf, EkfConfig, StateAndCovariance};
-use looming_core::model::DoubleIntegrator;
-use looming_core::rng::SplitMix64;
-
-const DT_S: f64 = 0.05;
-const ROWS: usize = 3000;
-
-/// (accel, divergence) rows at 20 Hz, as in `benches/ekf.rs`.
-fn log() -> Vec<(f64, f64)> {
-    let mut vehicle = DoubleIntegrator::new(5.0, 0.0);
-    let mut noise = SplitMix64::new(1);
-    (0..ROWS)
-        .map(|k| {
-            let t = k as f64 * DT_S;
-            let accel = -0.1 * (std::f64::consts::TAU * t / 25.0).cos()
-                - 0.2 * (std::f64::consts::TAU * t / 7.0).cos();
-            let divergence = vehicle.divergence_per_s() + 0.001 * noise.next_gaussian();
-            vehicle.step(accel, DT_S);
-            (accel, divergence)
-        })
-        .collect()
-}
+use common::{DT_S, ROWS, config, initial, log};
+use looming_core::estimation::DivergenceEkf;
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -54,16 +37,7 @@ fn main() {
         .next()
         .map_or(1_000_000, |s| s.parse().expect("step count"));
     let mode = args.next().unwrap_or_else(|| "update".into());
-    let config = EkfConfig {
-        accel_noise_var: 1e-5,
-        divergence_noise_var: 1e-6,
-        height_floor_m: Some(0.05),
-    };
-    let initial = StateAndCovariance {
-        height_m: 7.5,
-        velocity_mps: -0.5,
-        covariance: Covariance2::diagonal(9.0, 1.0),
-    };
+    let (config, initial) = (config(), initial());
     let rows = log();
     let mut ekf = DivergenceEkf::new(config, initial).unwrap();
     if mode == "log" {
@@ -84,55 +58,45 @@ fn main() {
         }
         return;
     }
-    if mode == "pair" {
-        let mut other = DivergenceEkf::new(config, initial).unwrap();
-        let (mut index, mut t_s) = (0, 0.0);
-        let started = std::time::Instant::now();
-        for _ in 0..steps / 2 {
-            let (accel, divergence) = rows[index];
-            let a = ekf.step(
-                black_box(t_s),
-                black_box(accel),
-                black_box(Some(divergence)),
-            );
-            let b = other.step(
-                black_box(t_s),
-                black_box(accel),
-                black_box(Some(divergence)),
-            );
-            black_box(&a);
-            black_box(&b);
-            index += 1;
-            t_s += DT_S;
-            if index == ROWS {
-                index = 0;
-                t_s = 0.0;
-                ekf = DivergenceEkf::new(config, initial).unwrap();
-                other = DivergenceEkf::new(config, initial).unwrap();
-            }
-        }
-        eprintln!(
-            "{:.2} ns/step",
-            started.elapsed().as_secs_f64() * 1e9 / steps as f64
-        );
-        return;
-    }
-    let with_measurement = mode == "update";
+    let with_measurement = mode == "update" || mode == "pair";
+    let make = || DivergenceEkf::new(config, initial).unwrap();
+    let steps_run = if mode == "pair" {
+        // Two independent filters stepped in turn.
+        run([make(), make()], &rows, steps / 2, with_measurement, make)
+    } else {
+        run([make()], &rows, steps, with_measurement, make)
+    };
+    let elapsed_s = steps_run.as_secs_f64();
+    eprintln!("{:.2} ns/step", elapsed_s * 1e9 / steps.max(1) as f64);
+}
+
+/// Steps each of the `N` filters `iterations` times over the replayed log
+/// (with or without the measurement), restarting them at each replay, and
+/// returns the wall time. Generic over `N` so that one filter runs the
+/// bench's loop exactly, with no loop over the filters.
+fn run<const N: usize>(
+    mut filters: [DivergenceEkf; N],
+    rows: &[(f64, f64)],
+    iterations: usize,
+    with_measurement: bool,
+    make: impl Fn() -> DivergenceEkf,
+) -> std::time::Duration {
     let (mut index, mut t_s) = (0, 0.0);
     let started = std::time::Instant::now();
-    for _ in 0..steps {
+    for _ in 0..iterations {
         let (accel, divergence) = rows[index];
         let measurement = with_measurement.then_some(divergence);
-        let result = ekf.step(black_box(t_s), black_box(accel), black_box(measurement));
-        black_box(&result);
+        for ekf in &mut filters {
+            let result = ekf.step(black_box(t_s), black_box(accel), black_box(measurement));
+            black_box(&result);
+        }
         index += 1;
         t_s += DT_S;
         if index == ROWS {
             index = 0;
             t_s = 0.0;
-            ekf = DivergenceEkf::new(config, initial).unwrap();
+            filters = core::array::from_fn(|_| make());
         }
     }
-    let elapsed_s = started.elapsed().as_secs_f64();
-    eprintln!("{:.2} ns/step", elapsed_s * 1e9 / steps.max(1) as f64);
+    started.elapsed()
 }
