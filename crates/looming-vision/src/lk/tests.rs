@@ -11,25 +11,38 @@ use crate::{FastConfig, FastDetector};
 const W: usize = 160;
 const H: usize = 120;
 
+/// Three-level pyramids of two frames.
+fn pyramids(a: GrayImage<'_>, b: GrayImage<'_>) -> (Pyramid, Pyramid) {
+    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
+    pa.build(a, 3);
+    pb.build(b, 3);
+    (pa, pb)
+}
+
+/// The corners `config` finds in `frame`, as track start points.
+fn corners(frame: GrayImage<'_>, config: FastConfig) -> Vec<[f32; 2]> {
+    FastDetector::new(config)
+        .detect(frame)
+        .iter()
+        .map(|c| [c.x as f32, c.y as f32])
+        .collect()
+}
+
 /// Tracks FAST corners of frame (1, 0) into frame (scale, t) and returns
 /// the errors of the tracked ones and the number of points.
 fn track_errors(seed: u64, scale: f64, translation: [f64; 2]) -> (Vec<f32>, usize) {
     let texture = Texture::new(seed);
     let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
     let b = render(&texture, W, H, scale, translation);
-    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
-    pa.build(a.view(), 3);
-    pb.build(b.view(), 3);
-    let mut detector = FastDetector::new(FastConfig {
-        adaptive: None,
-        threshold: 12,
-        ..FastConfig::default()
-    });
-    let points: Vec<[f32; 2]> = detector
-        .detect(a.view())
-        .iter()
-        .map(|c| [c.x as f32, c.y as f32])
-        .collect();
+    let (pa, pb) = pyramids(a.view(), b.view());
+    let points = corners(
+        a.view(),
+        FastConfig {
+            adaptive: None,
+            threshold: 12,
+            ..FastConfig::default()
+        },
+    );
     let mut tracker = LkTracker::new(LkConfig::default());
     let mut tracks = Vec::new();
     tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
@@ -112,9 +125,7 @@ fn tracks_windows_that_leave_the_image() {
     let t = [0.6, -0.4];
     let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
     let b = render(&texture, W, H, 1.0, t);
-    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
-    pa.build(a.view(), 3);
-    pb.build(b.view(), 3);
+    let (pa, pb) = pyramids(a.view(), b.view());
     let mut tracker = LkTracker::new(LkConfig::default());
     let mut tracks = Vec::new();
     // Points 2–4 px from the edges: their 11×11 windows stick out.
@@ -142,15 +153,8 @@ fn forward_backward_rejects_occluded_points() {
     for y in 0..H {
         b.row_mut(y)[..W / 2].copy_from_slice(&occluder.view().row(y)[..W / 2]);
     }
-    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
-    pa.build(a.view(), 3);
-    pb.build(b.view(), 3);
-    let mut detector = FastDetector::new(FastConfig::default());
-    let points: Vec<[f32; 2]> = detector
-        .detect(a.view())
-        .iter()
-        .map(|c| [c.x as f32, c.y as f32])
-        .collect();
+    let (pa, pb) = pyramids(a.view(), b.view());
+    let points = corners(a.view(), FastConfig::default());
     let mut tracker = LkTracker::new(LkConfig::default());
     let mut tracks = Vec::new();
     tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
@@ -201,9 +205,7 @@ fn forward_backward_rejects_occluded_points() {
 #[test]
 fn flat_window_is_lost_and_far_points_leave_the_image() {
     let flat = crate::GrayBuffer::new(64, 48).unwrap();
-    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
-    pa.build(flat.view(), 3);
-    pb.build(flat.view(), 3);
+    let (pa, pb) = pyramids(flat.view(), flat.view());
     let mut tracker = LkTracker::new(LkConfig::default());
     let mut tracks = Vec::new();
     tracker.track(&pa, &pb, [[30.0, 20.0], [f32::NAN, 1.0]], &mut tracks);
@@ -213,8 +215,7 @@ fn flat_window_is_lost_and_far_points_leave_the_image() {
     let texture = Texture::new(3);
     let a = render(&texture, 64, 48, 1.0, [0.0, 0.0]);
     let b = render(&texture, 64, 48, 1.0, [-3.0, 0.0]);
-    pa.build(a.view(), 3);
-    pb.build(b.view(), 3);
+    let (pa, pb) = pyramids(a.view(), b.view());
     tracker.track(&pa, &pb, [[1.0, 20.0], [1e9, 1e9]], &mut tracks);
     assert_eq!(tracks[0].status, TrackStatus::OutOfImage);
     assert!(!tracks[1].is_tracked());
@@ -241,9 +242,7 @@ fn specialised_strides_match_the_run_time_stride() {
     let texture = Texture::new(4);
     let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
     let b = render(&texture, W, H, 1.03, [1.7, -2.2]);
-    let (mut pa, mut pb) = (Pyramid::new(), Pyramid::new());
-    pa.build(a.view(), 3);
-    pb.build(b.view(), 3);
+    let (pa, pb) = pyramids(a.view(), b.view());
     let points: Vec<[f32; 2]> = (0..40)
         .map(|k| [(k * 37 % 150) as f32 + 2.5, (k * 23 % 110) as f32 + 4.0])
         .collect();
