@@ -3,38 +3,11 @@
 //! naming the file and row, no output file).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
+mod common;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn looming(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_looming"))
-        .args(args)
-        .output()
-        .expect("run looming")
-}
-
-fn assert_success(output: &Output) {
-    assert!(
-        output.status.success(),
-        "status {:?}: {}",
-        output.status,
-        String::from_utf8_lossy(&output.stderr)
-    );
-}
-
-/// A failed run: status 2, one `error:` line on stderr, no panic.
-fn assert_fails(output: &Output, expected: &[&str]) {
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(2), "stderr: {stderr}");
-    assert_eq!(stderr.lines().count(), 1, "stderr: {stderr}");
-    assert!(
-        stderr.starts_with("error: ") && !stderr.contains("panicked"),
-        "stderr: {stderr}"
-    );
-    for text in expected {
-        assert!(stderr.contains(text), "{text:?} not in: {stderr}");
-    }
-}
+use common::{assert_fails, assert_success, looming};
 
 /// Parsed output: header and rows of cells.
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {

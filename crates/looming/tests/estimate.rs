@@ -3,19 +3,15 @@
 //! with the filter), and bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
+mod common;
+
 use std::fmt::Write as _;
 use std::path::Path;
-use std::process::{Command, Output};
+
+use common::{assert_fails, looming};
 
 use looming_core::rng::SplitMix64;
 use nalgebra::{Matrix2, RowVector2, Vector2};
-
-fn looming(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_looming"))
-        .args(args)
-        .output()
-        .expect("run looming")
-}
 
 /// A 3000-row log at 0.05 s with jittered timestamps, an exciting input and
 /// noisy divergence; every 17th divergence cell empty.
@@ -183,11 +179,8 @@ fn bad_input(content: Option<&[u8]>) -> String {
         "-o",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(result.status.code(), Some(2));
+    assert_fails(&result, &["bad.csv"]);
     let stderr = String::from_utf8(result.stderr).unwrap();
-    assert_eq!(stderr.lines().count(), 1, "{stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    assert!(stderr.contains("bad.csv"), "{stderr}");
     assert!(!out.exists(), "partial output written");
     assert_eq!(
         std::fs::read_dir(dir.path()).unwrap().count(),

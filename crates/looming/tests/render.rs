@@ -3,27 +3,12 @@
 //! behind).
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
+mod common;
+
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn looming(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_looming"))
-        .args(args)
-        .output()
-        .expect("run looming")
-}
-
-/// A failed run: status 2, one `error:` line on stderr, no panic.
-fn assert_fails(output: &Output, expected: &[&str]) {
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(2), "stderr: {stderr}");
-    assert_eq!(stderr.lines().count(), 1, "stderr: {stderr}");
-    assert!(stderr.starts_with("error: "), "stderr: {stderr}");
-    assert!(!stderr.contains("panicked"), "stderr: {stderr}");
-    for text in expected {
-        assert!(stderr.contains(text), "{text:?} not in: {stderr}");
-    }
-}
+use common::{assert_fails, looming};
 
 fn entries(folder: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(folder)

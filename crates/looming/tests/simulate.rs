@@ -2,14 +2,9 @@
 //! and on bad scenario files.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use std::process::{Command, Output};
+mod common;
 
-fn looming(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_looming"))
-        .args(args)
-        .output()
-        .expect("run looming")
-}
+use common::looming;
 
 #[test]
 fn fig5_writes_trace_summary_and_plot() {
