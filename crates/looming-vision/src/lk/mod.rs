@@ -19,9 +19,13 @@
 //! outside the image take the nearest edge pixel (clamping), so a corner
 //! whose window leaves the image is still tracked, as OpenCV does (kornia
 //! drops them). Window rows are stored one sample longer than the window,
-//! the extra column having zero gradient, so that every window operation
-//! (sampling, sums) is one flat vectorised loop over the whole window
-//! rather than a short loop per row.
+//! the extra column having zero gradient, so that every window sum is one
+//! flat loop over the whole window rather than a short loop per row. The
+//! kernels run on 128-bit vectors (`vector`, through the `wide` crate:
+//! SSE2, NEON or plain arrays, no `unsafe`): windows inside the image are
+//! interpolated 16 cells at a time straight from it, and each Gauss–Newton
+//! iteration samples the matched window and sums its mismatch in one pass.
+//! Results are bit-identical to the plain loops (tested).
 //!
 //! **Units and frames.** Positions are in level-0 pixels, `(0, 0)` the
 //! centre of the top-left pixel, `x` right and `y` down. `residual` is the
@@ -49,14 +53,16 @@
 //! match can return near its start and pass the level-0 backward track.
 
 mod sampling;
+mod vector;
 mod window;
 
 use alloc::vec::Vec;
 
 use crate::Pyramid;
-use sampling::sample_fixed;
 pub use sampling::sample_patch;
-use window::{mismatch, moments, template_gradient, window_len, window_stats};
+use sampling::{grid_position, inside_grid, sample_fixed};
+use vector::{BLOCK, RowMask, mismatch, moments, sample_mismatch};
+use window::{template_gradient, window_len, window_stats};
 
 /// Bilinear weights are integers summing to `1 << WEIGHT_BITS` (position
 /// quantised to 1/256 px): `255 · 256` still fits a `u16`.
@@ -247,6 +253,8 @@ pub struct LkTracker {
     grad_x: Vec<i16>,
     grad_y: Vec<i16>,
     patch: Vec<i16>,
+    /// The window's real cells in each vector block of a row.
+    row_mask: RowMask,
     /// Source pixels of the grid being sampled, laid out with its stride.
     source: Vec<u8>,
 }
@@ -283,12 +291,14 @@ impl LkTracker {
             config,
             stride,
             mask,
-            // The gradient of cell k reads template[k + 2·stride + 1].
-            template: alloc::vec![0; window_len + 2 * stride + 2],
+            // The gradient of cell k reads template[k + 2·stride + 1];
+            // sampling writes whole blocks, up to BLOCK cells past the end.
+            template: alloc::vec![0; window_len + 2 * stride + 2 + BLOCK],
             template_inner: alloc::vec![0; window_len],
             grad_x: alloc::vec![0; window_len],
             grad_y: alloc::vec![0; window_len],
-            patch: alloc::vec![0; window_len],
+            patch: alloc::vec![0; window_len + BLOCK],
+            row_mask: RowMask::new(n),
             // A flat sampling of `len` cells reads source[len + stride].
             source: alloc::vec![0; window_len + 3 * stride + 1],
         }
@@ -418,16 +428,17 @@ impl LkTracker {
             Some(patch),
         ) = (
             self.mask.get(..len),
-            self.template.get_mut(..len + 2 * stride + 2),
+            self.template.get_mut(..len + 2 * stride + 2 + BLOCK),
             self.template_inner.get_mut(..len),
             self.grad_x.get_mut(..len),
             self.grad_y.get_mut(..len),
-            self.patch.get_mut(..len),
+            self.patch.get_mut(..len + BLOCK),
         )
         else {
             return solution;
         };
         let source = &mut self.source[..];
+        let row_mask = self.row_mask;
         let half = (n / 2) as f32;
         let pixels = (n * n) as f64;
         // Displacement guess at the current level (pixels of that level).
@@ -449,8 +460,8 @@ impl LkTracker {
             sample_fixed::<STRIDE>(
                 image_i,
                 (point[0] - half - 1.0, point[1] - half - 1.0),
-                stride,
-                &mut template[..template_len],
+                (stride, template_len),
+                template,
                 source,
             );
             template_gradient(template, stride, mask, (grad_x, grad_y), template_inner);
@@ -495,14 +506,34 @@ impl LkTracker {
                     solution.status = TrackStatus::OutOfImage;
                     return solution;
                 }
-                sample_fixed::<STRIDE>(
-                    image_j,
-                    (target[0] - half, target[1] - half),
-                    stride,
-                    patch,
-                    source,
-                );
-                let (bx, by) = mismatch(template_inner, patch, grad_x, grad_y);
+                // Sampled and summed in one pass inside the image; only
+                // the forward track's final window is kept (residual).
+                let (origin, weights) = grid_position(target[0] - half, target[1] - half);
+                let keep_patch = level == 0 && start.is_none();
+                let fused = inside_grid(image_j, origin, weights, (stride, n)).and_then(|grid| {
+                    let patch = keep_patch.then_some(&mut patch[..]);
+                    sample_mismatch(
+                        &grid,
+                        (n, stride),
+                        &row_mask,
+                        template_inner,
+                        (grad_x, grad_y),
+                        patch,
+                    )
+                });
+                let (bx, by) = match fused {
+                    Some(sums) => sums,
+                    None => {
+                        sample_fixed::<STRIDE>(
+                            image_j,
+                            (target[0] - half, target[1] - half),
+                            (stride, len),
+                            patch,
+                            source,
+                        );
+                        mismatch(template_inner, &patch[..len], grad_x, grad_y)
+                    }
+                };
                 let (bx, by) = (bx as f64, by as f64);
                 let step = [
                     ((gyy * bx - gxy * by) * step_scale) as f32,
@@ -525,7 +556,8 @@ impl LkTracker {
                 guess = [guess[0] + delta[0], guess[1] + delta[1]];
                 if start.is_none() {
                     // Only forward tracks report a residual.
-                    let (residual, correlation) = window_stats(template_inner, patch, mask, n);
+                    let (residual, correlation) =
+                        window_stats(template_inner, &patch[..len], mask, n);
                     solution.residual = residual;
                     solution.correlation = correlation;
                 }

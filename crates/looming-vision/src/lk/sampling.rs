@@ -4,29 +4,57 @@
 
 use crate::GrayImage;
 
+use super::vector;
 use super::{VALUE_FRACTION_BITS, WEIGHT_BITS};
 
 /// Bilinear samples of the grid whose top-left sample is at `(x, y)`, in
 /// fixed point (`VALUE_FRACTION_BITS` fractional bits), row after row,
-/// `stride` apart, filling `out`: rows of `stride − 1` exact samples, each
-/// followed by a padding cell of unspecified value (and a partial last row
-/// likewise unspecified). The grid is computed as one flat run over a copy
-/// of the source pixels laid out with the same stride, so that the whole
-/// window is one vectorised loop instead of one short loop per row.
-/// Coordinates outside the image are clamped to the edge. `source` (at
-/// least `out.len() + stride + 1` long, rounded up to whole rows) receives
-/// the source pixels.
+/// `stride` apart, filling the first `cells` cells of `out`: rows of
+/// `stride − 1` exact samples, each followed by a padding cell of
+/// unspecified value (and a partial last row likewise unspecified). Cells
+/// of `out` past `cells` may be overwritten too (up to [`vector::BLOCK`] more: keep
+/// that room, or they are not). A grid inside the image is sampled straight
+/// from it, [`vector::BLOCK`] cells at a time ([`vector::sample_rows`]); near the
+/// border the source pixels (clamped to the edge) are first copied into
+/// `source` with the grid's stride, then interpolated as one flat run.
+/// `source` must be at least `cells + stride + 1` long, rounded up to
+/// whole rows.
 pub(super) fn sample_fixed<const STRIDE: usize>(
     image: GrayImage<'_>,
     (x, y): (f32, f32),
-    stride: usize,
+    (stride, cells): (usize, usize),
     out: &mut [i16],
     source: &mut [u8],
 ) {
     let stride = if STRIDE == 0 { stride.max(1) } else { STRIDE };
-    let len = out.len();
+    let len = cells.min(out.len());
     // Whole rows of the output, and the source rows they read.
     let rows = len.div_ceil(stride);
+    let (origin, weights) = grid_position(x, y);
+    if let Some(grid) = inside_grid(image, origin, weights, (stride, rows))
+        && vector::sample_rows(&grid, rows, stride, out)
+    {
+        return;
+    }
+    let out = &mut out[..len];
+    let (x0, y0) = origin;
+    let height = image.height() as isize;
+    let source_rows = source.chunks_exact_mut(stride).take(rows + 1);
+    for (row, destination) in source_rows.enumerate() {
+        let yy = (y0 + row as isize).clamp(0, height - 1) as usize;
+        clamped_row(image.row(yy), x0, destination);
+    }
+    let (Some(top), Some(bottom)) = (source.get(..len + 1), source.get(stride..stride + len + 1))
+    else {
+        return;
+    };
+    interpolate(top, bottom, weights, out);
+}
+
+/// The top-left source pixel of the grid whose top-left sample is at
+/// `(x, y)`, and its bilinear weights `[w00, w01, w10, w11]` in 1/256.
+#[inline]
+pub(super) fn grid_position(x: f32, y: f32) -> ((isize, isize), [u16; 4]) {
     let one = 1i32 << WEIGHT_BITS;
     let ((x0, wx), (y0, wy)) = (fixed_position(x), fixed_position(y));
     // Floors keep w00 + w01 + w10 ≤ 256 so that w11 ≥ 0.
@@ -34,35 +62,26 @@ pub(super) fn sample_fixed<const STRIDE: usize>(
     let w01 = (wx * (one - wy)) >> WEIGHT_BITS;
     let w10 = ((one - wx) * wy) >> WEIGHT_BITS;
     let w11 = one - w00 - w01 - w10;
-    let weights = [w00 as u16, w01 as u16, w10 as u16, w11 as u16];
+    ((x0, y0), [w00 as u16, w01 as u16, w10 as u16, w11 as u16])
+}
+
+/// The grid of `rows` rows of `stride` cells at `origin` read straight from
+/// `image`, when its source pixels (columns `x0 .. x0 + stride`, rows
+/// `y0 ..= y0 + rows`) are all inside the image; `None` near the border.
+#[inline]
+pub(super) fn inside_grid(
+    image: GrayImage<'_>,
+    (x0, y0): (isize, isize),
+    weights: [u16; 4],
+    (stride, rows): (usize, usize),
+) -> Option<vector::Grid<'_>> {
     let (width, height) = (image.width() as isize, image.height() as isize);
-    // Source rows y0 ..= y0 + rows, columns x0 .. x0 + stride.
-    let inside_x = x0 >= 0 && x0 + (stride as isize) <= width;
-    let inside_y = y0 >= 0 && y0 + (rows as isize) < height;
-    if inside_x && inside_y {
-        // The common case: straight copies of the image rows.
-        let image_stride = image.stride();
-        let base = y0 as usize * image_stride + x0 as usize;
-        let image_rows = image.data().get(base..).unwrap_or_default();
-        let rows_in = image_rows.chunks(image_stride.max(1));
-        let rows_out = source.chunks_exact_mut(stride).take(rows + 1);
-        for (destination, pixels) in rows_out.zip(rows_in) {
-            if let Some(pixels) = pixels.get(..stride) {
-                destination.copy_from_slice(pixels);
-            }
-        }
-    } else {
-        let source_rows = source.chunks_exact_mut(stride).take(rows + 1);
-        for (row, destination) in source_rows.enumerate() {
-            let yy = (y0 + row as isize).clamp(0, height - 1) as usize;
-            clamped_row(image.row(yy), x0, destination);
-        }
+    let inside =
+        x0 >= 0 && y0 >= 0 && x0 + (stride as isize) <= width && y0 + (rows as isize) < height;
+    if !inside {
+        return None;
     }
-    let (Some(top), Some(bottom)) = (source.get(..len + 1), source.get(stride..stride + len + 1))
-    else {
-        return;
-    };
-    interpolate(top, bottom, weights, out);
+    vector::Grid::new(image, (x0 as usize, y0 as usize), weights)
 }
 
 /// Splits a coordinate `v` (pixels) into its integer pixel and its

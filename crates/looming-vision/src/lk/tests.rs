@@ -2,7 +2,10 @@
 //! sampling.
 #![allow(clippy::unwrap_used)]
 
-use super::sampling::{clamped_row, fixed_position};
+use proptest::prelude::*;
+
+use super::sampling::{clamped_row, fixed_position, interpolate};
+use super::vector::{self, Grid};
 use super::*;
 use crate::GrayImage;
 use crate::synthetic::{Texture, map_point, render};
@@ -304,13 +307,14 @@ fn fixed_point_sampling_matches_bilinear() {
     let texture = Texture::new(2);
     let frame = render(&texture, 40, 30, 1.0, [0.0, 0.0]);
     // 8 × 8 samples stored 9 apart (one padding column).
-    let mut fixed = [0i16; 8 * 9];
+    // Room for the vector sampler's whole blocks past the 72 cells.
+    let mut fixed = [0i16; 8 * 9 + BLOCK];
     let mut float = [0f32; 8 * 8];
     let mut source = [0u8; 9 * 9 + 1];
     for (x, y) in [(3.3f32, 4.7f32), (-2.5, 1.25), (35.9, 26.1), (10.0, 10.0)] {
-        sample_fixed::<0>(frame.view(), (x, y), 9, &mut fixed, &mut source);
+        sample_fixed::<0>(frame.view(), (x, y), (9, 8 * 9), &mut fixed, &mut source);
         sample_patch(frame.view(), x, y, 8, &mut float);
-        let real = fixed.chunks_exact(9).flat_map(|row| &row[..8]);
+        let real = fixed[..8 * 9].chunks_exact(9).flat_map(|row| &row[..8]);
         for (f, g) in real.zip(&float) {
             let value = f64::from(*f) / VALUE_SCALE;
             assert!(
@@ -334,4 +338,189 @@ fn sampling_is_exact_on_integer_positions_and_clamps() {
     assert_eq!(out, [0.0, 0.0, 0.0, 0.0]);
     sample_patch(image, 3.5, 3.0, 2, &mut out);
     assert_eq!(out, [18.5, 19.0, 18.5, 19.0]);
+}
+
+/// The portable sampling (clamped source copy, then one flat
+/// interpolation) of `cells` cells of the grid at `(x, y)`, rows `stride`
+/// apart: the reference of the vector sampler.
+fn portable_samples(
+    image: GrayImage<'_>,
+    (x, y): (f32, f32),
+    stride: usize,
+    cells: usize,
+) -> Vec<i16> {
+    let rows = cells.div_ceil(stride);
+    let ((x0, y0), weights) = grid_position(x, y);
+    let mut source = vec![0u8; (rows + 1) * stride + 1];
+    for (row, destination) in source.chunks_exact_mut(stride).take(rows + 1).enumerate() {
+        let yy = (y0 + row as isize).clamp(0, image.height() as isize - 1) as usize;
+        clamped_row(image.row(yy), x0, destination);
+    }
+    let mut out = vec![0i16; cells];
+    interpolate(
+        &source[..cells + 1],
+        &source[stride..stride + cells + 1],
+        weights,
+        &mut out,
+    );
+    out
+}
+
+/// The exact cells (the first `stride − 1` of each row) of a sampling.
+fn exact_cells(samples: &[i16], stride: usize, cells: usize) -> Vec<i16> {
+    samples[..cells]
+        .chunks(stride)
+        .flat_map(|row| &row[..row.len().min(stride - 1)])
+        .copied()
+        .collect()
+}
+
+#[test]
+fn vector_sampling_matches_the_portable_sampling() {
+    let frame = render(&Texture::new(5), 61, 47, 1.0, [0.0, 0.0]);
+    let image = frame.view();
+    let mut source = vec![0u8; 4096];
+    for stride in [4, 10, 14, 17, 18, 24, 33, 40] {
+        let cells = 7 * stride;
+        let mut out = vec![0i16; cells + BLOCK];
+        for step in 0..400 {
+            // Inside, at every border and beyond it, at many fractions.
+            let x = -6.0 + (step % 20) as f32 * 3.37 + (step / 20) as f32 * 0.113;
+            let y = -5.0 + (step / 20) as f32 * 2.71 + (step % 7) as f32 * 0.0391;
+            sample_fixed::<0>(image, (x, y), (stride, cells), &mut out, &mut source);
+            assert_eq!(
+                exact_cells(&out, stride, cells),
+                exact_cells(
+                    &portable_samples(image, (x, y), stride, cells),
+                    stride,
+                    cells
+                ),
+                "stride {stride} at ({x}, {y})"
+            );
+        }
+    }
+}
+
+#[test]
+fn vector_sampling_declines_a_short_output() {
+    let frame = render(&Texture::new(5), 64, 48, 1.0, [0.0, 0.0]);
+    let grid = Grid::new(frame.view(), (3, 3), [64, 64, 64, 64]).unwrap();
+    // Three rows of 14 need 2 · 14 + 16 cells.
+    assert!(!vector::sample_rows(&grid, 3, 14, &mut [0i16; 2 * 14 + 15]));
+    assert!(vector::sample_rows(&grid, 3, 14, &mut [0i16; 2 * 14 + 16]));
+    // A grid reaching the last image row cannot read the row below it.
+    let bottom = Grid::new(frame.view(), (3, 45), [64, 64, 64, 64]).unwrap();
+    assert!(!vector::sample_rows(&bottom, 3, 14, &mut [0i16; 64]));
+}
+
+/// Slow reference sums in `i64`, one cell at a time.
+fn reference_moments(grad_x: &[i16], grad_y: &[i16]) -> [i64; 3] {
+    let mut sums = [0i64; 3];
+    for (&gx, &gy) in grad_x.iter().zip(grad_y) {
+        let (gx, gy) = (i64::from(gx), i64::from(gy));
+        sums[0] += gx * gx;
+        sums[1] += gx * gy;
+        sums[2] += gy * gy;
+    }
+    sums
+}
+
+fn reference_mismatch(t: &[i16], p: &[i16], grad_x: &[i16], grad_y: &[i16]) -> (i64, i64) {
+    let (mut sx, mut sy) = (0i64, 0i64);
+    for (((&t, &p), &gx), &gy) in t.iter().zip(p).zip(grad_x).zip(grad_y) {
+        let difference = i64::from(t) - i64::from(p);
+        sx += difference * i64::from(gx);
+        sy += difference * i64::from(gy);
+    }
+    (sx, sy)
+}
+
+fn reference_stats_sums(t: &[i16], p: &[i16], mask: &[i16]) -> [i64; 6] {
+    let mut sums = [0i64; 6];
+    for ((&t, &p), &m) in t.iter().zip(p).zip(mask) {
+        let (t, p) = (i64::from(t & m), i64::from(p & m));
+        for (sum, term) in sums
+            .iter_mut()
+            .zip([(t - p).abs(), t, p, t * t, p * p, t * p])
+        {
+            *sum += term;
+        }
+    }
+    sums
+}
+
+/// Window-like arrays: `len` cells (a multiple of 8) in `±limit`.
+fn cells(len: usize, limit: i16) -> impl Strategy<Value = Vec<i16>> {
+    prop::collection::vec(-limit..=limit, len)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The vector sums equal the slow `i64` sums, up to the extreme values
+    /// the tracker can produce (samples 0..=2040, gradients ±2040) and over
+    /// arrays longer than one exact chunk (the largest window, 63 × 66).
+    #[test]
+    fn vector_sums_match_the_slow_sums(
+        len in (1usize..600).prop_map(|k| 8 * k),
+        extreme in any::<bool>(),
+        seed in any::<u64>(),
+    ) {
+        let mut rng = looming_core::rng::SplitMix64::new(seed);
+        let mut draw = |low: i16, high: i16| -> Vec<i16> {
+            (0..len)
+                .map(|_| {
+                    let r = rng.next_u64();
+                    match extreme {
+                        true if r & 1 == 0 => low,
+                        true => high,
+                        false => low + (r % (high - low + 1) as u64) as i16,
+                    }
+                })
+                .collect()
+        };
+        let (gx, gy) = (draw(-2040, 2040), draw(-2040, 2040));
+        let (t, p) = (draw(0, 2040), draw(0, 2040));
+        let mask = draw(-1, 0);
+        prop_assert_eq!(vector::moments(&gx, &gy), reference_moments(&gx, &gy));
+        prop_assert_eq!(vector::mismatch(&t, &p, &gx, &gy), reference_mismatch(&t, &p, &gx, &gy));
+        prop_assert_eq!(vector::stats_sums(&t, &p, &mask), reference_stats_sums(&t, &p, &mask));
+    }
+
+    /// Sampling and summing in one pass gives the sums over the sampled
+    /// window, and stores that window when asked.
+    #[test]
+    fn fused_mismatch_matches_sampling_then_summing(
+        n in (1usize..=14).prop_map(|k| 2 * k + 1),
+        x in 0.0f32..30.0,
+        y in 0.0f32..20.0,
+        t in cells(64 * 32, 2040),
+        g in cells(64 * 32, 2040),
+    ) {
+        let frame = render(&Texture::new(9), 64, 52, 1.0, [0.0, 0.0]);
+        let stride = n + 3;
+        let len = window_len(n, stride);
+        let real = |k: usize| k / stride < n && k % stride < n;
+        let keep = |values: &[i16], offset: usize| -> Vec<i16> {
+            (0..len).map(|k| if real(k) { values[k + offset] } else { 0 }).collect()
+        };
+        let (gx, gy) = (keep(&g, 0), keep(&g, len));
+        let template = t[..len].to_vec();
+        let ((x0, y0), weights) = grid_position(x, y);
+        let grid = Grid::new(frame.view(), (x0 as usize, y0 as usize), weights).unwrap();
+        let mut patch = vec![0i16; len + BLOCK];
+        let fused = vector::sample_mismatch(
+            &grid, (n, stride), &vector::RowMask::new(n), &template, (&gx, &gy), Some(&mut patch),
+        );
+        let mut sampled = vec![0i16; len + BLOCK];
+        prop_assert!(vector::sample_rows(&grid, n, stride, &mut sampled));
+        let expected = reference_mismatch(&template, &sampled[..len], &gx, &gy);
+        if stride <= vector::MAX_BLOCKS * BLOCK {
+            prop_assert_eq!(fused, Some(expected));
+            let real_cells = |v: &[i16]| -> Vec<i16> { (0..len).filter(|&k| real(k)).map(|k| v[k]).collect() };
+            prop_assert_eq!(real_cells(&patch), real_cells(&sampled));
+        } else {
+            prop_assert_eq!(fused, None);
+        }
+    }
 }

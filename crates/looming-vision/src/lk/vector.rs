@@ -1,0 +1,321 @@
+//! The tracker's window kernels on 128-bit vectors (`wide`: SSE2 on
+//! x86_64, NEON on aarch64, plain arrays elsewhere), with no `unsafe` code
+//! of ours.
+//!
+//! **Sampling.** [`sample_rows`] interpolates a grid straight from the
+//! image, [`BLOCK`] cells at a time (the source bytes of a block and the
+//! same bytes one pixel on, widened to `u16`), with exactly the fixed-point
+//! formula of [`super::sampling::interpolate`]: the same value in every
+//! cell. [`sample_mismatch`] fuses that sampling with the mismatch sums, so
+//! the matched window of a Gauss–Newton iteration never goes through
+//! memory.
+//!
+//! **Sums.** [`moments`], [`mismatch`] and [`stats_sums`] are exact
+//! integer sums over the flat window arrays of [`super::window`], computed
+//! with `pmaddwd`-style dot products (`i16 × i16` products added in pairs
+//! into `i32` lanes). Each lane adds at most [`PRODUCTS_PER_I32_SUM`]
+//! products of at most `2040²` before it is flushed to `i64`, so every
+//! total equals the plain `i64` sum (the tests compare them with one).
+
+use bytemuck::cast;
+use wide::{i16x8, i32x4, u8x16, u16x8};
+
+use super::window::PRODUCTS_PER_I32_SUM;
+use super::{VALUE_FRACTION_BITS, WEIGHT_BITS};
+use crate::GrayImage;
+
+/// Cells interpolated per vector step: one `u8x16` of source pixels, two
+/// `i16x8` of samples.
+pub(super) const BLOCK: usize = 16;
+
+/// Cells per exact chunk of a flat sum: a dot product spreads 8 cells over
+/// 4 lanes, so each `i32` lane adds [`PRODUCTS_PER_I32_SUM`] products of a
+/// chunk before it is flushed to `i64`.
+const CHUNK_CELLS: usize = 4 * PRODUCTS_PER_I32_SUM;
+
+/// The four bilinear weights (in 1/256, summing to 256), one vector each.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Weights {
+    top_left: u16x8,
+    top_right: u16x8,
+    bottom_left: u16x8,
+    bottom_right: u16x8,
+}
+
+impl Weights {
+    /// Splats `[w00, w01, w10, w11]`.
+    pub(super) fn new([w00, w01, w10, w11]: [u16; 4]) -> Self {
+        Self {
+            top_left: u16x8::splat(w00),
+            top_right: u16x8::splat(w01),
+            bottom_left: u16x8::splat(w10),
+            bottom_right: u16x8::splat(w11),
+        }
+    }
+}
+
+/// Samples of `BLOCK` cells from two source rows, each given as the
+/// `BLOCK + 1` bytes the block reads: `(w00·a + w01·b + w10·c + w11·d) >> 5`
+/// in `u16`, exactly as the portable interpolation.
+#[inline(always)]
+fn interpolate_block(top: &[u8; BLOCK + 1], bottom: &[u8; BLOCK + 1], w: &Weights) -> [i16x8; 2] {
+    let [top_here @ .., _] = top;
+    let [_, top_next @ ..] = top;
+    let [bottom_here @ .., _] = bottom;
+    let [_, bottom_next @ ..] = bottom;
+    let (a, b) = (u8x16::from(*top_here), u8x16::from(*top_next));
+    let (c, d) = (u8x16::from(*bottom_here), u8x16::from(*bottom_next));
+    let half = |widen: fn(u8x16) -> u16x8| -> i16x8 {
+        let sum = widen(a) * w.top_left
+            + widen(b) * w.top_right
+            + widen(c) * w.bottom_left
+            + widen(d) * w.bottom_right;
+        cast(sum >> (WEIGHT_BITS - VALUE_FRACTION_BITS))
+    };
+    [half(u16x8::from_u8x16_low), half(u16x8::from_u8x16_high)]
+}
+
+/// The `BLOCK + 1` source bytes from `start`, if the image has them.
+#[inline(always)]
+fn source_bytes(data: &[u8], start: usize) -> Option<&[u8; BLOCK + 1]> {
+    data.get(start..start + BLOCK + 1)?.try_into().ok()
+}
+
+/// A grid whose top-left source pixel is `(x0, y0)`, with bilinear weights
+/// `weights`, read straight from `image`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Grid<'a> {
+    /// The image's bytes from the grid's top-left source pixel on.
+    data: &'a [u8],
+    /// Bytes from one image row to the next.
+    image_stride: usize,
+    weights: Weights,
+}
+
+impl<'a> Grid<'a> {
+    /// The grid at source pixel `(x0, y0)` of `image`; `None` when that
+    /// pixel is not in the image.
+    pub(super) fn new(
+        image: GrayImage<'a>,
+        (x0, y0): (usize, usize),
+        weights: [u16; 4],
+    ) -> Option<Self> {
+        let data = image.data().get(y0 * image.stride() + x0..)?;
+        Some(Self {
+            data,
+            image_stride: image.stride(),
+            weights: Weights::new(weights),
+        })
+    }
+
+    /// Samples of block `block` of grid row `row`; `None` when the image
+    /// lacks bytes the block reads (past its last row).
+    #[inline(always)]
+    fn block(&self, row: usize, block: usize) -> Option<[i16x8; 2]> {
+        let start = row * self.image_stride + block * BLOCK;
+        let top = source_bytes(self.data, start)?;
+        let bottom = source_bytes(self.data, start + self.image_stride)?;
+        Some(interpolate_block(top, bottom, &self.weights))
+    }
+}
+
+/// Blocks of `BLOCK` cells that cover a row of `stride` cells.
+#[inline(always)]
+pub(super) const fn blocks_per_row(stride: usize) -> usize {
+    stride.div_ceil(BLOCK)
+}
+
+/// Writes `rows` grid rows into `out`, `stride` cells apart, each as whole
+/// blocks (a block running past its row's `stride` cells writes cells that
+/// the next row then overwrites, and the last row's overhang lands past
+/// `rows · stride`). Returns `false`, with `out` partly written, when `out`
+/// is too short or the image lacks bytes the grid reads; the caller then
+/// samples another way.
+#[inline(always)]
+pub(super) fn sample_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut [i16]) -> bool {
+    let blocks = blocks_per_row(stride);
+    for row in 0..rows {
+        for block in 0..blocks {
+            let start = row * stride + block * BLOCK;
+            let (Some(samples), Some(cells)) = (
+                grid.block(row, block),
+                out.get_mut(start..start + BLOCK)
+                    .and_then(|cells| <&mut [i16; BLOCK]>::try_from(cells).ok()),
+            ) else {
+                return false;
+            };
+            *cells = cast(samples);
+        }
+    }
+    true
+}
+
+/// Masks selecting, in each block of a window row, the cells of the
+/// window's `n` real columns (all ones) from the padding and from the next
+/// row's cells that a block runs into (zero).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RowMask {
+    halves: [[i16x8; 2]; MAX_BLOCKS],
+}
+
+/// The most blocks per row that [`sample_mismatch`] handles.
+pub(super) const MAX_BLOCKS: usize = 2;
+
+impl RowMask {
+    /// Mask of the first `n` cells of a row.
+    pub(super) fn new(n: usize) -> Self {
+        let mut halves = [[i16x8::splat(0); 2]; MAX_BLOCKS];
+        for (block, pair) in halves.iter_mut().enumerate() {
+            for (half, vector) in pair.iter_mut().enumerate() {
+                let mut lanes = [0i16; 8];
+                for (lane, value) in lanes.iter_mut().enumerate() {
+                    if block * BLOCK + half * 8 + lane < n {
+                        *value = -1;
+                    }
+                }
+                *vector = i16x8::from(lanes);
+            }
+        }
+        Self { halves }
+    }
+}
+
+/// Eight cells of `cells` from `start` (zeros past its end).
+#[inline(always)]
+fn load(cells: &[i16], start: usize) -> i16x8 {
+    cells
+        .get(start..start + 8)
+        .and_then(|cells| <[i16; 8]>::try_from(cells).ok())
+        .map_or(i16x8::splat(0), i16x8::from)
+}
+
+/// Sum of the four lanes, in `i64`.
+#[inline(always)]
+fn lanes_sum(lanes: i32x4) -> i64 {
+    lanes.to_array().iter().map(|&lane| i64::from(lane)).sum()
+}
+
+/// `(Σ (t − p)·gx, Σ (t − p)·gy)` over the `n × n` window whose matched
+/// cells `p` are sampled from `grid` on the fly (rows `stride` apart in
+/// `template`, `grad_x` and `grad_y`; only the first `n` cells of a row
+/// count, by `mask`). With `patch`, the sampled cells are also stored there
+/// as [`sample_rows`] would. The same totals as [`mismatch`] over a window
+/// sampled by [`sample_rows`];
+/// `None` (with `patch` partly written) when the image lacks bytes the
+/// grid reads, or `stride` needs more than [`MAX_BLOCKS`] blocks.
+#[inline(always)]
+pub(super) fn sample_mismatch(
+    grid: &Grid<'_>,
+    (n, stride): (usize, usize),
+    mask: &RowMask,
+    template: &[i16],
+    (grad_x, grad_y): (&[i16], &[i16]),
+    mut patch: Option<&mut [i16]>,
+) -> Option<(i64, i64)> {
+    let blocks = blocks_per_row(stride);
+    if blocks > MAX_BLOCKS {
+        return None;
+    }
+    // Each lane adds 2 products per row and block half: at most
+    // 2 · 2 · MAX_BLOCKS · 29 rows (stride ≤ 32) < PRODUCTS_PER_I32_SUM.
+    let (mut sum_x, mut sum_y) = (i32x4::splat(0), i32x4::splat(0));
+    for row in 0..n {
+        for (block, halves) in mask.halves.iter().enumerate().take(blocks) {
+            let samples = grid.block(row, block)?;
+            let start = row * stride + block * BLOCK;
+            if let Some(patch) = patch.as_deref_mut() {
+                let cells = patch.get_mut(start..start + BLOCK)?;
+                cells.copy_from_slice(&cast::<[i16x8; 2], [i16; BLOCK]>(samples));
+            }
+            for (half, (&sample, &keep)) in samples.iter().zip(halves).enumerate() {
+                let at = start + 8 * half;
+                let difference = (load(template, at) - sample) & keep;
+                sum_x += difference.dot(load(grad_x, at));
+                sum_y += difference.dot(load(grad_y, at));
+            }
+        }
+    }
+    Some((lanes_sum(sum_x), lanes_sum(sum_y)))
+}
+
+/// The eight-cell vectors of `cells` (whose length is a multiple of 8),
+/// in chunks of at most [`CHUNK_CELLS`] cells.
+#[inline(always)]
+fn chunks(cells: &[i16]) -> impl Iterator<Item = &[[i16; 8]]> {
+    cells
+        .chunks(CHUNK_CELLS)
+        .map(|chunk| chunk.as_chunks::<8>().0)
+}
+
+/// `[Σ gx², Σ gx·gy, Σ gy²]` over flat window arrays whose length is a
+/// multiple of 8, exact.
+#[inline]
+pub(super) fn moments(grad_x: &[i16], grad_y: &[i16]) -> [i64; 3] {
+    let mut total = [0i64; 3];
+    for (part_x, part_y) in chunks(grad_x).zip(chunks(grad_y)) {
+        let mut lanes = [i32x4::splat(0); 3];
+        for (&gx, &gy) in part_x.iter().zip(part_y) {
+            let (gx, gy) = (i16x8::from(gx), i16x8::from(gy));
+            lanes[0] += gx.dot(gx);
+            lanes[1] += gx.dot(gy);
+            lanes[2] += gy.dot(gy);
+        }
+        for (total, lanes) in total.iter_mut().zip(lanes) {
+            *total += lanes_sum(lanes);
+        }
+    }
+    total
+}
+
+/// `(Σ (t − p)·gx, Σ (t − p)·gy)` over flat window arrays whose length is
+/// a multiple of 8, exact.
+#[inline]
+pub(super) fn mismatch(
+    template: &[i16],
+    patch: &[i16],
+    grad_x: &[i16],
+    grad_y: &[i16],
+) -> (i64, i64) {
+    let (mut total_x, mut total_y) = (0i64, 0i64);
+    let parts = chunks(template)
+        .zip(chunks(patch))
+        .zip(chunks(grad_x))
+        .zip(chunks(grad_y));
+    for (((t, p), gx), gy) in parts {
+        let (mut sum_x, mut sum_y) = (i32x4::splat(0), i32x4::splat(0));
+        for (((&t, &p), &gx), &gy) in t.iter().zip(p).zip(gx).zip(gy) {
+            let difference = i16x8::from(t) - i16x8::from(p);
+            sum_x += difference.dot(i16x8::from(gx));
+            sum_y += difference.dot(i16x8::from(gy));
+        }
+        total_x += lanes_sum(sum_x);
+        total_y += lanes_sum(sum_y);
+    }
+    (total_x, total_y)
+}
+
+/// `[Σ |t − p|, Σ t, Σ p, Σ t², Σ p², Σ t·p]` over the cells of flat window
+/// arrays (length a multiple of 8) that `mask` keeps, exact: the sums
+/// behind [`super::window::window_stats`].
+#[inline]
+pub(super) fn stats_sums(template: &[i16], patch: &[i16], mask: &[i16]) -> [i64; 6] {
+    let ones = i16x8::splat(1);
+    let mut total = [0i64; 6];
+    for ((t, p), m) in chunks(template).zip(chunks(patch)).zip(chunks(mask)) {
+        let mut lanes = [i32x4::splat(0); 6];
+        for ((&t, &p), &m) in t.iter().zip(p).zip(m) {
+            let m = i16x8::from(m);
+            let (t, p) = (i16x8::from(t) & m, i16x8::from(p) & m);
+            lanes[0] += (t - p).abs().dot(ones);
+            lanes[1] += t.dot(ones);
+            lanes[2] += p.dot(ones);
+            lanes[3] += t.dot(t);
+            lanes[4] += p.dot(p);
+            lanes[5] += t.dot(p);
+        }
+        for (total, lanes) in total.iter_mut().zip(lanes) {
+            *total += lanes_sum(lanes);
+        }
+    }
+    total
+}
