@@ -61,8 +61,12 @@ use alloc::vec::Vec;
 use crate::Pyramid;
 pub use sampling::sample_patch;
 use sampling::{grid_position, inside_grid, sample_fixed};
-use vector::{BLOCK, RowMask, mismatch, moments, sample_mismatch};
-use window::{template_gradient, window_len, window_stats};
+use vector::{BLOCK, MAX_BLOCKS, RowMask, gradient_moments, mismatch, sample_mismatch};
+
+/// Slack after the window arrays: the fused iteration reads whole vector
+/// blocks of the last row.
+const ROW_SLACK: usize = MAX_BLOCKS * BLOCK;
+use window::{window_len, window_stats};
 
 /// Bilinear weights are integers summing to `1 << WEIGHT_BITS` (position
 /// quantised to 1/256 px): `255 · 256` still fits a `u16`.
@@ -294,10 +298,12 @@ impl LkTracker {
             // The gradient of cell k reads template[k + 2·stride + 1];
             // sampling writes whole blocks, up to BLOCK cells past the end.
             template: alloc::vec![0; window_len + 2 * stride + 2 + BLOCK],
-            template_inner: alloc::vec![0; window_len],
-            grad_x: alloc::vec![0; window_len],
-            grad_y: alloc::vec![0; window_len],
-            patch: alloc::vec![0; window_len + BLOCK],
+            // The fused iteration reads whole blocks of the last row, up
+            // to ROW_SLACK cells past the window (masked there).
+            template_inner: alloc::vec![0; window_len + ROW_SLACK],
+            grad_x: alloc::vec![0; window_len + ROW_SLACK],
+            grad_y: alloc::vec![0; window_len + ROW_SLACK],
+            patch: alloc::vec![0; window_len + ROW_SLACK],
             row_mask: RowMask::new(n),
             // A flat sampling of `len` cells reads source[len + stride].
             source: alloc::vec![0; window_len + 3 * stride + 1],
@@ -429,9 +435,9 @@ impl LkTracker {
         ) = (
             self.mask.get(..len),
             self.template.get_mut(..len + 2 * stride + 2 + BLOCK),
-            self.template_inner.get_mut(..len),
-            self.grad_x.get_mut(..len),
-            self.grad_y.get_mut(..len),
+            self.template_inner.get_mut(..len + ROW_SLACK),
+            self.grad_x.get_mut(..len + ROW_SLACK),
+            self.grad_y.get_mut(..len + ROW_SLACK),
             self.patch.get_mut(..len + BLOCK),
         )
         else {
@@ -464,8 +470,10 @@ impl LkTracker {
                 template,
                 source,
             );
-            template_gradient(template, stride, mask, (grad_x, grad_y), template_inner);
-            let [gxx, gxy, gyy] = moments(grad_x, grad_y).map(|m| m as f64);
+            let [gxx, gxy, gyy] =
+                gradient_moments(template, stride, mask, (grad_x, grad_y), template_inner)
+                    .map(|m| m as f64);
+            let (grad_x, grad_y, template_inner) = (&*grad_x, &*grad_y, &*template_inner);
             let determinant = gxx * gyy - gxy * gxy;
             let min_eigenvalue = 0.5 * (gxx + gyy)
                 - libm::sqrt((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));
@@ -531,7 +539,12 @@ impl LkTracker {
                             patch,
                             source,
                         );
-                        mismatch(template_inner, &patch[..len], grad_x, grad_y)
+                        mismatch(
+                            &template_inner[..len],
+                            &patch[..len],
+                            &grad_x[..len],
+                            &grad_y[..len],
+                        )
                     }
                 };
                 let (bx, by) = (bx as f64, by as f64);
@@ -557,7 +570,7 @@ impl LkTracker {
                 if start.is_none() {
                     // Only forward tracks report a residual.
                     let (residual, correlation) =
-                        window_stats(template_inner, &patch[..len], mask, n);
+                        window_stats(&template_inner[..len], &patch[..len], mask, n);
                     solution.residual = residual;
                     solution.correlation = correlation;
                 }

@@ -482,7 +482,6 @@ proptest! {
         let (gx, gy) = (draw(-2040, 2040), draw(-2040, 2040));
         let (t, p) = (draw(0, 2040), draw(0, 2040));
         let mask = draw(-1, 0);
-        prop_assert_eq!(vector::moments(&gx, &gy), reference_moments(&gx, &gy));
         prop_assert_eq!(vector::mismatch(&t, &p, &gx, &gy), reference_mismatch(&t, &p, &gx, &gy));
         prop_assert_eq!(vector::stats_sums(&t, &p, &mask), reference_stats_sums(&t, &p, &mask));
     }
@@ -501,11 +500,13 @@ proptest! {
         let stride = n + 3;
         let len = window_len(n, stride);
         let real = |k: usize| k / stride < n && k % stride < n;
+        // Arrays as the tracker keeps them: slack after the window.
+        let padded = len + vector::MAX_BLOCKS * BLOCK;
         let keep = |values: &[i16], offset: usize| -> Vec<i16> {
-            (0..len).map(|k| if real(k) { values[k + offset] } else { 0 }).collect()
+            (0..padded).map(|k| if real(k) { values[k + offset] } else { 0 }).collect()
         };
-        let (gx, gy) = (keep(&g, 0), keep(&g, len));
-        let template = t[..len].to_vec();
+        let (gx, gy) = (keep(&g, 0), keep(&g, padded));
+        let template = t[..padded].to_vec();
         let ((x0, y0), weights) = grid_position(x, y);
         let grid = Grid::new(frame.view(), (x0 as usize, y0 as usize), weights).unwrap();
         let mut patch = vec![0i16; len + BLOCK];
@@ -514,7 +515,7 @@ proptest! {
         );
         let mut sampled = vec![0i16; len + BLOCK];
         prop_assert!(vector::sample_rows(&grid, n, stride, &mut sampled));
-        let expected = reference_mismatch(&template, &sampled[..len], &gx, &gy);
+        let expected = reference_mismatch(&template[..len], &sampled[..len], &gx, &gy);
         if stride <= vector::MAX_BLOCKS * BLOCK {
             prop_assert_eq!(fused, Some(expected));
             let real_cells = |v: &[i16]| -> Vec<i16> { (0..len).filter(|&k| real(k)).map(|k| v[k]).collect() };
@@ -522,5 +523,66 @@ proptest! {
         } else {
             prop_assert_eq!(fused, None);
         }
+    }
+}
+
+/// Reference of the template gradient, cell by cell: the central
+/// differences (not halved) and its interior, all
+/// in window layout: cell `k` of the window is template cell
+/// `k + stride + 1`. Padding cells get zero gradient (`mask`), so they drop
+/// out of every sum; their interior value is left unmasked.
+fn reference_template_gradient(
+    template: &[i16],
+    stride: usize,
+    mask: &[i16],
+    (grad_x, grad_y): (&mut [i16], &mut [i16]),
+    inner: &mut [i16],
+) {
+    let len = mask.len();
+    let (Some(left), Some(right), Some(up), Some(down), Some(centre)) = (
+        template.get(stride..stride + len),
+        template.get(stride + 2..stride + 2 + len),
+        template.get(1..1 + len),
+        template.get(2 * stride + 1..2 * stride + 1 + len),
+        template.get(stride + 1..stride + 1 + len),
+    ) else {
+        return;
+    };
+    for (((gx, &r), &l), &m) in grad_x.iter_mut().zip(right).zip(left).zip(mask) {
+        *gx = r.wrapping_sub(l) & m;
+    }
+    for (((gy, &d), &u), &m) in grad_y.iter_mut().zip(down).zip(up).zip(mask) {
+        *gy = d.wrapping_sub(u) & m;
+    }
+    if let Some(inner) = inner.get_mut(..len) {
+        inner.copy_from_slice(centre);
+    }
+}
+
+#[test]
+fn gradient_and_moments_in_one_pass_match_the_reference() {
+    let mut rng = looming_core::rng::SplitMix64::new(11);
+    for n in [3usize, 7, 11, 15, 21, 31, 63] {
+        let stride = n + 3;
+        let len = window_len(n, stride);
+        let mask: Vec<i16> = (0..len)
+            .map(|k| {
+                if k / stride < n && k % stride < n {
+                    -1
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let template: Vec<i16> = (0..len + 2 * stride + 2)
+            .map(|_| (rng.next_u64() % 2041) as i16)
+            .collect();
+        let (mut gx, mut gy, mut inner) = (vec![0; len], vec![0; len], vec![0; len]);
+        let sums =
+            vector::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy), &mut inner);
+        let (mut rx, mut ry, mut r_inner) = (vec![0; len], vec![0; len], vec![0; len]);
+        reference_template_gradient(&template, stride, &mask, (&mut rx, &mut ry), &mut r_inner);
+        assert_eq!((&gx, &gy, &inner), (&rx, &ry, &r_inner), "window {n}");
+        assert_eq!(sums, reference_moments(&rx, &ry), "window {n}");
     }
 }

@@ -10,7 +10,7 @@
 //! the matched window of a Gauss–Newton iteration never goes through
 //! memory.
 //!
-//! **Sums.** [`moments`], [`mismatch`] and [`stats_sums`] are exact
+//! **Sums.** [`gradient_moments`], [`mismatch`] and [`stats_sums`] are exact
 //! integer sums over the flat window arrays of [`super::window`], computed
 //! with `pmaddwd`-style dot products (`i16 × i16` products added in pairs
 //! into `i32` lanes). Each lane adds at most [`PRODUCTS_PER_I32_SUM`]
@@ -108,13 +108,25 @@ impl<'a> Grid<'a> {
         })
     }
 
-    /// Samples of block `block` of grid row `row`; `None` when the image
-    /// lacks bytes the block reads (past its last row).
+    /// The source bytes that `blocks` blocks of grid row `row` read: the
+    /// row's own and the next image row's, `blocks · BLOCK + 1` each;
+    /// `None` when the image lacks them (past its last row). One bounds
+    /// check per row: the blocks within are then in bounds by construction.
     #[inline(always)]
-    fn block(&self, row: usize, block: usize) -> Option<[i16x8; 2]> {
-        let start = row * self.image_stride + block * BLOCK;
-        let top = source_bytes(self.data, start)?;
-        let bottom = source_bytes(self.data, start + self.image_stride)?;
+    fn row_sources(&self, row: usize, blocks: usize) -> Option<(&'a [u8], &'a [u8])> {
+        let span = blocks * BLOCK + 1;
+        let start = row * self.image_stride;
+        let rows = self.data.get(start..start + self.image_stride + span)?;
+        Some((rows.get(..span)?, rows.get(self.image_stride..)?))
+    }
+
+    /// Samples of block `block` of a row whose sources are `(top, bottom)`
+    /// (from [`Self::row_sources`]); `None` past the end of the sources.
+    #[inline(always)]
+    fn block(&self, (top, bottom): (&[u8], &[u8]), block: usize) -> Option<[i16x8; 2]> {
+        let start = block * BLOCK;
+        let top = source_bytes(top, start)?;
+        let bottom = source_bytes(bottom, start)?;
         Some(interpolate_block(top, bottom, &self.weights))
     }
 }
@@ -135,13 +147,15 @@ pub(super) const fn blocks_per_row(stride: usize) -> usize {
 pub(super) fn sample_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut [i16]) -> bool {
     let blocks = blocks_per_row(stride);
     for row in 0..rows {
-        for block in 0..blocks {
-            let start = row * stride + block * BLOCK;
-            let (Some(samples), Some(cells)) = (
-                grid.block(row, block),
-                out.get_mut(start..start + BLOCK)
-                    .and_then(|cells| <&mut [i16; BLOCK]>::try_from(cells).ok()),
-            ) else {
+        let start = row * stride;
+        let (Some(sources), Some(cells)) = (
+            grid.row_sources(row, blocks),
+            out.get_mut(start..start + blocks * BLOCK),
+        ) else {
+            return false;
+        };
+        for (block, cells) in cells.as_chunks_mut::<BLOCK>().0.iter_mut().enumerate() {
+            let Some(samples) = grid.block(sources, block) else {
                 return false;
             };
             *cells = cast(samples);
@@ -180,15 +194,6 @@ impl RowMask {
     }
 }
 
-/// Eight cells of `cells` from `start` (zeros past its end).
-#[inline(always)]
-fn load(cells: &[i16], start: usize) -> i16x8 {
-    cells
-        .get(start..start + 8)
-        .and_then(|cells| <[i16; 8]>::try_from(cells).ok())
-        .map_or(i16x8::splat(0), i16x8::from)
-}
-
 /// Sum of the four lanes, in `i64`.
 #[inline(always)]
 fn lanes_sum(lanes: i32x4) -> i64 {
@@ -219,19 +224,31 @@ pub(super) fn sample_mismatch(
     // Each lane adds 2 products per row and block half: at most
     // 2 · 2 · MAX_BLOCKS · 29 rows (stride ≤ 32) < PRODUCTS_PER_I32_SUM.
     let (mut sum_x, mut sum_y) = (i32x4::splat(0), i32x4::splat(0));
+    let row_cells = blocks * BLOCK;
     for row in 0..n {
+        let sources = grid.row_sources(row, blocks)?;
+        let start = row * stride;
+        let cells = |array: &'_ [i16]| -> Option<[i16x8; 2 * MAX_BLOCKS]> {
+            let cells = array.get(start..start + row_cells)?;
+            let mut vectors = [i16x8::splat(0); 2 * MAX_BLOCKS];
+            for (vector, &eight) in vectors.iter_mut().zip(cells.as_chunks::<8>().0) {
+                *vector = i16x8::from(eight);
+            }
+            Some(vectors)
+        };
+        let (t, gx, gy) = (cells(template)?, cells(grad_x)?, cells(grad_y)?);
         for (block, halves) in mask.halves.iter().enumerate().take(blocks) {
-            let samples = grid.block(row, block)?;
-            let start = row * stride + block * BLOCK;
+            let samples = grid.block(sources, block)?;
             if let Some(patch) = patch.as_deref_mut() {
-                let cells = patch.get_mut(start..start + BLOCK)?;
+                let at = start + block * BLOCK;
+                let cells = patch.get_mut(at..at + BLOCK)?;
                 cells.copy_from_slice(&cast::<[i16x8; 2], [i16; BLOCK]>(samples));
             }
             for (half, (&sample, &keep)) in samples.iter().zip(halves).enumerate() {
-                let at = start + 8 * half;
-                let difference = (load(template, at) - sample) & keep;
-                sum_x += difference.dot(load(grad_x, at));
-                sum_y += difference.dot(load(grad_y, at));
+                let k = 2 * block + half;
+                let difference = (t[k] - sample) & keep;
+                sum_x += difference.dot(gx[k]);
+                sum_y += difference.dot(gy[k]);
             }
         }
     }
@@ -247,22 +264,73 @@ fn chunks(cells: &[i16]) -> impl Iterator<Item = &[[i16; 8]]> {
         .map(|chunk| chunk.as_chunks::<8>().0)
 }
 
-/// `[Σ gx², Σ gx·gy, Σ gy²]` over flat window arrays whose length is a
-/// multiple of 8, exact.
+/// The template's central differences (not halved), masked, and its
+/// interior, all in window layout (cell `k` of the window is template cell
+/// `k + stride + 1`), together with their moments `[Σ gx², Σ gx·gy, Σ gy²]`
+/// in the same pass. `mask` (whose length, a multiple of 8, is the window
+/// length) zeroes the gradient on padding cells, so they drop out of every
+/// sum; their interior value is left unmasked. All zero (an untrackable
+/// window) if a buffer is too short.
 #[inline]
-pub(super) fn moments(grad_x: &[i16], grad_y: &[i16]) -> [i64; 3] {
+pub(super) fn gradient_moments(
+    template: &[i16],
+    stride: usize,
+    mask: &[i16],
+    (grad_x, grad_y): (&mut [i16], &mut [i16]),
+    inner: &mut [i16],
+) -> [i64; 3] {
+    let len = mask.len();
     let mut total = [0i64; 3];
-    for (part_x, part_y) in chunks(grad_x).zip(chunks(grad_y)) {
+    let mut start = 0;
+    while start < len {
+        let end = (start + CHUNK_CELLS).min(len);
+        let cells = |offset: usize| template.get(offset + start..offset + end);
+        let (Some(left), Some(right), Some(up), Some(down), Some(centre)) = (
+            cells(stride),
+            cells(stride + 2),
+            cells(1),
+            cells(2 * stride + 1),
+            cells(stride + 1),
+        ) else {
+            return [0; 3];
+        };
+        let (Some(gx_out), Some(gy_out), Some(inner_out), Some(keep)) = (
+            grad_x.get_mut(start..end),
+            grad_y.get_mut(start..end),
+            inner.get_mut(start..end),
+            mask.get(start..end),
+        ) else {
+            return [0; 3];
+        };
         let mut lanes = [i32x4::splat(0); 3];
-        for (&gx, &gy) in part_x.iter().zip(part_y) {
-            let (gx, gy) = (i16x8::from(gx), i16x8::from(gy));
+        let inputs = left
+            .as_chunks::<8>()
+            .0
+            .iter()
+            .zip(right.as_chunks::<8>().0)
+            .zip(up.as_chunks::<8>().0)
+            .zip(down.as_chunks::<8>().0)
+            .zip(keep.as_chunks::<8>().0);
+        let outputs = gx_out
+            .as_chunks_mut::<8>()
+            .0
+            .iter_mut()
+            .zip(gy_out.as_chunks_mut::<8>().0.iter_mut());
+        for (((((&l, &r), &u), &d), &m), (gx_cells, gy_cells)) in inputs.zip(outputs) {
+            let m = i16x8::from(m);
+            let gx = (i16x8::from(r) - i16x8::from(l)) & m;
+            let gy = (i16x8::from(d) - i16x8::from(u)) & m;
+            *gx_cells = gx.to_array();
+            *gy_cells = gy.to_array();
             lanes[0] += gx.dot(gx);
             lanes[1] += gx.dot(gy);
             lanes[2] += gy.dot(gy);
         }
+        inner_out.copy_from_slice(centre);
         for (total, lanes) in total.iter_mut().zip(lanes) {
             *total += lanes_sum(lanes);
         }
+        start = end;
     }
     total
 }

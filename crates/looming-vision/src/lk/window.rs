@@ -10,39 +10,6 @@
 
 use super::VALUE_SCALE;
 
-/// The template's central differences (not halved) and its interior, all
-/// in window layout: cell `k` of the window is template cell
-/// `k + stride + 1`. Padding cells get zero gradient (`mask`), so they drop
-/// out of every sum; their interior value is left unmasked.
-#[inline]
-pub(super) fn template_gradient(
-    template: &[i16],
-    stride: usize,
-    mask: &[i16],
-    (grad_x, grad_y): (&mut [i16], &mut [i16]),
-    inner: &mut [i16],
-) {
-    let len = mask.len();
-    let (Some(left), Some(right), Some(up), Some(down), Some(centre)) = (
-        template.get(stride..stride + len),
-        template.get(stride + 2..stride + 2 + len),
-        template.get(1..1 + len),
-        template.get(2 * stride + 1..2 * stride + 1 + len),
-        template.get(stride + 1..stride + 1 + len),
-    ) else {
-        return;
-    };
-    for (((gx, &r), &l), &m) in grad_x.iter_mut().zip(right).zip(left).zip(mask) {
-        *gx = r.wrapping_sub(l) & m;
-    }
-    for (((gy, &d), &u), &m) in grad_y.iter_mut().zip(down).zip(up).zip(mask) {
-        *gy = d.wrapping_sub(u) & m;
-    }
-    if let Some(inner) = inner.get_mut(..len) {
-        inner.copy_from_slice(centre);
-    }
-}
-
 /// Length of the flat window arrays for an `n × n` window stored `stride`
 /// apart: `n · stride` rounded up to a multiple of [`FLAT_BLOCK`].
 pub(super) const fn window_len(n: usize, stride: usize) -> usize {
