@@ -60,7 +60,7 @@ use alloc::vec::Vec;
 
 use crate::Pyramid;
 pub use sampling::sample_patch;
-use sampling::{grid_position, inside_grid, sample_fixed};
+use sampling::{grid, sample_fixed, staging_len};
 use vector::{BLOCK, MAX_BLOCKS, RowMask, gradient_moments, mismatch, sample_mismatch};
 
 /// Slack after the window arrays: the fused iteration reads whole vector
@@ -305,8 +305,8 @@ impl LkTracker {
             grad_y: alloc::vec![0; window_len + ROW_SLACK],
             patch: alloc::vec![0; window_len + ROW_SLACK],
             row_mask: RowMask::new(n),
-            // A flat sampling of `len` cells reads source[len + stride].
-            source: alloc::vec![0; window_len + 3 * stride + 1],
+            // Clamped source rows of the template (n + 2 rows).
+            source: alloc::vec![0; staging_len(stride, n + 2)],
         }
     }
 
@@ -514,31 +514,27 @@ impl LkTracker {
                     solution.status = TrackStatus::OutOfImage;
                     return solution;
                 }
-                // Sampled and summed in one pass inside the image; only
-                // the forward track's final window is kept (residual).
-                let (origin, weights) = grid_position(target[0] - half, target[1] - half);
+                // Sampled and summed in one pass; only the forward track's
+                // final window is kept (residual).
+                let corner = (target[0] - half, target[1] - half);
                 let keep_patch = level == 0 && start.is_none();
-                let fused = inside_grid(image_j, origin, weights, (stride, n)).and_then(|grid| {
+                let fused = grid(image_j, corner, (stride, n), source).and_then(|grid| {
                     let patch = keep_patch.then_some(&mut patch[..]);
+                    let gradient = (grad_x, grad_y);
                     sample_mismatch(
                         &grid,
                         (n, stride),
                         &row_mask,
                         template_inner,
-                        (grad_x, grad_y),
+                        gradient,
                         patch,
                     )
                 });
                 let (bx, by) = match fused {
                     Some(sums) => sums,
+                    // Rows of more than MAX_BLOCKS blocks: two passes.
                     None => {
-                        sample_fixed::<STRIDE>(
-                            image_j,
-                            (target[0] - half, target[1] - half),
-                            (stride, len),
-                            patch,
-                            source,
-                        );
+                        sample_fixed::<STRIDE>(image_j, corner, (stride, len), patch, source);
                         mismatch(
                             &template_inner[..len],
                             &patch[..len],

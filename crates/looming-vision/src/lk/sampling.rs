@@ -1,24 +1,21 @@
 //! Subpixel sampling of the tracker's windows: bilinear interpolation in
-//! fixed point (weights in 1/256, values with 3 fractional bits), edge
-//! pixels repeated outside the image; and a floating-point reference.
+//! fixed point (weights in 1/256, values with 3 fractional bits, computed
+//! by the vector kernels of `vector`), edge pixels repeated outside the
+//! image; and a floating-point reference.
 
 use crate::GrayImage;
 
+use super::WEIGHT_BITS;
 use super::vector;
-use super::{VALUE_FRACTION_BITS, WEIGHT_BITS};
 
 /// Bilinear samples of the grid whose top-left sample is at `(x, y)`, in
 /// fixed point (`VALUE_FRACTION_BITS` fractional bits), row after row,
 /// `stride` apart, filling the first `cells` cells of `out`: rows of
 /// `stride − 1` exact samples, each followed by a padding cell of
-/// unspecified value (and a partial last row likewise unspecified). Cells
-/// of `out` past `cells` may be overwritten too (up to [`vector::BLOCK`] more: keep
-/// that room, or they are not). A grid inside the image is sampled straight
-/// from it, [`vector::BLOCK`] cells at a time ([`vector::sample_rows`]); near the
-/// border the source pixels (clamped to the edge) are first copied into
-/// `source` with the grid's stride, then interpolated as one flat run.
-/// `source` must be at least `cells + stride + 1` long, rounded up to
-/// whole rows.
+/// unspecified value (and a partial last row likewise unspecified). Whole
+/// vector blocks are written, so up to [`vector::BLOCK`] cells of `out`
+/// past `cells` are overwritten too: keep that room (without it, `out` is
+/// left partly written). `source` is the staging buffer of [`grid`].
 pub(super) fn sample_fixed<const STRIDE: usize>(
     image: GrayImage<'_>,
     (x, y): (f32, f32),
@@ -27,28 +24,62 @@ pub(super) fn sample_fixed<const STRIDE: usize>(
     source: &mut [u8],
 ) {
     let stride = if STRIDE == 0 { stride.max(1) } else { STRIDE };
-    let len = cells.min(out.len());
-    // Whole rows of the output, and the source rows they read.
-    let rows = len.div_ceil(stride);
-    let (origin, weights) = grid_position(x, y);
-    if let Some(grid) = inside_grid(image, origin, weights, (stride, rows))
-        && vector::sample_rows(&grid, rows, stride, out)
-    {
-        return;
+    let rows = cells.div_ceil(stride);
+    if let Some(grid) = grid(image, (x, y), (stride, rows), source) {
+        vector::sample_rows(&grid, rows, stride, out);
     }
-    let out = &mut out[..len];
-    let (x0, y0) = origin;
-    let height = image.height() as isize;
-    let source_rows = source.chunks_exact_mut(stride).take(rows + 1);
-    for (row, destination) in source_rows.enumerate() {
+}
+
+/// Staging bytes [`grid`] needs for `rows` rows of `stride` cells.
+pub(super) const fn staging_len(stride: usize, rows: usize) -> usize {
+    (rows + 1) * (vector::blocks_per_row(stride) * vector::BLOCK + 1)
+}
+
+/// The grid of `rows` rows of `stride` cells whose top-left sample is at
+/// `(x, y)`: read straight from `image` when all its source pixels
+/// (columns `x0 .. x0 + stride`, rows `y0 ..= y0 + rows`) are inside it
+/// and the image has every byte the vector blocks read; otherwise from
+/// `source`, which first receives those pixels with
+/// coordinates clamped to the image (edge pixels repeated), as many per row
+/// as the vector blocks read. `None` when `source` is shorter than
+/// [`staging_len`] (or the image is empty).
+#[inline(always)]
+pub(super) fn grid<'a>(
+    image: GrayImage<'a>,
+    (x, y): (f32, f32),
+    (stride, rows): (usize, usize),
+    source: &'a mut [u8],
+) -> Option<vector::Grid<'a>> {
+    let ((x0, y0), weights) = grid_position(x, y);
+    let (width, height) = (image.width() as isize, image.height() as isize);
+    let pitch = vector::blocks_per_row(stride) * vector::BLOCK + 1;
+    let inside =
+        x0 >= 0 && y0 >= 0 && x0 + (stride as isize) <= width && y0 + (rows as isize) < height;
+    if inside {
+        // The blocks of the last source row may read past the image's
+        // last byte (bottom-right corner): then staging.
+        let start = y0 as usize * image.stride() + x0 as usize;
+        let end = start + rows * image.stride() + pitch;
+        if let Some(data) = image.data().get(start..end) {
+            return Some(vector::Grid::new(data, image.stride(), weights));
+        }
+    }
+    if height == 0 {
+        return None;
+    }
+    let staging = source.get_mut(..staging_len(stride, rows))?;
+    // Rows that are wholly inside horizontally are plain copies.
+    let columns =
+        (x0 >= 0 && x0 + pitch as isize <= width).then(|| x0 as usize..x0 as usize + pitch);
+    for (row, destination) in staging.chunks_exact_mut(pitch).enumerate() {
         let yy = (y0 + row as isize).clamp(0, height - 1) as usize;
-        clamped_row(image.row(yy), x0, destination);
+        let source_row = image.row(yy);
+        match columns.clone().and_then(|columns| source_row.get(columns)) {
+            Some(pixels) => destination.copy_from_slice(pixels),
+            None => clamped_row(source_row, x0, destination),
+        }
     }
-    let (Some(top), Some(bottom)) = (source.get(..len + 1), source.get(stride..stride + len + 1))
-    else {
-        return;
-    };
-    interpolate(top, bottom, weights, out);
+    Some(vector::Grid::new(staging, pitch, weights))
 }
 
 /// The top-left source pixel of the grid whose top-left sample is at
@@ -63,25 +94,6 @@ pub(super) fn grid_position(x: f32, y: f32) -> ((isize, isize), [u16; 4]) {
     let w10 = ((one - wx) * wy) >> WEIGHT_BITS;
     let w11 = one - w00 - w01 - w10;
     ((x0, y0), [w00 as u16, w01 as u16, w10 as u16, w11 as u16])
-}
-
-/// The grid of `rows` rows of `stride` cells at `origin` read straight from
-/// `image`, when its source pixels (columns `x0 .. x0 + stride`, rows
-/// `y0 ..= y0 + rows`) are all inside the image; `None` near the border.
-#[inline]
-pub(super) fn inside_grid(
-    image: GrayImage<'_>,
-    (x0, y0): (isize, isize),
-    weights: [u16; 4],
-    (stride, rows): (usize, usize),
-) -> Option<vector::Grid<'_>> {
-    let (width, height) = (image.width() as isize, image.height() as isize);
-    let inside =
-        x0 >= 0 && y0 >= 0 && x0 + (stride as isize) <= width && y0 + (rows as isize) < height;
-    if !inside {
-        return None;
-    }
-    vector::Grid::new(image, (x0 as usize, y0 as usize), weights)
 }
 
 /// Splits a coordinate `v` (pixels) into its integer pixel and its
@@ -122,32 +134,6 @@ pub(super) fn clamped_row(row: &[u8], x0: isize, out: &mut [u8]) {
         dst.copy_from_slice(src);
     }
     out[end..].fill(last);
-}
-
-/// `out[i] = (w00·top[i] + w01·top[i+1] + w10·bottom[i] + w11·bottom[i+1])
-/// >> (WEIGHT_BITS − VALUE_FRACTION_BITS)` in `u16` (the weights sum to
-/// 256, so the sum is at most 255 · 256); `top` and `bottom` are one longer
-/// than `out` (`bottom` is `top` one grid row further on).
-#[inline]
-pub(super) fn interpolate(top: &[u8], bottom: &[u8], weights: [u16; 4], out: &mut [i16]) {
-    let [w00, w01, w10, w11] = weights;
-    let len = out.len();
-    let (Some(a), Some(b), Some(c), Some(d)) = (
-        top.get(..len),
-        top.get(1..len + 1),
-        bottom.get(..len),
-        bottom.get(1..len + 1),
-    ) else {
-        return;
-    };
-    for ((((value, &a), &b), &c), &d) in out.iter_mut().zip(a).zip(b).zip(c).zip(d) {
-        let sum = u16::from(a)
-            .wrapping_mul(w00)
-            .wrapping_add(u16::from(b).wrapping_mul(w01))
-            .wrapping_add(u16::from(c).wrapping_mul(w10))
-            .wrapping_add(u16::from(d).wrapping_mul(w11));
-        *value = (sum >> (WEIGHT_BITS - VALUE_FRACTION_BITS)) as i16;
-    }
 }
 
 /// Samples the `size × size` grid whose top-left sample is at `(x, y)`

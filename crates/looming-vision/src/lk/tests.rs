@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 
-use super::sampling::{clamped_row, fixed_position, interpolate};
+use super::sampling::{clamped_row, fixed_position, grid_position};
 use super::vector::{self, Grid};
 use super::*;
 use crate::GrayImage;
@@ -310,7 +310,7 @@ fn fixed_point_sampling_matches_bilinear() {
     // Room for the vector sampler's whole blocks past the 72 cells.
     let mut fixed = [0i16; 8 * 9 + BLOCK];
     let mut float = [0f32; 8 * 8];
-    let mut source = [0u8; 9 * 9 + 1];
+    let mut source = vec![0u8; staging_len(9, 8)];
     for (x, y) in [(3.3f32, 4.7f32), (-2.5, 1.25), (35.9, 26.1), (10.0, 10.0)] {
         sample_fixed::<0>(frame.view(), (x, y), (9, 8 * 9), &mut fixed, &mut source);
         sample_patch(frame.view(), x, y, 8, &mut float);
@@ -338,6 +338,31 @@ fn sampling_is_exact_on_integer_positions_and_clamps() {
     assert_eq!(out, [0.0, 0.0, 0.0, 0.0]);
     sample_patch(image, 3.5, 3.0, 2, &mut out);
     assert_eq!(out, [18.5, 19.0, 18.5, 19.0]);
+}
+
+/// The portable interpolation, cell by cell: `out[i] = (w00·top[i] + w01·top[i+1] + w10·bottom[i] + w11·bottom[i+1])
+/// >> (WEIGHT_BITS − VALUE_FRACTION_BITS)` in `u16` (the weights sum to
+/// 256, so the sum is at most 255 · 256); `top` and `bottom` are one longer
+/// than `out` (`bottom` is `top` one grid row further on).
+fn interpolate(top: &[u8], bottom: &[u8], weights: [u16; 4], out: &mut [i16]) {
+    let [w00, w01, w10, w11] = weights;
+    let len = out.len();
+    let (Some(a), Some(b), Some(c), Some(d)) = (
+        top.get(..len),
+        top.get(1..len + 1),
+        bottom.get(..len),
+        bottom.get(1..len + 1),
+    ) else {
+        return;
+    };
+    for ((((value, &a), &b), &c), &d) in out.iter_mut().zip(a).zip(b).zip(c).zip(d) {
+        let sum = u16::from(a)
+            .wrapping_mul(w00)
+            .wrapping_add(u16::from(b).wrapping_mul(w01))
+            .wrapping_add(u16::from(c).wrapping_mul(w10))
+            .wrapping_add(u16::from(d).wrapping_mul(w11));
+        *value = (sum >> (WEIGHT_BITS - VALUE_FRACTION_BITS)) as i16;
+    }
 }
 
 /// The portable sampling (clamped source copy, then one flat
@@ -379,14 +404,28 @@ fn exact_cells(samples: &[i16], stride: usize, cells: usize) -> Vec<i16> {
 fn vector_sampling_matches_the_portable_sampling() {
     let frame = render(&Texture::new(5), 61, 47, 1.0, [0.0, 0.0]);
     let image = frame.view();
-    let mut source = vec![0u8; 4096];
+    let mut source = vec![0u8; staging_len(40, 7)];
     for stride in [4, 10, 14, 17, 18, 24, 33, 40] {
         let cells = 7 * stride;
         let mut out = vec![0i16; cells + BLOCK];
-        for step in 0..400 {
-            // Inside, at every border and beyond it, at many fractions.
-            let x = -6.0 + (step % 20) as f32 * 3.37 + (step / 20) as f32 * 0.113;
-            let y = -5.0 + (step / 20) as f32 * 2.71 + (step % 7) as f32 * 0.0391;
+        let mut rng = looming_core::rng::SplitMix64::new(stride as u64);
+        let mut coordinate =
+            |low: f32, high: f32| low + (high - low) * (rng.next_u64() % 10_000) as f32 / 10_000.0;
+        for step in 0..600 {
+            // Inside, at every border and beyond it, at many fractions;
+            // every 4th grid ends on the image's last row or column (where
+            // a vector block would read past the image).
+            let (x, y) = match step % 4 {
+                0 => (
+                    coordinate(-8.0, 62.0),
+                    (47 - 8) as f32 + coordinate(-0.2, 0.99),
+                ),
+                1 => (
+                    (61 - stride) as f32 + coordinate(-2.0, 0.99),
+                    coordinate(-8.0, 48.0),
+                ),
+                _ => (coordinate(-8.0, 62.0), coordinate(-8.0, 48.0)),
+            };
             sample_fixed::<0>(image, (x, y), (stride, cells), &mut out, &mut source);
             assert_eq!(
                 exact_cells(&out, stride, cells),
@@ -404,12 +443,14 @@ fn vector_sampling_matches_the_portable_sampling() {
 #[test]
 fn vector_sampling_declines_a_short_output() {
     let frame = render(&Texture::new(5), 64, 48, 1.0, [0.0, 0.0]);
-    let grid = Grid::new(frame.view(), (3, 3), [64, 64, 64, 64]).unwrap();
+    let image = frame.view();
+    let at = |x: usize, y: usize| &image.data()[y * image.stride() + x..];
+    let grid = Grid::new(at(3, 3), image.stride(), [64, 64, 64, 64]);
     // Three rows of 14 need 2 · 14 + 16 cells.
     assert!(!vector::sample_rows(&grid, 3, 14, &mut [0i16; 2 * 14 + 15]));
     assert!(vector::sample_rows(&grid, 3, 14, &mut [0i16; 2 * 14 + 16]));
     // A grid reaching the last image row cannot read the row below it.
-    let bottom = Grid::new(frame.view(), (3, 45), [64, 64, 64, 64]).unwrap();
+    let bottom = Grid::new(at(3, 45), image.stride(), [64, 64, 64, 64]);
     assert!(!vector::sample_rows(&bottom, 3, 14, &mut [0i16; 64]));
 }
 
@@ -486,13 +527,14 @@ proptest! {
         prop_assert_eq!(vector::stats_sums(&t, &p, &mask), reference_stats_sums(&t, &p, &mask));
     }
 
-    /// Sampling and summing in one pass gives the sums over the sampled
-    /// window, and stores that window when asked.
+    /// Sampling and summing in one pass, inside the image or across its
+    /// border, gives the slow sums over the portably sampled window, and
+    /// stores that window when asked.
     #[test]
     fn fused_mismatch_matches_sampling_then_summing(
         n in (1usize..=14).prop_map(|k| 2 * k + 1),
-        x in 0.0f32..30.0,
-        y in 0.0f32..20.0,
+        x in -20.0f32..70.0,
+        y in -20.0f32..60.0,
         t in cells(64 * 32, 2040),
         g in cells(64 * 32, 2040),
     ) {
@@ -507,15 +549,15 @@ proptest! {
         };
         let (gx, gy) = (keep(&g, 0), keep(&g, padded));
         let template = t[..padded].to_vec();
-        let ((x0, y0), weights) = grid_position(x, y);
-        let grid = Grid::new(frame.view(), (x0 as usize, y0 as usize), weights).unwrap();
+        let mut source = vec![0u8; staging_len(stride, n)];
+        let grid = super::sampling::grid(frame.view(), (x, y), (stride, n), &mut source).unwrap();
         let mut patch = vec![0i16; len + BLOCK];
         let fused = vector::sample_mismatch(
             &grid, (n, stride), &vector::RowMask::new(n), &template, (&gx, &gy), Some(&mut patch),
         );
-        let mut sampled = vec![0i16; len + BLOCK];
-        prop_assert!(vector::sample_rows(&grid, n, stride, &mut sampled));
-        let expected = reference_mismatch(&template[..len], &sampled[..len], &gx, &gy);
+        // The independent reference: portable sampling, slow sums.
+        let sampled = portable_samples(frame.view(), (x, y), stride, len);
+        let expected = reference_mismatch(&template[..len], &sampled, &gx, &gy);
         if stride <= vector::MAX_BLOCKS * BLOCK {
             prop_assert_eq!(fused, Some(expected));
             let real_cells = |v: &[i16]| -> Vec<i16> { (0..len).filter(|&k| real(k)).map(|k| v[k]).collect() };

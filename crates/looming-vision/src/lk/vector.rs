@@ -22,7 +22,6 @@ use wide::{i16x8, i32x4, u8x16, u16x8};
 
 use super::window::PRODUCTS_PER_I32_SUM;
 use super::{VALUE_FRACTION_BITS, WEIGHT_BITS};
-use crate::GrayImage;
 
 /// Cells interpolated per vector step: one `u8x16` of source pixels, two
 /// `i16x8` of samples.
@@ -81,31 +80,26 @@ fn source_bytes(data: &[u8], start: usize) -> Option<&[u8; BLOCK + 1]> {
     data.get(start..start + BLOCK + 1)?.try_into().ok()
 }
 
-/// A grid whose top-left source pixel is `(x0, y0)`, with bilinear weights
-/// `weights`, read straight from `image`.
+/// Source pixels of a grid (the image's, or a clamped copy of them) and its
+/// bilinear weights.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Grid<'a> {
-    /// The image's bytes from the grid's top-left source pixel on.
+    /// The source bytes from the grid's top-left source pixel on.
     data: &'a [u8],
-    /// Bytes from one image row to the next.
-    image_stride: usize,
+    /// Bytes from one source row to the next.
+    pitch: usize,
     weights: Weights,
 }
 
 impl<'a> Grid<'a> {
-    /// The grid at source pixel `(x0, y0)` of `image`; `None` when that
-    /// pixel is not in the image.
-    pub(super) fn new(
-        image: GrayImage<'a>,
-        (x0, y0): (usize, usize),
-        weights: [u16; 4],
-    ) -> Option<Self> {
-        let data = image.data().get(y0 * image.stride() + x0..)?;
-        Some(Self {
+    /// The grid whose top-left source pixel is `data[0]`, source rows
+    /// `pitch` bytes apart.
+    pub(super) fn new(data: &'a [u8], pitch: usize, weights: [u16; 4]) -> Self {
+        Self {
             data,
-            image_stride: image.stride(),
+            pitch,
             weights: Weights::new(weights),
-        })
+        }
     }
 
     /// The source bytes that `blocks` blocks of grid row `row` read: the
@@ -115,9 +109,9 @@ impl<'a> Grid<'a> {
     #[inline(always)]
     fn row_sources(&self, row: usize, blocks: usize) -> Option<(&'a [u8], &'a [u8])> {
         let span = blocks * BLOCK + 1;
-        let start = row * self.image_stride;
-        let rows = self.data.get(start..start + self.image_stride + span)?;
-        Some((rows.get(..span)?, rows.get(self.image_stride..)?))
+        let start = row * self.pitch;
+        let rows = self.data.get(start..start + self.pitch + span)?;
+        Some((rows.get(..span)?, rows.get(self.pitch..)?))
     }
 
     /// Samples of block `block` of a row whose sources are `(top, bottom)`
