@@ -252,8 +252,6 @@ pub struct LkTracker {
     /// Template with a one-pixel border, `(n + 2)` rows of `stride`, and
     /// slack so that the flat gradient loop stays in bounds.
     template: Vec<i16>,
-    /// Template interior in window layout.
-    template_inner: Vec<i16>,
     grad_x: Vec<i16>,
     grad_y: Vec<i16>,
     patch: Vec<i16>,
@@ -297,10 +295,11 @@ impl LkTracker {
             mask,
             // The gradient of cell k reads template[k + 2·stride + 1];
             // sampling writes whole blocks, up to BLOCK cells past the end.
-            template: alloc::vec![0; window_len + 2 * stride + 2 + BLOCK],
+            // (and its interior, read from cell stride + 1 on, whole blocks
+            // of the last row: up to ROW_SLACK cells past the window).
+            template: alloc::vec![0; window_len + 2 * stride + 2 + ROW_SLACK],
             // The fused iteration reads whole blocks of the last row, up
             // to ROW_SLACK cells past the window (masked there).
-            template_inner: alloc::vec![0; window_len + ROW_SLACK],
             grad_x: alloc::vec![0; window_len + ROW_SLACK],
             grad_y: alloc::vec![0; window_len + ROW_SLACK],
             patch: alloc::vec![0; window_len + ROW_SLACK],
@@ -425,22 +424,13 @@ impl LkTracker {
         // Window slices of a length the compiler knows for a fixed STRIDE.
         let len = window_len(n, stride);
         let config = self.config;
-        let (
-            Some(mask),
-            Some(template),
-            Some(template_inner),
-            Some(grad_x),
-            Some(grad_y),
-            Some(patch),
-        ) = (
+        let (Some(mask), Some(template), Some(grad_x), Some(grad_y), Some(patch)) = (
             self.mask.get(..len),
-            self.template.get_mut(..len + 2 * stride + 2 + BLOCK),
-            self.template_inner.get_mut(..len + ROW_SLACK),
+            self.template.get_mut(..len + 2 * stride + 2 + ROW_SLACK),
             self.grad_x.get_mut(..len + ROW_SLACK),
             self.grad_y.get_mut(..len + ROW_SLACK),
             self.patch.get_mut(..len + BLOCK),
-        )
-        else {
+        ) else {
             return solution;
         };
         let source = &mut self.source[..];
@@ -471,9 +461,14 @@ impl LkTracker {
                 source,
             );
             let [gxx, gxy, gyy] =
-                gradient_moments(template, stride, mask, (grad_x, grad_y), template_inner)
-                    .map(|m| m as f64);
-            let (grad_x, grad_y, template_inner) = (&*grad_x, &*grad_y, &*template_inner);
+                gradient_moments(template, stride, mask, (grad_x, grad_y)).map(|m| m as f64);
+            let (grad_x, grad_y) = (&*grad_x, &*grad_y);
+            // The template's interior in window layout: cell k of the
+            // window is template cell k + stride + 1.
+            let Some(template_inner) = template.get(stride + 1..stride + 1 + len + ROW_SLACK)
+            else {
+                return solution;
+            };
             let determinant = gxx * gyy - gxy * gxy;
             let min_eigenvalue = 0.5 * (gxx + gyy)
                 - libm::sqrt((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));

@@ -619,12 +619,17 @@ fn gradient_and_moments_in_one_pass_match_the_reference() {
         let template: Vec<i16> = (0..len + 2 * stride + 2)
             .map(|_| (rng.next_u64() % 2041) as i16)
             .collect();
-        let (mut gx, mut gy, mut inner) = (vec![0; len], vec![0; len], vec![0; len]);
-        let sums =
-            vector::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy), &mut inner);
+        let (mut gx, mut gy) = (vec![0; len], vec![0; len]);
+        let sums = vector::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy));
         let (mut rx, mut ry, mut r_inner) = (vec![0; len], vec![0; len], vec![0; len]);
         reference_template_gradient(&template, stride, &mask, (&mut rx, &mut ry), &mut r_inner);
-        assert_eq!((&gx, &gy, &inner), (&rx, &ry, &r_inner), "window {n}");
+        assert_eq!((&gx, &gy), (&rx, &ry), "window {n}");
+        // The tracker reads the interior straight from the template.
+        assert_eq!(
+            &template[stride + 1..stride + 1 + len],
+            &r_inner[..],
+            "window {n}"
+        );
         assert_eq!(sums, reference_moments(&rx, &ry), "window {n}");
     }
 }

@@ -258,20 +258,18 @@ fn chunks(cells: &[i16]) -> impl Iterator<Item = &[[i16; 8]]> {
         .map(|chunk| chunk.as_chunks::<8>().0)
 }
 
-/// The template's central differences (not halved), masked, and its
-/// interior, all in window layout (cell `k` of the window is template cell
-/// `k + stride + 1`), together with their moments `[Σ gx², Σ gx·gy, Σ gy²]`
-/// in the same pass. `mask` (whose length, a multiple of 8, is the window
-/// length) zeroes the gradient on padding cells, so they drop out of every
-/// sum; their interior value is left unmasked. All zero (an untrackable
-/// window) if a buffer is too short.
+/// The template's central differences (not halved), masked, in window
+/// layout (cell `k` of the window is template cell `k + stride + 1`),
+/// together with their moments `[Σ gx², Σ gx·gy, Σ gy²]` in the same
+/// pass. `mask` (whose length, a multiple of 8, is the window length)
+/// zeroes the gradient on padding cells, so they drop out of every sum.
+/// All zero (an untrackable window) if a buffer is too short.
 #[inline]
 pub(super) fn gradient_moments(
     template: &[i16],
     stride: usize,
     mask: &[i16],
     (grad_x, grad_y): (&mut [i16], &mut [i16]),
-    inner: &mut [i16],
 ) -> [i64; 3] {
     let len = mask.len();
     let mut total = [0i64; 3];
@@ -279,19 +277,17 @@ pub(super) fn gradient_moments(
     while start < len {
         let end = (start + CHUNK_CELLS).min(len);
         let cells = |offset: usize| template.get(offset + start..offset + end);
-        let (Some(left), Some(right), Some(up), Some(down), Some(centre)) = (
+        let (Some(left), Some(right), Some(up), Some(down)) = (
             cells(stride),
             cells(stride + 2),
             cells(1),
             cells(2 * stride + 1),
-            cells(stride + 1),
         ) else {
             return [0; 3];
         };
-        let (Some(gx_out), Some(gy_out), Some(inner_out), Some(keep)) = (
+        let (Some(gx_out), Some(gy_out), Some(keep)) = (
             grad_x.get_mut(start..end),
             grad_y.get_mut(start..end),
-            inner.get_mut(start..end),
             mask.get(start..end),
         ) else {
             return [0; 3];
@@ -320,7 +316,6 @@ pub(super) fn gradient_moments(
             lanes[1] += gx.dot(gy);
             lanes[2] += gy.dot(gy);
         }
-        inner_out.copy_from_slice(centre);
         for (total, lanes) in total.iter_mut().zip(lanes) {
             *total += lanes_sum(lanes);
         }
