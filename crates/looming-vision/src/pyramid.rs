@@ -221,6 +221,8 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
+    use proptest::prelude::*;
+
     use super::*;
 
     fn reference_pyr_down(source: GrayImage<'_>) -> GrayBuffer {
@@ -285,5 +287,31 @@ mod tests {
         assert_eq!(reflect101(5, 5), 3);
         assert_eq!(reflect101(6, 5), 2);
         assert_eq!(reflect101(3, 1), 0);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The vector passes (whole vectors, the overlapping last vector,
+        /// the scalar rows narrower than a vector) against the direct
+        /// convolution, on random pixels and random sizes: odd and even,
+        /// widths on both sides of the vector lengths, and a row stride
+        /// wider than the image (padding bytes must not leak in).
+        #[test]
+        fn matches_direct_convolution_on_random_images(
+            (w, h, pad, data) in (15usize..80, 15usize..48, 0usize..20).prop_flat_map(|(w, h, pad)| {
+                (Just(w), Just(h), Just(pad), proptest::collection::vec(any::<u8>(), (w + pad) * h))
+            })
+        ) {
+            let image = GrayImage::new(&data, w, h, w + pad).unwrap();
+            let mut pyramid = Pyramid::new();
+            pyramid.build(image, 3);
+            let expected = reference_pyr_down(image);
+            prop_assert_eq!(pyramid.level(1).unwrap(), expected.view(), "{}×{} (+{})", w, h, pad);
+            if pyramid.levels() > 2 {
+                let expected2 = reference_pyr_down(expected.view());
+                prop_assert_eq!(pyramid.level(2).unwrap(), expected2.view(), "{}×{}", w, h);
+            }
+        }
     }
 }
