@@ -445,8 +445,16 @@ impl FastDetector {
                 });
             }
         };
-        // All seven rows exactly `width` long.
-        let row = |dy: usize| image.row(y + dy - CIRCLE_RADIUS).get(..width);
+        // All seven rows exactly `width` long, from one slice of the image
+        // (one bounds check for the band, then in-bounds offsets).
+        let stride = image.stride();
+        let Some(rows) = (y - CIRCLE_RADIUS)
+            .checked_mul(stride)
+            .and_then(|top| image.data().get(top..)?.get(..6 * stride + width))
+        else {
+            return;
+        };
+        let row = |dy: usize| rows.get(dy * stride..)?.get(..width);
         let (Some(r0), Some(r1), Some(r2), Some(r3), Some(r4), Some(r5), Some(r6)) =
             (row(0), row(1), row(2), row(3), row(4), row(5), row(6))
         else {

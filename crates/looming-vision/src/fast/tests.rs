@@ -381,3 +381,31 @@ proptest! {
         prop_assert_eq!(fast, reference);
     }
 }
+
+#[test]
+fn every_row_length_matches_reference() {
+    // Tested row lengths (width − 2·border) from below one vector block to
+    // over three: the pixel-by-pixel path, whole blocks only (multiples of
+    // 16) and whole blocks plus an overlapping last block; high thresholds
+    // saturate `c + t`.
+    let mut detector = FastDetector::new(FastConfig::default());
+    for border in [3usize, 4, 6] {
+        for n in 1usize..=50 {
+            let (width, height) = (n + 2 * border, 2 * border + 5);
+            let data = random_image(n as u64 * 31 + border as u64, width, height, 3);
+            let image = GrayImage::from_slice(&data, width, height).unwrap();
+            detector.config.border_px = border;
+            for nms in [true, false] {
+                detector.config.nonmax_suppression = nms;
+                for threshold in [1u8, 40, 200, 255] {
+                    let fast = detector.detect_candidates(image, threshold).to_vec();
+                    let reference = reference_candidates(image, threshold, border, nms);
+                    assert_eq!(
+                        fast, reference,
+                        "border {border}, n {n}, nms {nms}, threshold {threshold}"
+                    );
+                }
+            }
+        }
+    }
+}
