@@ -34,11 +34,14 @@
 //! and corners found that low on pure noise do not survive the tracker's
 //! correlation and forward–backward checks.
 //!
-//! Speed: a vectorised prefilter over each row (a 9-arc holds one pixel of
-//! each opposite pair (0, 8), (4, 12), (2, 10), (6, 14)) flags the few
-//! pixels that can be corners; each 16-pixel block with a flagged pixel then
-//! gets the exact test and the score of all 16 pixels at once in byte-vector
-//! minima and maxima (no per-pixel gathering of the circle, no bit masks).
+//! Speed: each row goes by blocks of 16 pixels in `wide` byte vectors
+//! (SSE2, NEON, or a portable fallback; no `unsafe`). A prefilter (a 9-arc
+//! holds one pixel of each opposite pair (0, 8), (4, 12), (2, 10), (6, 14);
+//! the first two pairs are tested first, the other two only when a lane
+//! passed) drops most blocks at once; a block with a lane left then gets
+//! the exact test and the score of all 16 pixels at once in byte-vector
+//! minima and maxima (no per-pixel gathering of the circle), and its
+//! corners are read off a `move_mask`.
 //! Scores live in a ring of three rows; a row is suppressed as soon as the
 //! next one is known, walking only its corners, and only written scores are
 //! cleared. All buffers are kept between frames.

@@ -3,17 +3,17 @@
 //!
 //! [`Prefilter`] flags, 16 pixels at a time in `wide` byte vectors, the
 //! pixels that can be corners (a 9-arc holds one pixel of each opposite
-//! pair of the circle); [`block_scores`]
-//! then computes the exact score of 16 consecutive pixels in byte-vector
-//! minima and maxima over the nine arcs, for the blocks that have a flagged
-//! pixel. [`score_from_values`] is the same arc formula for one pixel.
+//! pair of the circle); [`block_scores`] then computes the exact score of
+//! 16 consecutive pixels in byte-vector minima and maxima over the nine
+//! arcs, for the blocks that have a flagged pixel. [`score_from_values`] is
+//! the same arc formula for one pixel.
 
 use wide::u8x16;
 
 use super::CIRCLE_RADIUS;
 
 /// The 16 circle values around `(x, 3)` of the 7-row band `rows`, in
-/// [`CIRCLE`] order; `None` when the circle leaves a row.
+/// [`CIRCLE`](super::CIRCLE) order; `None` when the circle leaves a row.
 #[inline(always)]
 pub(super) fn circle_values(rows: &[&[u8]; 7], x: usize) -> Option<[u8; 16]> {
     let left = x.checked_sub(CIRCLE_RADIUS)?;
