@@ -34,14 +34,11 @@
 //! and corners found that low on pure noise do not survive the tracker's
 //! correlation and forward–backward checks.
 //!
-//! Speed: each row goes by blocks of 16 pixels in `wide` byte vectors
-//! (SSE2, NEON, or a portable fallback; no `unsafe`). A prefilter (a 9-arc
-//! holds one pixel of each opposite pair (0, 8), (4, 12), (2, 10), (6, 14);
-//! the first two pairs are tested first, the other two only when a lane
-//! passed) drops most blocks at once; a block with a lane left then gets
-//! the exact test and the score of all 16 pixels at once in byte-vector
-//! minima and maxima (no per-pixel gathering of the circle), and its
-//! corners are read off a `move_mask`.
+//! Speed: a vectorised prefilter over each row (a 9-arc holds one pixel of
+//! each opposite pair (0, 8), (4, 12), (2, 10), (6, 14)) flags the few
+//! pixels that can be corners; each 16-pixel block with a flagged pixel then
+//! gets the exact test and the score of all 16 pixels at once in byte-vector
+//! minima and maxima (no per-pixel gathering of the circle, no bit masks).
 //! Scores live in a ring of three rows; a row is suppressed as soon as the
 //! next one is known, walking only its corners, and only written scores are
 //! cleared. All buffers are kept between frames.
@@ -51,8 +48,7 @@ mod segment_test;
 use alloc::vec::Vec;
 
 use crate::GrayImage;
-use segment_test::{LANES, Prefilter, block_scores, full_test, nonzero_lanes, score_from_values};
-use wide::u8x16;
+use segment_test::{LANES, block_scores, full_test, prefilter, score_from_values};
 
 /// The Bresenham circle of radius 3 as `(dx, dy)`, clockwise from the top.
 pub const CIRCLE: [(isize, isize); 16] = [
@@ -212,6 +208,19 @@ fn is_local_max(above: &[u8], row: &[u8], below: &[u8], x: usize, score: u8) -> 
     score > a0.max(a1).max(a2).max(left) && score >= right.max(b0).max(b1).max(b2)
 }
 
+/// Calls `f(lane)` for each non-zero byte of `bytes`, lowest lane first.
+#[inline(always)]
+fn for_each_nonzero_lane<F: FnMut(usize)>(bytes: [u8; LANES], mut f: F) {
+    // One bit per lane: the high bit of each non-zero byte, gathered.
+    const HIGH: u128 = u128::from_ne_bytes([0x80; LANES]);
+    let word = u128::from_le_bytes(bytes);
+    let mut nonzero = (((word & !HIGH) + !HIGH) | word) & HIGH;
+    while nonzero != 0 {
+        f(nonzero.trailing_zeros() as usize / 8);
+        nonzero &= nonzero - 1;
+    }
+}
+
 /// FAST-9 detector owning its buffers and its adaptive threshold.
 ///
 /// # Examples
@@ -239,6 +248,8 @@ pub struct FastDetector {
     ring: Vec<u8>,
     /// Columns of the corners of each ring slot, to clear them.
     ring_columns: [Vec<u32>; 3],
+    /// Prefilter flags of the current row.
+    row_flags: Vec<u8>,
     width: usize,
     height: usize,
     candidates: Vec<Corner>,
@@ -257,6 +268,7 @@ impl FastDetector {
             last_threshold: 1,
             ring: Vec::new(),
             ring_columns: [Vec::new(), Vec::new(), Vec::new()],
+            row_flags: Vec::new(),
             width: 0,
             height: 0,
             candidates: Vec::new(),
@@ -374,6 +386,8 @@ impl FastDetector {
                 columns.clear();
                 columns.reserve(width);
             }
+            self.row_flags.clear();
+            self.row_flags.resize(width, 0);
             // At most one survivor per 2×2 block: no growth later.
             let survivors = (width.div_ceil(2) + 1) * (height.div_ceil(2) + 1);
             self.candidates.reserve(survivors);
@@ -427,9 +441,10 @@ impl FastDetector {
         let width = self.width;
         let slot = y % 3;
         let nms = self.config.nonmax_suppression;
-        let (Some(scores), Some(columns)) = (
+        let (Some(scores), Some(columns), Some(flags)) = (
             self.ring.get_mut(slot * width..(slot + 1) * width),
             self.ring_columns.get_mut(slot),
+            self.row_flags.get_mut(..width - 2 * border),
         ) else {
             return;
         };
@@ -449,7 +464,9 @@ impl FastDetector {
             }
         };
         // All seven rows exactly `width` long, from one slice of the image
-        // (one bounds check for the band, then in-bounds offsets).
+        // holding the band: one bounds check, then offsets within it. No
+        // overflow: the image is at least 7 rows high here, and a valid
+        // `GrayImage` holds `(height − 1) · stride + width` bytes.
         let stride = image.stride();
         let Some(rows) = (y - CIRCLE_RADIUS)
             .checked_mul(stride)
@@ -474,36 +491,42 @@ impl FastDetector {
             }
             return;
         }
-        let Some(prefilter) = Prefilter::new(&band, border, n, threshold) else {
-            return;
-        };
-        // Whole blocks, then the last `LANES` pixels (overlapping the block
-        // before them, whose pixels they skip), so that there is no scalar
-        // remainder.
-        let mut tested = 0;
-        while tested < n {
-            let start = tested.min(n - LANES);
-            let skip = tested - start;
-            tested = start + LANES;
-            let Some((bright, dark)) = prefilter.block(start) else {
-                continue;
+        // Whole blocks, then the last `LANES` pixels (overlapping), so that
+        // the vectorised loop has no scalar remainder.
+        let whole = n - n % LANES;
+        prefilter(&band, border, threshold, &mut flags[..whole]);
+        if whole < n {
+            prefilter(
+                &band,
+                border + n - LANES,
+                threshold,
+                &mut flags[n - LANES..],
+            );
+        }
+        const BRIGHT: u128 = u128::from_ne_bytes([1; LANES]);
+        const DARK: u128 = u128::from_ne_bytes([2; LANES]);
+        let mut done = 0;
+        while done < n {
+            // The last block overlaps the one before it; its lanes before
+            // `done` are skipped.
+            let skip = done;
+            let start = done.min(n - LANES);
+            done = start + LANES;
+            let Some(block) = flags.get(start..).and_then(|f| f.first_chunk::<LANES>()) else {
+                break;
             };
-            // The lanes not tested yet, as a bit mask.
-            let fresh = 0xFFFF_u32 << skip;
-            let bright = nonzero_lanes(bright) & fresh != 0;
-            let dark = nonzero_lanes(dark) & fresh != 0;
+            let word = u128::from_ne_bytes(*block);
+            if word == 0 {
+                continue;
+            }
             let x0 = border + start;
-            if (bright || dark)
-                && let Some(scores) = block_scores(&band, x0, threshold, bright, dark)
-            {
-                let mut corners = nonzero_lanes(u8x16::new(scores)) & fresh;
-                while corners != 0 {
-                    let lane = corners.trailing_zeros() as usize;
-                    corners &= corners - 1;
-                    if let Some(&score) = scores.get(lane) {
-                        found(x0 + lane, score);
+            let (bright, dark) = (word & BRIGHT != 0, word & DARK != 0);
+            if let Some(scores) = block_scores(&band, x0, threshold, bright, dark) {
+                for_each_nonzero_lane(scores, |lane| {
+                    if lane + start >= skip {
+                        found(x0 + lane, scores[lane]);
                     }
-                }
+                });
             }
         }
     }
