@@ -46,6 +46,28 @@ fn benches(c: &mut Criterion) {
             b.iter(|| black_box(detector.detect(black_box(frames[0].view())).len()));
         });
 
+        // The same detector through the 30-frame ping-pong sequence: a
+        // fresh frame each time, so data-dependent branches cost what they
+        // cost in the pipeline (one frame over and over is partly learnt
+        // by the branch predictor).
+        c.bench_with_input(
+            BenchmarkId::new("fast_sequence", &id),
+            &frames,
+            |b, frames| {
+                let order: Vec<usize> = (0..FRAMES).chain((1..FRAMES - 1).rev()).collect();
+                let mut detector = FastDetector::new(FastConfig::default());
+                for &index in &order {
+                    detector.detect(frames[index].view());
+                }
+                let mut step = 0usize;
+                b.iter(|| {
+                    let index = order[step % order.len()];
+                    step += 1;
+                    black_box(detector.detect(black_box(frames[index].view())).len())
+                });
+            },
+        );
+
         c.bench_with_input(BenchmarkId::new("lk", &id), &frames, |b, frames| {
             let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
             previous.build(frames[0].view(), 3);
