@@ -34,11 +34,14 @@
 //! and corners found that low on pure noise do not survive the tracker's
 //! correlation and forward–backward checks.
 //!
-//! Speed: a vectorised prefilter over each row (a 9-arc holds one pixel of
-//! each opposite pair (0, 8), (4, 12), (2, 10), (6, 14)) flags the few
-//! pixels that can be corners; each 16-pixel block with a flagged pixel then
-//! gets the exact test and the score of all 16 pixels at once in byte-vector
-//! minima and maxima (no per-pixel gathering of the circle, no bit masks).
+//! Speed: each row goes by blocks of 16 pixels in `wide` byte vectors
+//! (SSE2, NEON, or a portable fallback; no `unsafe`). A prefilter (a 9-arc
+//! holds one pixel of each opposite pair (0, 8), (4, 12), (2, 10), (6, 14))
+//! marks, without a branch, the blocks that can hold a corner in a bitmap;
+//! only those blocks then get the exact test and the score of all 16 pixels
+//! at once in byte-vector minima and maxima (no per-pixel gathering of the
+//! circle), their corners read off a `move_mask`. (A branch per block, or
+//! per prefilter stage, mispredicts on every new frame.)
 //! Scores live in a ring of three rows; a row is suppressed as soon as the
 //! next one is known, walking only its corners, and only written scores are
 //! cleared. All buffers are kept between frames.
@@ -48,7 +51,8 @@ mod segment_test;
 use alloc::vec::Vec;
 
 use crate::GrayImage;
-use segment_test::{LANES, block_scores, full_test, prefilter, score_from_values};
+use segment_test::{LANES, Prefilter, block_scores, full_test, nonzero_lanes, score_from_values};
+use wide::u8x16;
 
 /// The Bresenham circle of radius 3 as `(dx, dy)`, clockwise from the top.
 pub const CIRCLE: [(isize, isize); 16] = [
@@ -208,19 +212,6 @@ fn is_local_max(above: &[u8], row: &[u8], below: &[u8], x: usize, score: u8) -> 
     score > a0.max(a1).max(a2).max(left) && score >= right.max(b0).max(b1).max(b2)
 }
 
-/// Calls `f(lane)` for each non-zero byte of `bytes`, lowest lane first.
-#[inline(always)]
-fn for_each_nonzero_lane<F: FnMut(usize)>(bytes: [u8; LANES], mut f: F) {
-    // One bit per lane: the high bit of each non-zero byte, gathered.
-    const HIGH: u128 = u128::from_ne_bytes([0x80; LANES]);
-    let word = u128::from_le_bytes(bytes);
-    let mut nonzero = (((word & !HIGH) + !HIGH) | word) & HIGH;
-    while nonzero != 0 {
-        f(nonzero.trailing_zeros() as usize / 8);
-        nonzero &= nonzero - 1;
-    }
-}
-
 /// FAST-9 detector owning its buffers and its adaptive threshold.
 ///
 /// # Examples
@@ -248,8 +239,6 @@ pub struct FastDetector {
     ring: Vec<u8>,
     /// Columns of the corners of each ring slot, to clear them.
     ring_columns: [Vec<u32>; 3],
-    /// Prefilter flags of the current row.
-    row_flags: Vec<u8>,
     width: usize,
     height: usize,
     candidates: Vec<Corner>,
@@ -268,7 +257,6 @@ impl FastDetector {
             last_threshold: 1,
             ring: Vec::new(),
             ring_columns: [Vec::new(), Vec::new(), Vec::new()],
-            row_flags: Vec::new(),
             width: 0,
             height: 0,
             candidates: Vec::new(),
@@ -386,8 +374,6 @@ impl FastDetector {
                 columns.clear();
                 columns.reserve(width);
             }
-            self.row_flags.clear();
-            self.row_flags.resize(width, 0);
             // At most one survivor per 2×2 block: no growth later.
             let survivors = (width.div_ceil(2) + 1) * (height.div_ceil(2) + 1);
             self.candidates.reserve(survivors);
@@ -441,10 +427,9 @@ impl FastDetector {
         let width = self.width;
         let slot = y % 3;
         let nms = self.config.nonmax_suppression;
-        let (Some(scores), Some(columns), Some(flags)) = (
+        let (Some(scores), Some(columns)) = (
             self.ring.get_mut(slot * width..(slot + 1) * width),
             self.ring_columns.get_mut(slot),
-            self.row_flags.get_mut(..width - 2 * border),
         ) else {
             return;
         };
@@ -491,43 +476,48 @@ impl FastDetector {
             }
             return;
         }
-        // Whole blocks, then the last `LANES` pixels (overlapping), so that
-        // the vectorised loop has no scalar remainder.
-        let whole = n - n % LANES;
-        prefilter(&band, border, threshold, &mut flags[..whole]);
-        if whole < n {
-            prefilter(
-                &band,
-                border + n - LANES,
-                threshold,
-                &mut flags[n - LANES..],
-            );
-        }
-        const BRIGHT: u128 = u128::from_ne_bytes([1; LANES]);
-        const DARK: u128 = u128::from_ne_bytes([2; LANES]);
-        let mut done = 0;
-        while done < n {
-            // The last block overlaps the one before it; its lanes before
-            // `done` are skipped.
-            let skip = done;
-            let start = done.min(n - LANES);
-            done = start + LANES;
-            let Some(block) = flags.get(start..).and_then(|f| f.first_chunk::<LANES>()) else {
-                break;
-            };
-            let word = u128::from_ne_bytes(*block);
-            if word == 0 {
-                continue;
+        let Some(prefilter) = Prefilter::new(&band, border, n, threshold) else {
+            return;
+        };
+        // Block `b` starts at pixel `b · LANES`, except the last one, which
+        // ends at `n` and overlaps the one before it (its lanes before
+        // `b · LANES` are skipped). First a branch-free bitmap of the blocks
+        // that pass the prefilter, 64 blocks at a time, then only those:
+        // a branch per block would mispredict on every new frame.
+        let blocks = n.div_ceil(LANES);
+        let mut first = 0;
+        while first < blocks {
+            let count = (blocks - first).min(64);
+            let mut bitmap = 0u64;
+            for i in 0..count {
+                let start = ((first + i) * LANES).min(n - LANES);
+                let (bright, dark) = prefilter.margins(start);
+                bitmap |= u64::from(nonzero_lanes(bright | dark) != 0) << i;
             }
-            let x0 = border + start;
-            let (bright, dark) = (word & BRIGHT != 0, word & DARK != 0);
-            if let Some(scores) = block_scores(&band, x0, threshold, bright, dark) {
-                for_each_nonzero_lane(scores, |lane| {
-                    if lane + start >= skip {
-                        found(x0 + lane, scores[lane]);
+            while bitmap != 0 {
+                let b = first + bitmap.trailing_zeros() as usize;
+                bitmap &= bitmap - 1;
+                let start = (b * LANES).min(n - LANES);
+                let (bright, dark) = prefilter.margins(start);
+                // The lanes not tested yet, as a bit mask.
+                let fresh = 0xFFFF_u32 << (b * LANES - start) & 0xFFFF;
+                let bright = nonzero_lanes(bright) & fresh != 0;
+                let dark = nonzero_lanes(dark) & fresh != 0;
+                let x0 = border + start;
+                if (bright || dark)
+                    && let Some(scores) = block_scores(&band, x0, threshold, bright, dark)
+                {
+                    let mut corners = nonzero_lanes(u8x16::new(scores)) & fresh;
+                    while corners != 0 {
+                        let lane = corners.trailing_zeros() as usize;
+                        corners &= corners - 1;
+                        if let Some(&score) = scores.get(lane) {
+                            found(x0 + lane, score);
+                        }
                     }
-                });
+                }
             }
+            first += count;
         }
     }
 

@@ -1,11 +1,14 @@
 //! The FAST-9 segment test and score, per pixel and for 16 pixels at
 //! once (see the parent module for the definitions).
 //!
-//! [`prefilter`] flags, over a row, the pixels that can be corners (a 9-arc
-//! holds one pixel of each opposite pair of the circle); [`block_scores`]
-//! then computes the exact score of 16 consecutive pixels in byte-vector
-//! minima and maxima over the nine arcs, for the blocks that have a flagged
-//! pixel. [`score_from_values`] is the same arc formula for one pixel.
+//! [`Prefilter`] gives, 16 pixels at a time in `wide` byte vectors, the
+//! pixels of a row that can be corners (a 9-arc holds one pixel of each
+//! opposite pair of the circle); [`block_scores`] then computes the exact
+//! score of 16 consecutive pixels in byte-vector minima and maxima over the
+//! nine arcs, for the blocks that have such a pixel. [`score_from_values`]
+//! is the same arc formula for one pixel.
+
+use wide::u8x16;
 
 use super::CIRCLE_RADIUS;
 
@@ -122,51 +125,83 @@ pub(super) const LANES: usize = 16;
 /// Pixels of a band row read for one block: the block and 3 either side.
 pub(super) const SPAN: usize = LANES + 2 * CIRCLE_RADIUS;
 
-/// Vectorisable first test over `flags.len()` pixels of the band's middle
-/// row from `x0`: bit 0 of `flags` says "a bright arc is possible", bit 1
-/// "a dark arc is possible". A 9-arc holds one pixel of each opposite pair
-/// (0, 8), (4, 12), (2, 10), (6, 14), so a bright arc needs the smallest of
-/// the four pair maxima above `c + t`, a dark one the largest of the pair
-/// minima below `c − t`. Saturating `u8` arithmetic is exact: `v > 255` and
-/// `v < 0` are impossible.
+/// One 16-lane vector from `row[at..at + 16]` (zeros when the row is too
+/// short, which the callers' bounds rule out).
 #[inline(always)]
-pub(super) fn prefilter(band: &[&[u8]; 7], x0: usize, threshold: u8, flags: &mut [u8]) {
-    let n = flags.len();
-    let centre = &band[3][x0..][..n];
-    let p0 = &band[0][x0..][..n];
-    let p8 = &band[6][x0..][..n];
-    let p4 = &band[3][x0 + 3..][..n];
-    let p12 = &band[3][x0 - 3..][..n];
-    let p2 = &band[1][x0 + 2..][..n];
-    let p10 = &band[5][x0 - 2..][..n];
-    let p6 = &band[5][x0 + 2..][..n];
-    let p14 = &band[1][x0 - 2..][..n];
-    for i in 0..n {
-        let c = centre[i];
-        let pairs = [
-            (p0[i], p8[i]),
-            (p4[i], p12[i]),
-            (p2[i], p10[i]),
-            (p6[i], p14[i]),
-        ];
-        let mut min_of_max = u8::MAX;
-        let mut max_of_min = u8::MIN;
-        for (a, b) in pairs {
+fn load(row: &[u8], at: usize) -> u8x16 {
+    row.get(at..)
+        .and_then(|r| r.first_chunk::<LANES>())
+        .map_or(u8x16::splat(0), |lanes| u8x16::new(*lanes))
+}
+
+/// The first test of the pixels `x0..x0 + n` of the band's middle row,
+/// [`LANES`] at a time: a 9-arc holds one pixel of each opposite pair
+/// (0, 8), (4, 12), (2, 10), (6, 14) of the circle, so a bright arc needs
+/// the smallest of the four pair maxima above `c + t`, a dark one the
+/// largest of the four pair minima below `c − t`. Saturating `u8`
+/// arithmetic is exact: `v > 255` and `v < 0` are impossible.
+pub(super) struct Prefilter<'a> {
+    /// The middle row from `x0`.
+    centre: &'a [u8],
+    /// The four opposite pairs of circle pixels, each row from its offset.
+    pairs: [(&'a [u8], &'a [u8]); 4],
+    /// `t` in every lane.
+    threshold: u8x16,
+}
+
+impl<'a> Prefilter<'a> {
+    /// The prefilter of `n` pixels from `x0` (at least [`CIRCLE_RADIUS`]
+    /// from the band's edges); `None` when a circle leaves the band.
+    #[inline(always)]
+    pub(super) fn new(band: &[&'a [u8]; 7], x0: usize, n: usize, threshold: u8) -> Option<Self> {
+        let tap = |row: &'a [u8], dx: isize| -> Option<&'a [u8]> {
+            row.get(x0.checked_add_signed(dx)?..)?.get(..n)
+        };
+        Some(Self {
+            centre: tap(band[3], 0)?,
+            pairs: [
+                (tap(band[0], 0)?, tap(band[6], 0)?),
+                (tap(band[3], 3)?, tap(band[3], -3)?),
+                (tap(band[1], 2)?, tap(band[5], -2)?),
+                (tap(band[5], 2)?, tap(band[1], -2)?),
+            ],
+            threshold: u8x16::splat(threshold),
+        })
+    }
+
+    /// The bright and dark margins of the [`LANES`] pixels from `start`
+    /// (at most `n − LANES`): non-zero in the lanes where a bright,
+    /// respectively dark, arc is possible.
+    #[inline(always)]
+    pub(super) fn margins(&self, start: usize) -> (u8x16, u8x16) {
+        let centre = load(self.centre, start);
+        let mut min_of_max = u8x16::splat(u8::MAX);
+        let mut max_of_min = u8x16::splat(0);
+        for (a, b) in self.pairs {
+            let (a, b) = (load(a, start), load(b, start));
             min_of_max = min_of_max.min(a.max(b));
             max_of_min = max_of_min.max(a.min(b));
         }
-        // Margins above c + t and below c − t (0 when none), as bits.
-        let bright = min_of_max.saturating_sub(c.saturating_add(threshold));
-        let dark = c.saturating_sub(threshold).saturating_sub(max_of_min);
-        flags[i] = bright.min(1) | (dark.min(1) << 1);
+        (
+            min_of_max.saturating_sub(centre.saturating_add(self.threshold)),
+            centre
+                .saturating_sub(self.threshold)
+                .saturating_sub(max_of_min),
+        )
     }
+}
+
+/// Bit `i` set when lane `i` of `v` is non-zero.
+#[inline(always)]
+pub(super) fn nonzero_lanes(v: u8x16) -> u32 {
+    !(v.cmp_eq(u8x16::splat(0)).move_mask() as u32) & 0xFFFF
 }
 
 /// Exact segment test of the [`LANES`] pixels `x0..x0 + LANES` of the
 /// band's middle row at once (lane `i` is pixel `x0 + i`), in byte-vector
 /// operations: each lane's score when it is a corner at `threshold` (≥ 1),
 /// else 0. `bright` / `dark` say whether any lane passed that polarity of
-/// the [`prefilter`]; a polarity none passed is not computed (it cannot
+/// the [`Prefilter`]; a polarity none passed is not computed (it cannot
 /// give a corner's best arc: the other polarity then exceeds the
 /// threshold). `None` when the circles leave the band.
 ///
