@@ -409,3 +409,25 @@ fn every_row_length_matches_reference() {
         }
     }
 }
+
+#[test]
+fn rows_longer_than_one_bitmap_word_match_reference() {
+    // The blocks of a row are marked 64 at a time (1024 pixels): rows of
+    // just under, exactly, and over one and two words.
+    let mut detector = FastDetector::new(FastConfig {
+        border_px: 3,
+        ..FastConfig::default()
+    });
+    for n in [1023usize, 1024, 1025, 1040, 2048, 2061] {
+        let (width, height) = (n + 6, 12);
+        let data = random_image(n as u64, width, height, 3);
+        let image = GrayImage::from_slice(&data, width, height).unwrap();
+        for nms in [true, false] {
+            detector.config.nonmax_suppression = nms;
+            let fast = detector.detect_candidates(image, 30).to_vec();
+            let reference = reference_candidates(image, 30, 3, nms);
+            assert!(!reference.is_empty());
+            assert_eq!(fast, reference, "n {n}, nms {nms}");
+        }
+    }
+}
