@@ -183,24 +183,24 @@ impl DivergenceEstimator {
     }
 }
 
-/// Calls `f` with [`pair_ratio`] of each pair of `tracks` that `sampling`
-/// chooses and that is at least `min_baseline_px` long: every pair once
-/// (`i < j`), or `pairs` random pairs of distinct points drawn from `rng`
-/// (with replacement). The estimators share this so that they see the
-/// same pairs for the same seed.
-pub(crate) fn for_each_pair_ratio<F: FnMut(f64)>(
+/// Calls `f` with `measure(a, b)` of each pair of `tracks` that `sampling`
+/// chooses and that `measure` accepts (`Some`): every pair once (`i < j`),
+/// or `pairs` random pairs of distinct points drawn from `rng` (with
+/// replacement). The estimators share this so that they see the same pairs
+/// for the same seed.
+pub(crate) fn for_each_pair<T>(
     tracks: &[Track],
     sampling: PairSampling,
     rng: &mut SplitMix64,
-    min_baseline_px: f64,
-    mut f: F,
+    measure: impl Fn(&Track, &Track) -> Option<T>,
+    mut f: impl FnMut(T),
 ) {
     match sampling {
         PairSampling::All => {
             for (i, a) in tracks.iter().enumerate() {
                 for b in &tracks[i + 1..] {
-                    if let Some(r) = pair_ratio(a, b, min_baseline_px) {
-                        f(r);
+                    if let Some(value) = measure(a, b) {
+                        f(value);
                     }
                 }
             }
@@ -217,9 +217,9 @@ pub(crate) fn for_each_pair_ratio<F: FnMut(f64)>(
                     j += 1;
                 }
                 if let (Some(a), Some(b)) = (tracks.get(i as usize), tracks.get(j as usize))
-                    && let Some(r) = pair_ratio(a, b, min_baseline_px)
+                    && let Some(value) = measure(a, b)
                 {
-                    f(r);
+                    f(value);
                 }
             }
         }
@@ -238,6 +238,31 @@ pub fn pair_ratio(a: &Track, b: &Track, min_baseline_px: f64) -> Option<f64> {
     let d_curr = libm::sqrt(dx1 * dx1 + dy1 * dy1);
     let ratio = (d_prev - d_curr) / d_prev;
     (d_prev > 0.0 && d_prev >= min_baseline_px && ratio.is_finite()).then_some(ratio)
+}
+
+/// Squared ratio of the distances of a pair, `q = d_curr² / d_prev²`, when
+/// `d_prev² ≥ min_baseline_px²` (and > 0) and `q` is finite. [`pair_ratio`]
+/// is `1 − √q`, a decreasing function of `q`: order statistics (the median)
+/// can be taken on `q` and converted once, with no square root per pair
+/// (the square roots and the division were most of the cost of a pair).
+/// Equal to the ratio up to rounding (a few units in the last place of
+/// `1 − √q`).
+#[inline]
+pub fn pair_square_ratio(a: &Track, b: &Track, min_baseline_px: f64) -> Option<f64> {
+    let dx0 = f64::from(a.from[0]) - f64::from(b.from[0]);
+    let dy0 = f64::from(a.from[1]) - f64::from(b.from[1]);
+    let dx1 = f64::from(a.to[0]) - f64::from(b.to[0]);
+    let dy1 = f64::from(a.to[1]) - f64::from(b.to[1]);
+    let prev_sq = dx0 * dx0 + dy0 * dy0;
+    let q = (dx1 * dx1 + dy1 * dy1) / prev_sq;
+    let long_enough = prev_sq > 0.0 && prev_sq >= min_baseline_px * min_baseline_px;
+    (long_enough && q.is_finite()).then_some(q)
+}
+
+/// [`pair_ratio`] from the squared ratio `q` of [`pair_square_ratio`].
+#[inline]
+pub fn ratio_from_square_ratio(q: f64) -> f64 {
+    1.0 - libm::sqrt(q)
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@
 
 use looming_core::rng::SplitMix64;
 
-use super::{DivergenceEstimate, for_each_pair_ratio};
+use super::{DivergenceEstimate, for_each_pair, pair_ratio};
 use crate::Track;
 
 /// How pairs are chosen.
@@ -89,7 +89,8 @@ impl PairsMean {
         }
         let baseline = self.config.min_baseline_px;
         let (mut sum, mut count) = (0.0f64, 0usize);
-        for_each_pair_ratio(tracks, self.config.sampling, &mut self.rng, baseline, |r| {
+        let ratio = |a: &Track, b: &Track| pair_ratio(a, b, baseline);
+        for_each_pair(tracks, self.config.sampling, &mut self.rng, ratio, |r| {
             sum += r;
             count += 1;
         });

@@ -11,7 +11,10 @@ use alloc::vec::Vec;
 
 use looming_core::rng::SplitMix64;
 
-use super::{DivergenceEstimate, PairSampling, for_each_pair_ratio};
+use super::{
+    DivergenceEstimate, PairSampling, for_each_pair, pair_ratio, pair_square_ratio,
+    ratio_from_square_ratio,
+};
 use crate::Track;
 
 /// Which robust statistic of the ratios.
@@ -76,7 +79,7 @@ impl Default for RobustConfig {
 pub struct RobustPairs {
     config: RobustConfig,
     rng: SplitMix64,
-    ratios: Vec<f64>,
+    values: Vec<f64>,
 }
 
 impl RobustPairs {
@@ -85,7 +88,7 @@ impl RobustPairs {
         Self {
             config,
             rng: SplitMix64::new(config.seed),
-            ratios: Vec::new(),
+            values: Vec::new(),
         }
     }
 
@@ -104,24 +107,31 @@ impl RobustPairs {
         let max_pairs = self.config.max_pairs.max(1);
         let n = tracks.len();
         let all_pairs = n.saturating_mul(n - 1) / 2;
-        self.ratios.clear();
-        self.ratios.reserve(all_pairs.min(max_pairs));
+        self.values.clear();
+        self.values.reserve(all_pairs.min(max_pairs));
         let sampling = if all_pairs <= max_pairs {
             PairSampling::All
         } else {
             PairSampling::Random { pairs: max_pairs }
         };
-        let ratios = &mut self.ratios;
-        for_each_pair_ratio(tracks, sampling, &mut self.rng, baseline, |r| {
-            ratios.push(r);
-        });
-        let count = self.ratios.len();
+        let values = &mut self.values;
         let statistic = match self.config.statistic {
-            RobustStatistic::Median => median(&mut self.ratios)?,
-            RobustStatistic::TrimmedMean { trim_fraction } => {
-                trimmed_mean(&mut self.ratios, trim_fraction)?
+            // The median of the ratios is the ratio of the median squared
+            // ratio (a decreasing map): no square root per pair.
+            RobustStatistic::Median => {
+                let square_ratio = |a: &Track, b: &Track| pair_square_ratio(a, b, baseline);
+                for_each_pair(tracks, sampling, &mut self.rng, square_ratio, |q| {
+                    values.push(q);
+                });
+                median_of_monotone(values, ratio_from_square_ratio)
             }
-        };
+            RobustStatistic::TrimmedMean { trim_fraction } => {
+                let ratio = |a: &Track, b: &Track| pair_ratio(a, b, baseline);
+                for_each_pair(tracks, sampling, &mut self.rng, ratio, |r| values.push(r));
+                trimmed_mean(values, trim_fraction)
+            }
+        }?;
+        let count = self.values.len();
         Some(DivergenceEstimate {
             divergence_per_s: statistic / dt_s,
             samples: count,
@@ -133,16 +143,24 @@ impl RobustPairs {
 /// Median of `values` (reordered in place; mean of the middle two for an
 /// even count). `None` when empty.
 pub fn median(values: &mut [f64]) -> Option<f64> {
+    median_of_monotone(values, |value| value)
+}
+
+/// Median of `transform(v)` over `values`, for a monotone `transform`
+/// (increasing or decreasing): the middle value, or the middle two, of
+/// `values` transformed (and averaged), so `transform` runs at most twice.
+/// Reorders `values` in place; `None` when empty.
+pub fn median_of_monotone(values: &mut [f64], transform: impl Fn(f64) -> f64) -> Option<f64> {
     let n = values.len();
     if n == 0 {
         return None;
     }
     let (left, &mut upper, _) = values.select_nth_unstable_by(n / 2, f64::total_cmp);
     if n % 2 == 1 {
-        return Some(upper);
+        return Some(transform(upper));
     }
     let lower = left.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    Some(0.5 * (lower + upper))
+    Some(0.5 * (transform(lower) + transform(upper)))
 }
 
 /// Mean after dropping `trim_fraction` (clamped to `[0, 0.49]`) of the
@@ -171,6 +189,41 @@ mod tests {
     use crate::divergence::{PairsConfig, PairsMean};
 
     const DT: f64 = 1.0 / 30.0;
+
+    /// The median through the squared ratios is the median of the ratios
+    /// themselves (to rounding), with the same pairs counted, on noisy
+    /// tracks with outliers and on few tracks (odd and even pair counts).
+    #[test]
+    fn median_of_square_ratios_is_the_median_of_ratios() {
+        for (seed, count) in [(1, 50), (2, 7), (3, 4), (4, 13), (5, 30)] {
+            let tracks = scaled_tracks(seed, count, 1.01, [0.5, -2.0], 0.3, count / 5);
+            let mut ratios = Vec::new();
+            for (i, a) in tracks.iter().enumerate() {
+                for b in &tracks[i + 1..] {
+                    ratios.extend(pair_ratio(a, b, 20.0));
+                }
+            }
+            let expected = median(&mut ratios).unwrap() / DT;
+            let e = RobustPairs::new(RobustConfig::default())
+                .estimate(&tracks, DT)
+                .unwrap();
+            assert_eq!(e.samples, ratios.len(), "seed {seed}");
+            assert!(
+                (e.divergence_per_s - expected).abs() <= 1e-12 * expected.abs(),
+                "seed {seed}: {} vs {expected}",
+                e.divergence_per_s
+            );
+        }
+    }
+
+    #[test]
+    fn median_of_a_decreasing_map_is_the_map_of_the_median() {
+        let mut odd = [3.0, -1.0, 7.0, 2.0, 5.0];
+        assert_eq!(median_of_monotone(&mut odd, |v| -2.0 * v), Some(-6.0));
+        let mut even = [4.0, 1.0, 9.0, 16.0];
+        assert_eq!(median_of_monotone(&mut even, |v: f64| 10.0 - v), Some(3.5));
+        assert_eq!(median_of_monotone(&mut [], |v| v), None);
+    }
 
     #[test]
     fn exact_on_noise_free_scaling() {
