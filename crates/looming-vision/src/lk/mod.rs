@@ -52,6 +52,7 @@
 //! noise, where FAST at a low threshold fires on the noise, a noise-on-noise
 //! match can return near its start and pass the level-0 backward track.
 
+mod narrow;
 mod sampling;
 mod vector;
 mod window;
@@ -516,14 +517,12 @@ impl LkTracker {
                 let fused = grid(image_j, corner, (stride, n), source).and_then(|grid| {
                     let patch = keep_patch.then_some(&mut patch[..]);
                     let gradient = (grad_x, grad_y);
-                    sample_mismatch(
-                        &grid,
-                        (n, stride),
-                        &row_mask,
-                        template_inner,
-                        gradient,
-                        patch,
-                    )
+                    if narrow::SIDES.contains(&n) {
+                        narrow::sample_mismatch(&grid, (n, stride), template_inner, gradient, patch)
+                    } else {
+                        let mask = &row_mask;
+                        sample_mismatch(&grid, (n, stride), mask, template_inner, gradient, patch)
+                    }
                 });
                 let (bx, by) = match fused {
                     Some(sums) => sums,

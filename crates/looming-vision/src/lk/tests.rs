@@ -565,6 +565,18 @@ proptest! {
         } else {
             prop_assert_eq!(fused, None);
         }
+        // The narrow kernel (head and paired tails) for the sides it takes.
+        let mut narrow_patch = vec![0i16; len + BLOCK];
+        let narrow = super::narrow::sample_mismatch(
+            &grid, (n, stride), &template, (&gx, &gy), Some(&mut narrow_patch),
+        );
+        if super::narrow::SIDES.contains(&n) {
+            prop_assert_eq!(narrow, Some(expected));
+            let real_cells = |v: &[i16]| -> Vec<i16> { (0..len).filter(|&k| real(k)).map(|k| v[k]).collect() };
+            prop_assert_eq!(real_cells(&narrow_patch), real_cells(&sampled));
+        } else {
+            prop_assert_eq!(narrow, None);
+        }
     }
 }
 

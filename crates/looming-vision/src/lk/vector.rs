@@ -42,6 +42,17 @@ pub(super) struct Weights {
 }
 
 impl Weights {
+    /// `[w00, w01, w10, w11]`, one vector each.
+    #[inline(always)]
+    pub(super) fn vectors(&self) -> [u16x8; 4] {
+        [
+            self.top_left,
+            self.top_right,
+            self.bottom_left,
+            self.bottom_right,
+        ]
+    }
+
     /// Splats `[w00, w01, w10, w11]`.
     pub(super) fn new([w00, w01, w10, w11]: [u16; 4]) -> Self {
         Self {
@@ -100,6 +111,19 @@ impl<'a> Grid<'a> {
             pitch,
             weights: Weights::new(weights),
         }
+    }
+
+    /// The bilinear weights.
+    #[inline(always)]
+    pub(super) fn weights(&self) -> Weights {
+        self.weights
+    }
+
+    /// The first `BLOCK + 1` bytes of source row `row`, if the source has
+    /// them.
+    #[inline(always)]
+    pub(super) fn source_row(&self, row: usize) -> Option<&'a [u8; BLOCK + 1]> {
+        source_bytes(self.data, row * self.pitch)
     }
 
     /// The source bytes that `blocks` blocks of grid row `row` read: the
