@@ -24,8 +24,9 @@
 //! kernels run on 128-bit vectors (`vector`, through the `wide` crate:
 //! SSE2, NEON or plain arrays, no `unsafe`): windows inside the image are
 //! interpolated 16 cells at a time straight from it, and each Gauss–Newton
-//! iteration samples the matched window and sums its mismatch in one pass.
-//! Results are bit-identical to the plain loops (tested).
+//! iteration samples the matched window and sums its mismatch in one pass
+//! (for windows 9–12 wide, `narrow`, as 8-cell heads and paired 4-cell
+//! tails). Results are bit-identical to the plain loops (tested).
 //!
 //! **Units and frames.** Positions are in level-0 pixels, `(0, 0)` the
 //! centre of the top-left pixel, `x` right and `y` down. `residual` is the
