@@ -230,12 +230,9 @@ pub(crate) fn for_each_pair<T>(
 /// when `d_prev ≥ min_baseline_px` (and > 0).
 #[inline]
 pub fn pair_ratio(a: &Track, b: &Track, min_baseline_px: f64) -> Option<f64> {
-    let dx0 = f64::from(a.from[0]) - f64::from(b.from[0]);
-    let dy0 = f64::from(a.from[1]) - f64::from(b.from[1]);
-    let dx1 = f64::from(a.to[0]) - f64::from(b.to[0]);
-    let dy1 = f64::from(a.to[1]) - f64::from(b.to[1]);
-    let d_prev = libm::sqrt(dx0 * dx0 + dy0 * dy0);
-    let d_curr = libm::sqrt(dx1 * dx1 + dy1 * dy1);
+    let (prev_sq, curr_sq) = squared_distances(a, b);
+    let d_prev = libm::sqrt(prev_sq);
+    let d_curr = libm::sqrt(curr_sq);
     let ratio = (d_prev - d_curr) / d_prev;
     (d_prev > 0.0 && d_prev >= min_baseline_px && ratio.is_finite()).then_some(ratio)
 }
@@ -249,14 +246,23 @@ pub fn pair_ratio(a: &Track, b: &Track, min_baseline_px: f64) -> Option<f64> {
 /// `1 − √q`).
 #[inline]
 pub fn pair_square_ratio(a: &Track, b: &Track, min_baseline_px: f64) -> Option<f64> {
+    let (prev_sq, curr_sq) = squared_distances(a, b);
+    let q = curr_sq / prev_sq;
+    // As `d_prev > 0 && d_prev >= min_baseline_px` (a baseline ≤ 0 asks
+    // nothing more; NaN refuses every pair).
+    let long_enough =
+        prev_sq > 0.0 && (min_baseline_px <= 0.0 || prev_sq >= min_baseline_px * min_baseline_px);
+    (long_enough && q.is_finite()).then_some(q)
+}
+
+/// Squared distances (px²) between the two tracks, before and after.
+#[inline]
+fn squared_distances(a: &Track, b: &Track) -> (f64, f64) {
     let dx0 = f64::from(a.from[0]) - f64::from(b.from[0]);
     let dy0 = f64::from(a.from[1]) - f64::from(b.from[1]);
     let dx1 = f64::from(a.to[0]) - f64::from(b.to[0]);
     let dy1 = f64::from(a.to[1]) - f64::from(b.to[1]);
-    let prev_sq = dx0 * dx0 + dy0 * dy0;
-    let q = (dx1 * dx1 + dy1 * dy1) / prev_sq;
-    let long_enough = prev_sq > 0.0 && prev_sq >= min_baseline_px * min_baseline_px;
-    (long_enough && q.is_finite()).then_some(q)
+    (dx0 * dx0 + dy0 * dy0, dx1 * dx1 + dy1 * dy1)
 }
 
 /// [`pair_ratio`] from the squared ratio `q` of [`pair_square_ratio`].

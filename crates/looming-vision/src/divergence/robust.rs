@@ -195,18 +195,28 @@ mod tests {
     /// tracks with outliers and on few tracks (odd and even pair counts).
     #[test]
     fn median_of_square_ratios_is_the_median_of_ratios() {
-        for (seed, count) in [(1, 50), (2, 7), (3, 4), (4, 13), (5, 30)] {
+        // Baselines of 0 and below ask nothing more than d_prev > 0.
+        let cases = [
+            (1, 50, 20.0),
+            (2, 7, 20.0),
+            (3, 4, 20.0),
+            (4, 13, 0.0),
+            (5, 30, -5.0),
+        ];
+        for (seed, count, min_baseline_px) in cases {
             let tracks = scaled_tracks(seed, count, 1.01, [0.5, -2.0], 0.3, count / 5);
             let mut ratios = Vec::new();
             for (i, a) in tracks.iter().enumerate() {
                 for b in &tracks[i + 1..] {
-                    ratios.extend(pair_ratio(a, b, 20.0));
+                    ratios.extend(pair_ratio(a, b, min_baseline_px));
                 }
             }
             let expected = median(&mut ratios).unwrap() / DT;
-            let e = RobustPairs::new(RobustConfig::default())
-                .estimate(&tracks, DT)
-                .unwrap();
+            let config = RobustConfig {
+                min_baseline_px,
+                ..RobustConfig::default()
+            };
+            let e = RobustPairs::new(config).estimate(&tracks, DT).unwrap();
             assert_eq!(e.samples, ratios.len(), "seed {seed}");
             assert!(
                 (e.divergence_per_s - expected).abs() <= 1e-12 * expected.abs(),

@@ -500,7 +500,7 @@ impl FastDetector {
                 let start = (b * LANES).min(n - LANES);
                 let (bright, dark) = prefilter.margins(start);
                 // The lanes not tested yet, as a bit mask.
-                let fresh = 0xFFFF_u32 << (b * LANES - start) & 0xFFFF;
+                let fresh = (0xFFFF_u32 << (b * LANES - start)) & 0xFFFF;
                 let bright = nonzero_lanes(bright) & fresh != 0;
                 let dark = nonzero_lanes(dark) & fresh != 0;
                 let x0 = border + start;

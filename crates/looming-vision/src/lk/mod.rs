@@ -18,9 +18,10 @@
 //! central difference of its own interpolated samples. Samples falling
 //! outside the image take the nearest edge pixel (clamping), so a corner
 //! whose window leaves the image is still tracked, as OpenCV does (kornia
-//! drops them). Window rows are stored one sample longer than the window,
-//! the extra column having zero gradient, so that every window sum is one
-//! flat loop over the whole window rather than a short loop per row. The
+//! drops them). Window rows are stored `n + 3` cells apart (the template's
+//! `n + 2` columns and one more), the padding cells having zero gradient,
+//! so that every window sum is one flat loop over the whole window rather
+//! than a short loop per row. The
 //! kernels run on 128-bit vectors (`vector`, through the `wide` crate:
 //! SSE2, NEON or plain arrays, no `unsafe`): windows inside the image are
 //! interpolated 16 cells at a time straight from it, and each Gauss–Newton
@@ -252,7 +253,8 @@ pub struct LkTracker {
     /// (the tail is padding too), is that of every window array.
     mask: Vec<i16>,
     /// Template with a one-pixel border, `(n + 2)` rows of `stride`, and
-    /// slack so that the flat gradient loop stays in bounds.
+    /// slack for whole-block reads and writes; its interior (from cell
+    /// `stride + 1`) is the window-layout template of the iterations.
     template: Vec<i16>,
     grad_x: Vec<i16>,
     grad_y: Vec<i16>,
@@ -274,11 +276,15 @@ struct Solution {
 
 impl LkTracker {
     /// A tracker with `config` (window size forced odd and within
-    /// `3..=MAX_WINDOW_SIZE`, levels within `1..=pyramid::MAX_LEVELS`).
+    /// `3..=MAX_WINDOW_SIZE`, levels within `1..=pyramid::MAX_LEVELS`, at
+    /// least one iteration).
     pub fn new(config: LkConfig) -> Self {
         let mut config = config;
         config.window_size = (config.window_size.clamp(3, MAX_WINDOW_SIZE)) | 1;
         config.levels = config.levels.clamp(1, crate::pyramid::MAX_LEVELS);
+        // At least one iteration: the residual and the correlation check
+        // are computed on the last iterate's window.
+        config.max_iterations = config.max_iterations.max(1);
         let n = config.window_size;
         let stride = n + 3;
         let window_len = window_len(n, stride);
@@ -295,16 +301,18 @@ impl LkTracker {
             config,
             stride,
             mask,
-            // The gradient of cell k reads template[k + 2·stride + 1];
-            // sampling writes whole blocks, up to BLOCK cells past the end.
-            // (and its interior, read from cell stride + 1 on, whole blocks
-            // of the last row: up to ROW_SLACK cells past the window).
+            // Sampling writes whole blocks (up to BLOCK cells past its
+            // n + 2 rows), the gradient of cell k reads cell
+            // k + 2·stride + 1, and the interior is read from cell
+            // stride + 1 on in whole blocks of its last row (up to
+            // ROW_SLACK cells past the window).
             template: alloc::vec![0; window_len + 2 * stride + 2 + ROW_SLACK],
             // The fused iteration reads whole blocks of the last row, up
-            // to ROW_SLACK cells past the window (masked there).
+            // to ROW_SLACK cells past the window (zero gradient there).
             grad_x: alloc::vec![0; window_len + ROW_SLACK],
             grad_y: alloc::vec![0; window_len + ROW_SLACK],
-            patch: alloc::vec![0; window_len + ROW_SLACK],
+            // Written in whole blocks: up to BLOCK cells past the window.
+            patch: alloc::vec![0; window_len + BLOCK],
             row_mask: RowMask::new(n),
             // Clamped source rows of the template (n + 2 rows).
             source: alloc::vec![0; staging_len(stride, n + 2)],
@@ -436,6 +444,9 @@ impl LkTracker {
             return solution;
         };
         let source = &mut self.source[..];
+        // Rows of at most MAX_BLOCKS vector blocks are sampled and summed in
+        // one pass; wider windows sample, then sum.
+        let fusable = vector::blocks_per_row(stride) <= MAX_BLOCKS;
         let row_mask = self.row_mask;
         let half = (n / 2) as f32;
         let pixels = (n * n) as f64;
@@ -455,13 +466,11 @@ impl LkTracker {
             let point = [from[0] * scale, from[1] * scale];
             // Template and its gradient, once per level.
             let template_len = (n + 2) * stride;
-            sample_fixed::<STRIDE>(
-                image_i,
-                (point[0] - half - 1.0, point[1] - half - 1.0),
-                (stride, template_len),
-                template,
-                source,
-            );
+            let corner = (point[0] - half - 1.0, point[1] - half - 1.0);
+            if !sample_fixed::<STRIDE>(image_i, corner, (stride, template_len), template, source) {
+                solution.status = TrackStatus::Lost;
+                return solution;
+            }
             let [gxx, gxy, gyy] =
                 gradient_moments(template, stride, mask, (grad_x, grad_y)).map(|m| m as f64);
             let (grad_x, grad_y) = (&*grad_x, &*grad_y);
@@ -515,7 +524,8 @@ impl LkTracker {
                 // final window is kept (residual).
                 let corner = (target[0] - half, target[1] - half);
                 let keep_patch = level == 0 && start.is_none();
-                let fused = grid(image_j, corner, (stride, n), source).and_then(|grid| {
+                let fused = fusable.then(|| grid(image_j, corner, (stride, n), source));
+                let fused = fused.flatten().and_then(|grid| {
                     let patch = keep_patch.then_some(&mut patch[..]);
                     let gradient = (grad_x, grad_y);
                     if narrow::SIDES.contains(&n) {
@@ -529,7 +539,11 @@ impl LkTracker {
                     Some(sums) => sums,
                     // Rows of more than MAX_BLOCKS blocks: two passes.
                     None => {
-                        sample_fixed::<STRIDE>(image_j, corner, (stride, len), patch, source);
+                        let cells = (stride, n * stride);
+                        if !sample_fixed::<STRIDE>(image_j, corner, cells, patch, source) {
+                            solution.status = TrackStatus::Lost;
+                            return solution;
+                        }
                         mismatch(
                             &template_inner[..len],
                             &patch[..len],

@@ -15,8 +15,7 @@
 use bytemuck::cast;
 use wide::{i16x8, i32x4, u8x16, u16x8};
 
-use super::vector::{BLOCK, Grid, Weights};
-use super::{VALUE_FRACTION_BITS, WEIGHT_BITS};
+use super::vector::{BLOCK, Grid, lanes_sum};
 
 /// Cells of a row's head.
 const HEAD: usize = 8;
@@ -55,14 +54,6 @@ fn low_quads<T: bytemuck::Pod>(a: T, b: T) -> T {
     cast([a[0], b[0]])
 }
 
-/// `(w00·a + w01·b + w10·c + w11·d) >> 5` per lane, as the block kernel.
-#[inline(always)]
-fn interpolate(w: &Weights, top: (u16x8, u16x8), bottom: (u16x8, u16x8)) -> i16x8 {
-    let [w00, w01, w10, w11] = w.vectors();
-    let sum = top.0 * w00 + top.1 * w01 + bottom.0 * w10 + bottom.1 * w11;
-    cast(sum >> (WEIGHT_BITS - VALUE_FRACTION_BITS))
-}
-
 /// Eight cells of `cells` from `at`.
 #[inline(always)]
 fn load(cells: &[i16], at: usize) -> Option<i16x8> {
@@ -93,6 +84,8 @@ pub(super) fn sample_mismatch(
     // Source rows 0..=n exist; the row after the last (the partner of an
     // odd last row) reuses row n: its cells meet zero gradients.
     let source = |row: usize| grid.source_row(row.min(n)).map(SourceRow::new);
+    // Each lane adds 2 products per head and per tail vector: at most
+    // 6 per row pair, 36 for the window, far below PRODUCTS_PER_I32_SUM.
     let (mut sum_x, mut sum_y) = (i32x4::splat(0), i32x4::splat(0));
     let mut add = |at: (usize, usize), sample: i16x8, quads: bool| -> Option<()> {
         let cells = |array: &[i16]| -> Option<i16x8> {
@@ -113,14 +106,9 @@ pub(super) fn sample_mismatch(
         let (middle, bottom) = (source(row + 1)?, source(row + 2)?);
         let (first, second) = (row * stride, (row + 1) * stride);
         let head = |top: &SourceRow, bottom: &SourceRow| {
-            interpolate(
-                &weights,
-                (top.here[0], top.next[0]),
-                (bottom.here[0], bottom.next[0]),
-            )
+            weights.interpolate((top.here[0], top.next[0]), (bottom.here[0], bottom.next[0]))
         };
-        let tails = interpolate(
-            &weights,
+        let tails = weights.interpolate(
             (
                 low_quads(top.here[1], middle.here[1]),
                 low_quads(top.next[1], middle.next[1]),
@@ -156,6 +144,5 @@ pub(super) fn sample_mismatch(
         }
         top = bottom;
     }
-    let total = |lanes: i32x4| lanes.to_array().iter().map(|&l| i64::from(l)).sum::<i64>();
-    Some((total(sum_x), total(sum_y)))
+    Some((lanes_sum(sum_x), lanes_sum(sum_y)))
 }

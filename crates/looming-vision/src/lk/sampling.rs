@@ -10,24 +10,25 @@ use super::vector;
 
 /// Bilinear samples of the grid whose top-left sample is at `(x, y)`, in
 /// fixed point (`VALUE_FRACTION_BITS` fractional bits), row after row,
-/// `stride` apart, filling the first `cells` cells of `out`: rows of
-/// `stride − 1` exact samples, each followed by a padding cell of
-/// unspecified value (and a partial last row likewise unspecified). Whole
-/// vector blocks are written, so up to [`vector::BLOCK`] cells of `out`
-/// past `cells` are overwritten too: keep that room (without it, `out` is
-/// left partly written). `source` is the staging buffer of [`grid`].
+/// `stride` apart: the `cells.div_ceil(stride)` rows covering the first
+/// `cells` cells of `out`, each row's first `stride − 1` cells exact and
+/// its last one (the padding cell) of unspecified value. Whole vector
+/// blocks are written, so up to [`vector::BLOCK`] cells of `out` past the
+/// last row are overwritten too. `source` is the staging buffer of
+/// [`grid`]. `false`, with `out` partly written or not at all, when `out`
+/// or `source` is too short: then nothing of `out` may be used.
+#[must_use]
 pub(super) fn sample_fixed<const STRIDE: usize>(
     image: GrayImage<'_>,
     (x, y): (f32, f32),
     (stride, cells): (usize, usize),
     out: &mut [i16],
     source: &mut [u8],
-) {
+) -> bool {
     let stride = if STRIDE == 0 { stride.max(1) } else { STRIDE };
     let rows = cells.div_ceil(stride);
-    if let Some(grid) = grid(image, (x, y), (stride, rows), source) {
-        vector::sample_rows(&grid, rows, stride, out);
-    }
+    grid(image, (x, y), (stride, rows), source)
+        .is_some_and(|grid| vector::sample_rows(&grid, rows, stride, out))
 }
 
 /// Staging bytes [`grid`] needs for `rows` rows of `stride` cells.
@@ -142,6 +143,9 @@ pub(super) fn clamped_row(row: &[u8], x0: isize, out: &mut [u8]) {
 /// are computed once. A floating-point reference of the tracker's own
 /// fixed-point sampling, which it matches to about 1/8 gray level.
 pub fn sample_patch(image: GrayImage<'_>, x: f32, y: f32, size: usize, out: &mut [f32]) {
+    if size == 0 {
+        return;
+    }
     let x_floor = libm::floorf(x);
     let y_floor = libm::floorf(y);
     let (fx, fy) = (x - x_floor, y - y_floor);

@@ -237,6 +237,44 @@ fn clamped_rows_repeat_the_edges() {
     }
 }
 
+/// Golden digest of the tracks of FAST corners (offset to subpixel start
+/// points) over three frame pairs of an approach, for windows 7, 11 (the
+/// narrow kernel), 25 (16-cell blocks, two per row), 31 and 63 (rows of
+/// more than two blocks: two passes), as computed by the scalar tracker
+/// before the vector kernels (commit `81412fb`). Every bit of every
+/// position and residual, and every status, must be unchanged.
+#[test]
+fn tracks_match_the_golden_digest_of_the_scalar_tracker() {
+    let frames = crate::synthetic::approach_sequence(&Texture::new(2), 160, 120, 4);
+    let (mut digest, mut count) = (0xcbf2_9ce4_8422_2325_u64, 0usize);
+    for window_size in [7, 11, 25, 31, 63] {
+        let mut detector = FastDetector::new(FastConfig::default());
+        let mut tracker = LkTracker::new(LkConfig {
+            window_size,
+            ..LkConfig::default()
+        });
+        let mut tracks = Vec::new();
+        for pair in frames.windows(2) {
+            let (a, b) = pyramids(pair[0].view(), pair[1].view());
+            let points: Vec<[f32; 2]> = detector
+                .detect(pair[0].view())
+                .iter()
+                .map(|c| [c.x as f32 + 0.3, c.y as f32 - 0.2])
+                .collect();
+            tracker.track(&a, &b, points, &mut tracks);
+            for t in &tracks {
+                let status = format!("{:?}", t.status);
+                let bits = [t.to[0], t.to[1], t.residual].map(|v| u64::from(v.to_bits()));
+                for value in bits.into_iter().chain(status.bytes().map(u64::from)) {
+                    digest = (digest ^ value).wrapping_mul(0x0100_0000_01b3);
+                }
+                count += 1;
+            }
+        }
+    }
+    assert_eq!((count, digest), (750, 0x8b13_8328_6ad6_57c3));
+}
+
 #[test]
 fn specialised_strides_match_the_run_time_stride() {
     // The code compiled for a fixed stride and the same code with the
@@ -312,7 +350,13 @@ fn fixed_point_sampling_matches_bilinear() {
     let mut float = [0f32; 8 * 8];
     let mut source = vec![0u8; staging_len(9, 8)];
     for (x, y) in [(3.3f32, 4.7f32), (-2.5, 1.25), (35.9, 26.1), (10.0, 10.0)] {
-        sample_fixed::<0>(frame.view(), (x, y), (9, 8 * 9), &mut fixed, &mut source);
+        assert!(sample_fixed::<0>(
+            frame.view(),
+            (x, y),
+            (9, 8 * 9),
+            &mut fixed,
+            &mut source
+        ));
         sample_patch(frame.view(), x, y, 8, &mut float);
         let real = fixed[..8 * 9].chunks_exact(9).flat_map(|row| &row[..8]);
         for (f, g) in real.zip(&float) {
@@ -426,7 +470,13 @@ fn vector_sampling_matches_the_portable_sampling() {
                 ),
                 _ => (coordinate(-8.0, 62.0), coordinate(-8.0, 48.0)),
             };
-            sample_fixed::<0>(image, (x, y), (stride, cells), &mut out, &mut source);
+            assert!(sample_fixed::<0>(
+                image,
+                (x, y),
+                (stride, cells),
+                &mut out,
+                &mut source
+            ));
             assert_eq!(
                 exact_cells(&out, stride, cells),
                 exact_cells(
@@ -532,11 +582,11 @@ proptest! {
     /// stores that window when asked.
     #[test]
     fn fused_mismatch_matches_sampling_then_summing(
-        n in (1usize..=14).prop_map(|k| 2 * k + 1),
+        n in (1usize..=31).prop_map(|k| 2 * k + 1),
         x in -20.0f32..70.0,
         y in -20.0f32..60.0,
-        t in cells(64 * 32, 2040),
-        g in cells(64 * 32, 2040),
+        t in cells(2 * 4200, 2040),
+        g in cells(2 * 4200, 2040),
     ) {
         let frame = render(&Texture::new(9), 64, 52, 1.0, [0.0, 0.0]);
         let stride = n + 3;
@@ -636,12 +686,94 @@ fn gradient_and_moments_in_one_pass_match_the_reference() {
         let (mut rx, mut ry, mut r_inner) = (vec![0; len], vec![0; len], vec![0; len]);
         reference_template_gradient(&template, stride, &mask, (&mut rx, &mut ry), &mut r_inner);
         assert_eq!((&gx, &gy), (&rx, &ry), "window {n}");
-        // The tracker reads the interior straight from the template.
-        assert_eq!(
-            &template[stride + 1..stride + 1 + len],
-            &r_inner[..],
-            "window {n}"
-        );
         assert_eq!(sums, reference_moments(&rx, &ry), "window {n}");
+    }
+}
+
+#[test]
+fn gradient_moments_stay_exact_at_the_extreme_gradients() {
+    // Columns (then rows) 0, 0, 2040, 2040, …: every central difference is
+    // ±2040, the largest the tracker can produce, over the largest window
+    // (more cells than one exact chunk).
+    let n = MAX_WINDOW_SIZE;
+    let stride = n + 3;
+    let len = window_len(n, stride);
+    let mask: Vec<i16> = (0..len)
+        .map(|k| {
+            if k / stride < n && k % stride < n {
+                -1
+            } else {
+                0
+            }
+        })
+        .collect();
+    for along_x in [true, false] {
+        let template: Vec<i16> = (0..len + 2 * stride + 2)
+            .map(|k| {
+                let phase = if along_x { k % stride } else { k / stride };
+                if phase % 4 >= 2 { 2040 } else { 0 }
+            })
+            .collect();
+        let (mut gx, mut gy) = (vec![0; len], vec![0; len]);
+        let sums = vector::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy));
+        let (mut rx, mut ry, mut r_inner) = (vec![0; len], vec![0; len], vec![0; len]);
+        reference_template_gradient(&template, stride, &mask, (&mut rx, &mut ry), &mut r_inner);
+        let big = if along_x { &rx } else { &ry };
+        assert!(
+            big.iter()
+                .zip(&mask)
+                .all(|(&g, &m)| m == 0 || g.abs() == 2040)
+        );
+        assert_eq!(sums, reference_moments(&rx, &ry));
+        let expected = (n * n) as i64 * 2040 * 2040;
+        assert_eq!(if along_x { sums[0] } else { sums[2] }, expected);
+    }
+}
+
+#[test]
+fn large_windows_track_a_known_translation() {
+    // Windows of more than two 16-cell blocks per row take the two-pass
+    // path (sample, then sum).
+    let texture = Texture::new(6);
+    let (w, h) = (200, 160);
+    let a = render(&texture, w, h, 1.0, [0.0, 0.0]);
+    let b = render(&texture, w, h, 1.0, [1.3, -0.6]);
+    let (pa, pb) = pyramids(a.view(), b.view());
+    for window_size in [31, 45, 63] {
+        let mut tracker = LkTracker::new(LkConfig {
+            window_size,
+            levels: 2,
+            ..LkConfig::default()
+        });
+        let points: Vec<[f32; 2]> = (0..12)
+            .map(|k| [60.0 + (k % 4) as f32 * 27.5, 55.0 + (k / 4) as f32 * 25.0])
+            .collect();
+        let mut tracks = Vec::new();
+        tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
+        let mut errors: Vec<f32> = tracks
+            .iter()
+            .filter(|t| t.is_tracked())
+            .map(|t| {
+                let truth = map_point(
+                    [f64::from(t.from[0]), f64::from(t.from[1])],
+                    w,
+                    h,
+                    (1.0, [0.0, 0.0]),
+                    (1.0, [1.3, -0.6]),
+                );
+                let (dx, dy) = (f64::from(t.to[0]) - truth[0], f64::from(t.to[1]) - truth[1]);
+                (dx * dx + dy * dy).sqrt() as f32
+            })
+            .collect();
+        assert!(
+            errors.len() >= 10,
+            "window {window_size}: {} tracked",
+            errors.len()
+        );
+        let (median, _) = summary(&mut errors);
+        assert!(
+            median < 0.05,
+            "window {window_size}: median error {median} px"
+        );
     }
 }

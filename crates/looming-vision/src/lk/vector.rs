@@ -4,9 +4,9 @@
 //!
 //! **Sampling.** [`sample_rows`] interpolates a grid straight from the
 //! image, [`BLOCK`] cells at a time (the source bytes of a block and the
-//! same bytes one pixel on, widened to `u16`), with exactly the fixed-point
-//! formula of [`super::sampling::interpolate`]: the same value in every
-//! cell. [`sample_mismatch`] fuses that sampling with the mismatch sums, so
+//! same bytes one pixel on, widened to `u16`), with the fixed-point formula
+//! `(w00·a + w01·b + w10·c + w11·d) >> 5` of the portable interpolation
+//! (which the tests keep as the reference): the same value in every cell. [`sample_mismatch`] fuses that sampling with the mismatch sums, so
 //! the matched window of a Gauss–Newton iteration never goes through
 //! memory.
 //!
@@ -42,15 +42,15 @@ pub(super) struct Weights {
 }
 
 impl Weights {
-    /// `[w00, w01, w10, w11]`, one vector each.
+    /// Eight samples from the widened source pixels `(a, b)` of the top
+    /// row (a cell's pixel and the one right of it) and `(c, d)` of the
+    /// bottom row: `(w00·a + w01·b + w10·c + w11·d) >> 5` in `u16` (the
+    /// weights sum to 256, so the sum is at most 255 · 256).
     #[inline(always)]
-    pub(super) fn vectors(&self) -> [u16x8; 4] {
-        [
-            self.top_left,
-            self.top_right,
-            self.bottom_left,
-            self.bottom_right,
-        ]
+    pub(super) fn interpolate(&self, (a, b): (u16x8, u16x8), (c, d): (u16x8, u16x8)) -> i16x8 {
+        let sum =
+            a * self.top_left + b * self.top_right + c * self.bottom_left + d * self.bottom_right;
+        cast(sum >> (WEIGHT_BITS - VALUE_FRACTION_BITS))
     }
 
     /// Splats `[w00, w01, w10, w11]`.
@@ -75,13 +75,8 @@ fn interpolate_block(top: &[u8; BLOCK + 1], bottom: &[u8; BLOCK + 1], w: &Weight
     let [_, bottom_next @ ..] = bottom;
     let (a, b) = (u8x16::from(*top_here), u8x16::from(*top_next));
     let (c, d) = (u8x16::from(*bottom_here), u8x16::from(*bottom_next));
-    let half = |widen: fn(u8x16) -> u16x8| -> i16x8 {
-        let sum = widen(a) * w.top_left
-            + widen(b) * w.top_right
-            + widen(c) * w.bottom_left
-            + widen(d) * w.bottom_right;
-        cast(sum >> (WEIGHT_BITS - VALUE_FRACTION_BITS))
-    };
+    let half =
+        |widen: fn(u8x16) -> u16x8| w.interpolate((widen(a), widen(b)), (widen(c), widen(d)));
     [half(u16x8::from_u8x16_low), half(u16x8::from_u8x16_high)]
 }
 
@@ -214,7 +209,7 @@ impl RowMask {
 
 /// Sum of the four lanes, in `i64`.
 #[inline(always)]
-fn lanes_sum(lanes: i32x4) -> i64 {
+pub(super) fn lanes_sum(lanes: i32x4) -> i64 {
     lanes.to_array().iter().map(|&lane| i64::from(lane)).sum()
 }
 

@@ -1,5 +1,5 @@
-//! The window arrays of the tracker: their layout, the template gradient
-//! and the residual statistics (the sums themselves are in `vector`).
+//! The window arrays of the tracker: their layout and the residual
+//! statistics (the gradient and every sum are computed in `vector`).
 //!
 //! Every window array (template interior, gradients, matched window) is
 //! one flat run of cells stored `stride = n + 3` per row, padded to a
