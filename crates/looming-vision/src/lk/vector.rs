@@ -20,12 +20,15 @@
 use bytemuck::cast;
 use wide::{i16x8, i32x4, u8x16, u16x8};
 
-use super::window::PRODUCTS_PER_I32_SUM;
 use super::{VALUE_FRACTION_BITS, WEIGHT_BITS};
 
 /// Cells interpolated per vector step: one `u8x16` of source pixels, two
 /// `i16x8` of samples.
 pub(super) const BLOCK: usize = 16;
+
+/// Products per exact `i32` partial sum: each product is at most
+/// `2040 · 2040 < 2²²`, so 512 of them stay below `2³¹`.
+pub(super) const PRODUCTS_PER_I32_SUM: usize = 512;
 
 /// Cells per exact chunk of a flat sum: a dot product spreads 8 cells over
 /// 4 lanes, so each `i32` lane adds [`PRODUCTS_PER_I32_SUM`] products of a

@@ -20,10 +20,6 @@ pub(super) const fn window_len(n: usize, stride: usize) -> usize {
 /// registers of `i16`), so that their loops have no remainder.
 pub(super) const FLAT_BLOCK: usize = 16;
 
-/// Products per exact `i32` partial sum: each product is at most
-/// `2040 · 2040 < 2²²`, so 512 of them stay below `2³¹`.
-pub(super) const PRODUCTS_PER_I32_SUM: usize = 512;
-
 /// Mean `|t − p|` over the `n × n` real cells of a window (`mask`), in
 /// gray levels, and the zero-mean normalised cross-correlation of `t` and
 /// `p` (NaN when either window is flat).
