@@ -56,6 +56,7 @@
 
 mod narrow;
 mod sampling;
+mod sums;
 mod vector;
 mod window;
 
@@ -64,7 +65,8 @@ use alloc::vec::Vec;
 use crate::Pyramid;
 pub use sampling::sample_patch;
 use sampling::{grid, sample_fixed, staging_len};
-use vector::{BLOCK, MAX_BLOCKS, RowMask, gradient_moments, mismatch, sample_mismatch};
+use sums::{gradient_moments, mismatch};
+use vector::{BLOCK, MAX_BLOCKS, RowMask, sample_mismatch};
 
 /// Slack after the window arrays: the fused iteration reads whole vector
 /// blocks of the last row.

@@ -15,7 +15,8 @@
 use bytemuck::cast;
 use wide::{i16x8, i32x4, u8x16, u16x8};
 
-use super::vector::{BLOCK, Grid, lanes_sum};
+use super::sums::lanes_sum;
+use super::vector::{BLOCK, Grid};
 
 /// Cells of a row's head.
 const HEAD: usize = 8;

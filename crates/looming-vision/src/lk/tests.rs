@@ -5,6 +5,7 @@
 use proptest::prelude::*;
 
 use super::sampling::{clamped_row, fixed_position, grid_position};
+use super::sums;
 use super::vector::{self, Grid};
 use super::*;
 use crate::GrayImage;
@@ -573,8 +574,8 @@ proptest! {
         let (gx, gy) = (draw(-2040, 2040), draw(-2040, 2040));
         let (t, p) = (draw(0, 2040), draw(0, 2040));
         let mask = draw(-1, 0);
-        prop_assert_eq!(vector::mismatch(&t, &p, &gx, &gy), reference_mismatch(&t, &p, &gx, &gy));
-        prop_assert_eq!(vector::stats_sums(&t, &p, &mask), reference_stats_sums(&t, &p, &mask));
+        prop_assert_eq!(sums::mismatch(&t, &p, &gx, &gy), reference_mismatch(&t, &p, &gx, &gy));
+        prop_assert_eq!(sums::stats_sums(&t, &p, &mask), reference_stats_sums(&t, &p, &mask));
     }
 
     /// Sampling and summing in one pass, inside the image or across its
@@ -682,7 +683,7 @@ fn gradient_and_moments_in_one_pass_match_the_reference() {
             .map(|_| (rng.next_u64() % 2041) as i16)
             .collect();
         let (mut gx, mut gy) = (vec![0; len], vec![0; len]);
-        let sums = vector::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy));
+        let sums = sums::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy));
         let (mut rx, mut ry, mut r_inner) = (vec![0; len], vec![0; len], vec![0; len]);
         reference_template_gradient(&template, stride, &mask, (&mut rx, &mut ry), &mut r_inner);
         assert_eq!((&gx, &gy), (&rx, &ry), "window {n}");
@@ -715,7 +716,7 @@ fn gradient_moments_stay_exact_at_the_extreme_gradients() {
             })
             .collect();
         let (mut gx, mut gy) = (vec![0; len], vec![0; len]);
-        let sums = vector::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy));
+        let sums = sums::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy));
         let (mut rx, mut ry, mut r_inner) = (vec![0; len], vec![0; len], vec![0; len]);
         reference_template_gradient(&template, stride, &mask, (&mut rx, &mut ry), &mut r_inner);
         let big = if along_x { &rx } else { &ry };

@@ -1,5 +1,5 @@
 //! The window arrays of the tracker: their layout and the residual
-//! statistics (the gradient and every sum are computed in `vector`).
+//! statistics (the gradient and every sum are computed in `sums`).
 //!
 //! Every window array (template interior, gradients, matched window) is
 //! one flat run of cells stored `stride = n + 3` per row, padded to a
@@ -25,7 +25,7 @@ pub(super) const FLAT_BLOCK: usize = 16;
 /// `p` (NaN when either window is flat).
 #[inline]
 pub(super) fn window_stats(template: &[i16], patch: &[i16], mask: &[i16], n: usize) -> (f32, f32) {
-    let sums = super::vector::stats_sums(template, patch, mask);
+    let sums = super::sums::stats_sums(template, patch, mask);
     let [abs, st, sp, stt, spp, stp] = sums;
     let count = (n * n) as i64;
     let covariance = (count * stp - st * sp) as f64;
