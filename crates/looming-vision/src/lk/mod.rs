@@ -71,7 +71,7 @@ use vector::{BLOCK, MAX_BLOCKS, RowMask, sample_mismatch};
 /// Slack after the window arrays: the fused iteration reads whole vector
 /// blocks of the last row.
 const ROW_SLACK: usize = MAX_BLOCKS * BLOCK;
-use window::{window_len, window_stats};
+use window::{window_len, window_mask, window_stats};
 
 /// Bilinear weights are integers summing to `1 << WEIGHT_BITS` (position
 /// quantised to 1/256 px): `255 · 256` still fits a `u16`.
@@ -290,15 +290,7 @@ impl LkTracker {
         let n = config.window_size;
         let stride = n + 3;
         let window_len = window_len(n, stride);
-        let mask = (0..window_len)
-            .map(|k| {
-                if k / stride < n && k % stride < n {
-                    -1
-                } else {
-                    0
-                }
-            })
-            .collect();
+        let mask = window_mask(n, stride);
         Self {
             config,
             stride,

@@ -670,15 +670,7 @@ fn gradient_and_moments_in_one_pass_match_the_reference() {
     for n in [3usize, 7, 11, 15, 21, 31, 63] {
         let stride = n + 3;
         let len = window_len(n, stride);
-        let mask: Vec<i16> = (0..len)
-            .map(|k| {
-                if k / stride < n && k % stride < n {
-                    -1
-                } else {
-                    0
-                }
-            })
-            .collect();
+        let mask = window_mask(n, stride);
         let template: Vec<i16> = (0..len + 2 * stride + 2)
             .map(|_| (rng.next_u64() % 2041) as i16)
             .collect();
@@ -699,15 +691,7 @@ fn gradient_moments_stay_exact_at_the_extreme_gradients() {
     let n = MAX_WINDOW_SIZE;
     let stride = n + 3;
     let len = window_len(n, stride);
-    let mask: Vec<i16> = (0..len)
-        .map(|k| {
-            if k / stride < n && k % stride < n {
-                -1
-            } else {
-                0
-            }
-        })
-        .collect();
+    let mask = window_mask(n, stride);
     for along_x in [true, false] {
         let template: Vec<i16> = (0..len + 2 * stride + 2)
             .map(|k| {

@@ -8,12 +8,28 @@
 //! that each sum is one loop over the whole window. Sums are exact integer
 //! sums (`i32` partial sums, `i64` totals).
 
+use alloc::vec::Vec;
+
 use super::VALUE_SCALE;
 
 /// Length of the flat window arrays for an `n × n` window stored `stride`
 /// apart: `n · stride` rounded up to a multiple of [`FLAT_BLOCK`].
 pub(super) const fn window_len(n: usize, stride: usize) -> usize {
     (n * stride).div_ceil(FLAT_BLOCK) * FLAT_BLOCK
+}
+
+/// The mask of an `n × n` window stored `stride` apart: all ones on the
+/// real cells, zero on the padding, [`window_len`] cells long.
+pub(super) fn window_mask(n: usize, stride: usize) -> Vec<i16> {
+    (0..window_len(n, stride))
+        .map(|k| {
+            if k / stride < n && k % stride < n {
+                -1
+            } else {
+                0
+            }
+        })
+        .collect()
 }
 
 /// Flat window arrays are padded to a multiple of this many cells (two SSE
