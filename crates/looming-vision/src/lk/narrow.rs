@@ -13,10 +13,10 @@
 //! per cell is the one of the block kernel: same samples, same exact sums.
 
 use bytemuck::cast;
-use wide::{i16x8, i32x4, u8x16, u16x8};
+use wide::{i16x8, i32x4};
 
 use super::sums::lanes_sum;
-use super::vector::{BLOCK, Grid};
+use super::vector::{Grid, SourceRow};
 
 /// Cells of a row's head.
 const HEAD: usize = 8;
@@ -26,27 +26,6 @@ const TAIL: usize = 4;
 
 /// Window sides this kernel handles: a head and a partial or whole tail.
 pub(super) const SIDES: core::ops::RangeInclusive<usize> = HEAD + 1..=HEAD + TAIL;
-
-/// One source row widened to `u16`: its first 16 bytes and the same bytes
-/// one pixel on, as low (head) and high (tail) halves.
-#[derive(Debug, Clone, Copy)]
-struct SourceRow {
-    here: [u16x8; 2],
-    next: [u16x8; 2],
-}
-
-impl SourceRow {
-    #[inline(always)]
-    fn new(bytes: &[u8; BLOCK + 1]) -> Self {
-        let [here @ .., _] = bytes;
-        let [_, next @ ..] = bytes;
-        let (here, next) = (u8x16::from(*here), u8x16::from(*next));
-        Self {
-            here: [u16x8::from_u8x16_low(here), u16x8::from_u8x16_high(here)],
-            next: [u16x8::from_u8x16_low(next), u16x8::from_u8x16_high(next)],
-        }
-    }
-}
 
 /// The low four lanes of `a`, then the low four of `b`.
 #[inline(always)]

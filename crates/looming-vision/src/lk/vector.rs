@@ -53,20 +53,37 @@ impl Weights {
     }
 }
 
+/// One source row of a block widened to `u16`: its `BLOCK` bytes and the
+/// same bytes one pixel on, each as low and high halves.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SourceRow {
+    /// The block's own bytes (pixel `x` for cell `x`).
+    pub(super) here: [u16x8; 2],
+    /// The bytes one pixel on (pixel `x + 1` for cell `x`).
+    pub(super) next: [u16x8; 2],
+}
+
+impl SourceRow {
+    /// The row whose `BLOCK + 1` source bytes are `bytes`.
+    #[inline(always)]
+    pub(super) fn new(bytes: &[u8; BLOCK + 1]) -> Self {
+        let [here @ .., _] = bytes;
+        let [_, next @ ..] = bytes;
+        let (here, next) = (u8x16::from(*here), u8x16::from(*next));
+        Self {
+            here: [u16x8::from_u8x16_low(here), u16x8::from_u8x16_high(here)],
+            next: [u16x8::from_u8x16_low(next), u16x8::from_u8x16_high(next)],
+        }
+    }
+}
+
 /// Samples of `BLOCK` cells from two source rows, each given as the
 /// `BLOCK + 1` bytes the block reads: `(w00·a + w01·b + w10·c + w11·d) >> 5`
 /// in `u16`, exactly as the portable interpolation.
 #[inline(always)]
 fn interpolate_block(top: &[u8; BLOCK + 1], bottom: &[u8; BLOCK + 1], w: &Weights) -> [i16x8; 2] {
-    let [top_here @ .., _] = top;
-    let [_, top_next @ ..] = top;
-    let [bottom_here @ .., _] = bottom;
-    let [_, bottom_next @ ..] = bottom;
-    let (a, b) = (u8x16::from(*top_here), u8x16::from(*top_next));
-    let (c, d) = (u8x16::from(*bottom_here), u8x16::from(*bottom_next));
-    let half =
-        |widen: fn(u8x16) -> u16x8| w.interpolate((widen(a), widen(b)), (widen(c), widen(d)));
-    [half(u16x8::from_u8x16_low), half(u16x8::from_u8x16_high)]
+    let (top, bottom) = (SourceRow::new(top), SourceRow::new(bottom));
+    [0, 1].map(|k| w.interpolate((top.here[k], top.next[k]), (bottom.here[k], bottom.next[k])))
 }
 
 /// The `BLOCK + 1` source bytes from `start`, if the image has them.
