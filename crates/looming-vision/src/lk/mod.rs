@@ -21,13 +21,13 @@
 //! drops them). Window rows are stored `n + 3` cells apart (the template's
 //! `n + 2` columns and one more), the padding cells having zero gradient,
 //! so that every window sum is one flat loop over the whole window rather
-//! than a short loop per row. The
-//! kernels run on 128-bit vectors (`vector`, through the `wide` crate:
-//! SSE2, NEON or plain arrays, no `unsafe`): windows inside the image are
-//! interpolated 16 cells at a time straight from it, and each Gauss–Newton
-//! iteration samples the matched window and sums its mismatch in one pass
-//! (for windows 9–12 wide, `narrow`, as 8-cell heads and paired 4-cell
-//! tails). Results are bit-identical to the plain loops (tested).
+//! than a short loop per row. The kernels run on 128-bit vectors (`vector`
+//! and `sums`, through the `wide` crate: SSE2, NEON or plain arrays, no
+//! `unsafe`): windows inside the image are interpolated 16 cells at a time
+//! straight from it, and each Gauss–Newton iteration samples the matched
+//! window and sums its mismatch in one pass (for windows 9–12 wide,
+//! `narrow`, as 8-cell heads and paired 4-cell tails). Results are
+//! bit-identical to the plain loops (tested).
 //!
 //! **Units and frames.** Positions are in level-0 pixels, `(0, 0)` the
 //! centre of the top-left pixel, `x` right and `y` down. `residual` is the
@@ -67,11 +67,11 @@ pub use sampling::sample_patch;
 use sampling::{grid, sample_fixed, staging_len};
 use sums::{gradient_moments, mismatch};
 use vector::{BLOCK, MAX_BLOCKS, RowMask, sample_mismatch};
+use window::{window_len, window_mask, window_stats};
 
 /// Slack after the window arrays: the fused iteration reads whole vector
 /// blocks of the last row.
 const ROW_SLACK: usize = MAX_BLOCKS * BLOCK;
-use window::{window_len, window_mask, window_stats};
 
 /// Bilinear weights are integers summing to `1 << WEIGHT_BITS` (position
 /// quantised to 1/256 px): `255 · 256` still fits a `u16`.
@@ -531,7 +531,8 @@ impl LkTracker {
                 });
                 let (bx, by) = match fused {
                     Some(sums) => sums,
-                    // Rows of more than MAX_BLOCKS blocks: two passes.
+                    // Rows of more than MAX_BLOCKS blocks (or a fused pass
+                    // that could not run): sample, then sum.
                     None => {
                         let cells = (stride, n * stride);
                         if !sample_fixed::<STRIDE>(image_j, corner, cells, patch, source) {

@@ -33,7 +33,7 @@ pub(super) fn sample_fixed<const STRIDE: usize>(
 
 /// Staging bytes [`grid`] needs for `rows` rows of `stride` cells.
 pub(super) const fn staging_len(stride: usize, rows: usize) -> usize {
-    (rows + 1) * (vector::blocks_per_row(stride) * vector::BLOCK + 1)
+    (rows + 1) * vector::source_span(stride)
 }
 
 /// The grid of `rows` rows of `stride` cells whose top-left sample is at
@@ -53,7 +53,7 @@ pub(super) fn grid<'a>(
 ) -> Option<vector::Grid<'a>> {
     let ((x0, y0), weights) = grid_position(x, y);
     let (width, height) = (image.width() as isize, image.height() as isize);
-    let pitch = vector::blocks_per_row(stride) * vector::BLOCK + 1;
+    let pitch = vector::source_span(stride);
     let inside =
         x0 >= 0 && y0 >= 0 && x0 + (stride as isize) <= width && y0 + (rows as isize) < height;
     if inside {

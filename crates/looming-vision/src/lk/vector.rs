@@ -156,6 +156,13 @@ pub(super) const fn blocks_per_row(stride: usize) -> usize {
     stride.div_ceil(BLOCK)
 }
 
+/// Source bytes that the blocks of a row of `stride` cells read: their
+/// cells and one pixel more.
+#[inline(always)]
+pub(super) const fn source_span(stride: usize) -> usize {
+    blocks_per_row(stride) * BLOCK + 1
+}
+
 /// Writes `rows` grid rows into `out`, `stride` cells apart, each as whole
 /// blocks (a block running past its row's `stride` cells writes cells that
 /// the next row then overwrites, and the last row's overhang lands past
