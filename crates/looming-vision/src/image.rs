@@ -175,7 +175,9 @@ impl GrayBuffer {
         Ok(())
     }
 
-    /// Makes this buffer a packed copy of `image`, reusing the allocation.
+    /// Makes this buffer a packed copy of `image`, reusing the allocation:
+    /// one copy of the whole frame when `image` is itself packed (the usual
+    /// camera frame), row by row otherwise.
     pub fn copy_from(&mut self, image: GrayImage<'_>) {
         let (width, height) = (image.width(), image.height());
         if width == 0 {
@@ -186,6 +188,13 @@ impl GrayBuffer {
             self.data.resize(width * height, 0);
             self.width = width;
             self.height = height;
+        }
+        if image.stride() == width
+            && let Some(pixels) = image.data().get(..width * height)
+            && pixels.len() == self.data.len()
+        {
+            self.data.copy_from_slice(pixels);
+            return;
         }
         for (y, dst) in self.data.chunks_exact_mut(width).enumerate() {
             dst.copy_from_slice(image.row(y));

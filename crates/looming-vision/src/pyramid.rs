@@ -68,7 +68,7 @@ impl Pyramid {
         let Some(first) = self.buffers.first_mut() else {
             return;
         };
-        copy_level0(first, image);
+        first.copy_from(image);
         let mut built = 1;
         while built < levels {
             let (below, above) = self.buffers.split_at_mut(built);
@@ -100,23 +100,6 @@ impl Pyramid {
         } else {
             None
         }
-    }
-}
-
-/// Makes `level0` a packed copy of `image`: one copy of the whole buffer
-/// when `image` is itself packed (the usual camera frame), row by row
-/// otherwise.
-fn copy_level0(level0: &mut GrayBuffer, image: GrayImage<'_>) {
-    let (width, height) = (image.width(), image.height());
-    if image.stride() == width
-        && level0.resize(width, height).is_ok()
-        && let Some(pixels) = image.data().get(..width * height)
-        && let dst = level0.as_mut_slice()
-        && dst.len() == pixels.len()
-    {
-        dst.copy_from_slice(pixels);
-    } else {
-        level0.copy_from(image);
     }
 }
 
