@@ -125,26 +125,21 @@ pub(super) const LANES: usize = 16;
 /// Pixels of a band row read for one block: the block and 3 either side.
 pub(super) const SPAN: usize = LANES + 2 * CIRCLE_RADIUS;
 
-/// One 16-lane vector from `row[at..at + 16]` (zeros when the row is too
-/// short, which the callers' bounds rule out).
-#[inline(always)]
-fn load(row: &[u8], at: usize) -> u8x16 {
-    row.get(at..)
-        .and_then(|r| r.first_chunk::<LANES>())
-        .map_or(u8x16::splat(0), |lanes| u8x16::new(*lanes))
-}
-
 /// The first test of the pixels `x0..x0 + n` of the band's middle row,
 /// [`LANES`] at a time: a 9-arc holds one pixel of each opposite pair
 /// (0, 8), (4, 12), (2, 10), (6, 14) of the circle, so a bright arc needs
 /// the smallest of the four pair maxima above `c + t`, a dark one the
 /// largest of the four pair minima below `c − t`. Saturating `u8`
 /// arithmetic is exact: `v > 255` and `v < 0` are impossible.
+///
+/// The pairs lie in band rows 0, 1, 3, 5 and 6, at most [`CIRCLE_RADIUS`]
+/// columns either side of the pixel: each of those rows is kept from
+/// `x0 − 3` on, all `n + 6` long, so that a block reads one [`SPAN`] of
+/// each at constant offsets after one bounds check (and five row pointers
+/// stay in registers).
 pub(super) struct Prefilter<'a> {
-    /// The middle row from `x0`.
-    centre: &'a [u8],
-    /// The four opposite pairs of circle pixels, each row from its offset.
-    pairs: [(&'a [u8], &'a [u8]); 4],
+    /// Band rows 0, 1, 3, 5 and 6, each from `x0 − 3`, `n + 6` long.
+    rows: [&'a [u8]; 5],
     /// `t` in every lane.
     threshold: u8x16,
 }
@@ -154,31 +149,43 @@ impl<'a> Prefilter<'a> {
     /// from the band's edges); `None` when a circle leaves the band.
     #[inline(always)]
     pub(super) fn new(band: &[&'a [u8]; 7], x0: usize, n: usize, threshold: u8) -> Option<Self> {
-        let tap = |row: &'a [u8], dx: isize| -> Option<&'a [u8]> {
-            row.get(x0.checked_add_signed(dx)?..)?.get(..n)
-        };
+        let left = x0.checked_sub(CIRCLE_RADIUS)?;
+        let span = n.checked_add(2 * CIRCLE_RADIUS)?;
+        let row = |r: usize| band[r].get(left..)?.get(..span);
         Some(Self {
-            centre: tap(band[3], 0)?,
-            pairs: [
-                (tap(band[0], 0)?, tap(band[6], 0)?),
-                (tap(band[3], 3)?, tap(band[3], -3)?),
-                (tap(band[1], 2)?, tap(band[5], -2)?),
-                (tap(band[5], 2)?, tap(band[1], -2)?),
-            ],
+            rows: [row(0)?, row(1)?, row(3)?, row(5)?, row(6)?],
             threshold: u8x16::splat(threshold),
         })
     }
 
     /// The bright and dark margins of the [`LANES`] pixels from `start`
-    /// (at most `n − LANES`): non-zero in the lanes where a bright,
-    /// respectively dark, arc is possible.
+    /// (at most `n − LANES`; zero margins past it): non-zero in the lanes
+    /// where a bright, respectively dark, arc is possible.
     #[inline(always)]
     pub(super) fn margins(&self, start: usize) -> (u8x16, u8x16) {
-        let centre = load(self.centre, start);
+        let none = (u8x16::splat(0), u8x16::splat(0));
+        let span = |row: &'a [u8]| row.get(start..)?.first_chunk::<SPAN>();
+        let [Some(top), Some(upper), Some(middle), Some(lower), Some(bottom)] = self.rows.map(span)
+        else {
+            return none;
+        };
+        // Lanes of a span shifted by `dx` (constant offsets: no checks).
+        let at = |span: &[u8; SPAN], dx: usize| -> u8x16 {
+            let mut lanes = [0u8; LANES];
+            lanes.copy_from_slice(&span[dx..dx + LANES]);
+            u8x16::new(lanes)
+        };
+        let r = CIRCLE_RADIUS;
+        let centre = at(middle, r);
+        let pairs = [
+            (at(top, r), at(bottom, r)),
+            (at(middle, r + 3), at(middle, r - 3)),
+            (at(upper, r + 2), at(lower, r - 2)),
+            (at(lower, r + 2), at(upper, r - 2)),
+        ];
         let mut min_of_max = u8x16::splat(u8::MAX);
         let mut max_of_min = u8x16::splat(0);
-        for (a, b) in self.pairs {
-            let (a, b) = (load(a, start), load(b, start));
+        for (a, b) in pairs {
             min_of_max = min_of_max.min(a.max(b));
             max_of_min = max_of_min.max(a.min(b));
         }
