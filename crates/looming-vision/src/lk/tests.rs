@@ -471,6 +471,13 @@ fn vector_sampling_matches_the_portable_sampling() {
                 ),
                 _ => (coordinate(-8.0, 62.0), coordinate(-8.0, 48.0)),
             };
+            // Every 5th grid on source pixels (the copy path), inside the
+            // image and across its borders.
+            let (x, y) = if step % 5 == 4 {
+                (x.round(), y.round())
+            } else {
+                (x, y)
+            };
             assert!(sample_fixed::<0>(
                 image,
                 (x, y),
@@ -500,6 +507,12 @@ fn vector_sampling_declines_a_short_output() {
     // Three rows of 14 need 2 · 14 + 16 cells.
     assert!(!vector::sample_rows(&grid, 3, 14, &mut [0i16; 2 * 14 + 15]));
     assert!(vector::sample_rows(&grid, 3, 14, &mut [0i16; 2 * 14 + 16]));
+    // The same for a grid on source pixels (copied, not interpolated).
+    let on_pixels = Grid::new(at(3, 3), image.stride(), [256, 0, 0, 0]);
+    assert!(!vector::sample_rows(&on_pixels, 3, 14, &mut [0i16; 2 * 14 + 15]));
+    let mut copied = [0i16; 2 * 14 + 16];
+    assert!(vector::sample_rows(&on_pixels, 3, 14, &mut copied));
+    assert_eq!(copied[14], i16::from(at(3, 4)[0]) << 3);
     // A grid reaching the last image row cannot read the row below it.
     let bottom = Grid::new(at(3, 45), image.stride(), [64, 64, 64, 64]);
     assert!(!vector::sample_rows(&bottom, 3, 14, &mut [0i16; 64]));

@@ -101,6 +101,10 @@ pub(super) struct Grid<'a> {
     /// Bytes from one source row to the next.
     pitch: usize,
     weights: Weights,
+    /// The samples fall on source pixels (weights `[256, 0, 0, 0]`): each
+    /// sample is its pixel, scaled, as the integer corners FAST gives are
+    /// at full resolution.
+    on_pixels: bool,
 }
 
 impl<'a> Grid<'a> {
@@ -111,6 +115,7 @@ impl<'a> Grid<'a> {
             data,
             pitch,
             weights: Weights::new(weights),
+            on_pixels: weights == [1 << WEIGHT_BITS, 0, 0, 0],
         }
     }
 
@@ -172,6 +177,9 @@ pub(super) const fn source_span(stride: usize) -> usize {
 #[inline(always)]
 pub(super) fn sample_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut [i16]) -> bool {
     let blocks = blocks_per_row(stride);
+    if grid.on_pixels {
+        return copy_rows(grid, rows, stride, out);
+    }
     for row in 0..rows {
         let start = row * stride;
         let (Some(sources), Some(cells)) = (
@@ -184,6 +192,30 @@ pub(super) fn sample_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut
             let Some(samples) = grid.block(sources, block) else {
                 return false;
             };
+            *cells = cast(samples);
+        }
+    }
+    true
+}
+
+/// [`sample_rows`] for a grid on source pixels: `(256·a) >> 5 = a << 3`,
+/// the same samples without the interpolation.
+#[inline(always)]
+fn copy_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut [i16]) -> bool {
+    let cells_per_row = blocks_per_row(stride) * BLOCK;
+    for row in 0..rows {
+        let (start, at) = (row * grid.pitch, row * stride);
+        let (Some(pixels), Some(cells)) = (
+            grid.data.get(start..start + cells_per_row),
+            out.get_mut(at..at + cells_per_row),
+        ) else {
+            return false;
+        };
+        let blocks = pixels.as_chunks::<BLOCK>().0;
+        for (pixels, cells) in blocks.iter().zip(cells.as_chunks_mut::<BLOCK>().0) {
+            let bytes = u8x16::from(*pixels);
+            let widened = [u16x8::from_u8x16_low(bytes), u16x8::from_u8x16_high(bytes)];
+            let samples: [i16x8; 2] = widened.map(|v| cast(v << VALUE_FRACTION_BITS));
             *cells = cast(samples);
         }
     }
