@@ -165,7 +165,13 @@ impl<'a> Prefilter<'a> {
     pub(super) fn margins(&self, start: usize) -> (u8x16, u8x16) {
         let none = (u8x16::splat(0), u8x16::splat(0));
         let span = |row: &'a [u8]| row.get(start..)?.first_chunk::<SPAN>();
-        let [Some(top), Some(upper), Some(middle), Some(lower), Some(bottom)] = self.rows.map(span)
+        let [
+            Some(top),
+            Some(upper),
+            Some(middle),
+            Some(lower),
+            Some(bottom),
+        ] = self.rows.map(span)
         else {
             return none;
         };

@@ -509,7 +509,12 @@ fn vector_sampling_declines_a_short_output() {
     assert!(vector::sample_rows(&grid, 3, 14, &mut [0i16; 2 * 14 + 16]));
     // The same for a grid on source pixels (copied, not interpolated).
     let on_pixels = Grid::new(at(3, 3), image.stride(), [256, 0, 0, 0]);
-    assert!(!vector::sample_rows(&on_pixels, 3, 14, &mut [0i16; 2 * 14 + 15]));
+    assert!(!vector::sample_rows(
+        &on_pixels,
+        3,
+        14,
+        &mut [0i16; 2 * 14 + 15]
+    ));
     let mut copied = [0i16; 2 * 14 + 16];
     assert!(vector::sample_rows(&on_pixels, 3, 14, &mut copied));
     assert_eq!(copied[14], i16::from(at(3, 4)[0]) << 3);

@@ -7,6 +7,9 @@
 //! same bytes one pixel on, widened to `u16`), with the fixed-point formula
 //! `(w00·a + w01·b + w10·c + w11·d) >> 5` of the portable interpolation
 //! (which the tests keep as the reference): the same value in every cell.
+//! A grid on source pixels (weights `[256, 0, 0, 0]`, as the template of a
+//! FAST corner at full resolution) is copied instead: `(256·a) >> 5` is
+//! `a << 3`.
 //! [`sample_mismatch`] fuses that sampling with the mismatch sums (exact,
 //! as in `sums`), so the matched window of a Gauss–Newton iteration never
 //! goes through memory.
