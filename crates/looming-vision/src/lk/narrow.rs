@@ -11,10 +11,14 @@
 //! Tail cells past the window (cell 11 of an 11-wide row, or the row after
 //! the last one) meet zero gradients, so they add nothing. The arithmetic
 //! per cell is the one of the block kernel: same samples, same exact sums.
+//! A grid on source pixels (the one iteration of a backward track, which
+//! starts on the integer corner) takes the pixels, scaled, without
+//! interpolating.
 
 use bytemuck::cast;
-use wide::{i16x8, i32x4};
+use wide::{i16x8, i32x4, u16x8};
 
+use super::VALUE_FRACTION_BITS;
 use super::sums::lanes_sum;
 use super::vector::{Grid, SourceRow};
 
@@ -52,15 +56,59 @@ fn load(cells: &[i16], at: usize) -> Option<i16x8> {
 #[inline(always)]
 pub(super) fn sample_mismatch(
     grid: &Grid<'_>,
+    window: (usize, usize),
+    template: &[i16],
+    gradient: (&[i16], &[i16]),
+    patch: Option<&mut [i16]>,
+) -> Option<(i64, i64)> {
+    if grid.on_pixels() {
+        // On source pixels the samples are the pixels, scaled: `(256·a) >> 5`.
+        let scaled = |v: u16x8| -> i16x8 { cast(v << VALUE_FRACTION_BITS) };
+        let copies = |top: &SourceRow, middle: &SourceRow, _: &SourceRow| {
+            let tails = low_quads(top.here[1], middle.here[1]);
+            [scaled(top.here[0]), scaled(tails), scaled(middle.here[0])]
+        };
+        return mismatch_of(grid, window, template, gradient, patch, copies);
+    }
+    let weights = grid.weights();
+    let interpolated = |top: &SourceRow, middle: &SourceRow, bottom: &SourceRow| {
+        let head = |top: &SourceRow, bottom: &SourceRow| {
+            weights.interpolate((top.here[0], top.next[0]), (bottom.here[0], bottom.next[0]))
+        };
+        let tails = weights.interpolate(
+            (
+                low_quads(top.here[1], middle.here[1]),
+                low_quads(top.next[1], middle.next[1]),
+            ),
+            (
+                low_quads(middle.here[1], bottom.here[1]),
+                low_quads(middle.next[1], bottom.next[1]),
+            ),
+        );
+        [head(top, middle), tails, head(middle, bottom)]
+    };
+    mismatch_of(grid, window, template, gradient, patch, interpolated)
+}
+
+/// [`sample_mismatch`] with the samples of a row pair from `samples(top,
+/// middle, bottom)` (source rows `r`, `r + 1`, `r + 2` for grid rows `r`
+/// and `r + 1`): the first row's head, both rows' tails, the second row's
+/// head.
+#[inline(always)]
+fn mismatch_of<S>(
+    grid: &Grid<'_>,
     (n, stride): (usize, usize),
     template: &[i16],
     (grad_x, grad_y): (&[i16], &[i16]),
     mut patch: Option<&mut [i16]>,
-) -> Option<(i64, i64)> {
+    samples: S,
+) -> Option<(i64, i64)>
+where
+    S: Fn(&SourceRow, &SourceRow, &SourceRow) -> [i16x8; 3],
+{
     if !SIDES.contains(&n) || stride < HEAD + TAIL {
         return None;
     }
-    let weights = grid.weights();
     // Source rows 0..=n exist; the row after the last (the partner of an
     // odd last row) reuses row n: its cells meet zero gradients.
     let source = |row: usize| grid.source_row(row.min(n)).map(SourceRow::new);
@@ -85,24 +133,10 @@ pub(super) fn sample_mismatch(
     for row in (0..n).step_by(2) {
         let (middle, bottom) = (source(row + 1)?, source(row + 2)?);
         let (first, second) = (row * stride, (row + 1) * stride);
-        let head = |top: &SourceRow, bottom: &SourceRow| {
-            weights.interpolate((top.here[0], top.next[0]), (bottom.here[0], bottom.next[0]))
-        };
-        let tails = weights.interpolate(
-            (
-                low_quads(top.here[1], middle.here[1]),
-                low_quads(top.next[1], middle.next[1]),
-            ),
-            (
-                low_quads(middle.here[1], bottom.here[1]),
-                low_quads(middle.next[1], bottom.next[1]),
-            ),
-        );
-        let head_first = head(&top, &middle);
+        let [head_first, tails, head_second] = samples(&top, &middle, &bottom);
         add((first, first), head_first, false)?;
         add((first + HEAD, second + HEAD), tails, true)?;
         let has_second = row + 1 < n;
-        let head_second = head(&middle, &bottom);
         if has_second {
             add((second, second), head_second, false)?;
         }

@@ -597,7 +597,7 @@ proptest! {
     }
 
     /// Sampling and summing in one pass, inside the image or across its
-    /// border, gives the slow sums over the portably sampled window, and
+    /// border, at any position or on source pixels, gives the slow sums over the portably sampled window, and
     /// stores that window when asked.
     #[test]
     fn fused_mismatch_matches_sampling_then_summing(
@@ -606,7 +606,10 @@ proptest! {
         y in -20.0f32..60.0,
         t in cells(2 * 4200, 2040),
         g in cells(2 * 4200, 2040),
+        on_pixels in any::<bool>(),
     ) {
+        // Half the grids on source pixels (the narrow kernel's copy path).
+        let (x, y) = if on_pixels { (x.round(), y.round()) } else { (x, y) };
         let frame = render(&Texture::new(9), 64, 52, 1.0, [0.0, 0.0]);
         let stride = n + 3;
         let len = window_len(n, stride);

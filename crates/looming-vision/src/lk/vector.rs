@@ -128,6 +128,13 @@ impl<'a> Grid<'a> {
         self.weights
     }
 
+    /// True when the samples fall on source pixels (weights
+    /// `[256, 0, 0, 0]`).
+    #[inline(always)]
+    pub(super) fn on_pixels(&self) -> bool {
+        self.on_pixels
+    }
+
     /// The first `BLOCK + 1` bytes of source row `row`, if the source has
     /// them.
     #[inline(always)]
