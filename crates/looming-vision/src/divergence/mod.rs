@@ -36,6 +36,7 @@
 //! use it when the ventral flow or the focus of expansion is wanted. The
 //! full table is in `docs/benchmarks.md`.
 
+mod all_pairs;
 pub mod flow_fit;
 pub mod pairs;
 pub mod robust;

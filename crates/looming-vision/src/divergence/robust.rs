@@ -11,6 +11,7 @@ use alloc::vec::Vec;
 
 use looming_core::rng::SplitMix64;
 
+use super::all_pairs::AllPairs;
 use super::{
     DivergenceEstimate, PairSampling, for_each_pair, pair_ratio, pair_square_ratio,
     ratio_from_square_ratio,
@@ -80,6 +81,7 @@ pub struct RobustPairs {
     config: RobustConfig,
     rng: SplitMix64,
     values: Vec<f64>,
+    all_pairs: AllPairs,
 }
 
 impl RobustPairs {
@@ -89,6 +91,7 @@ impl RobustPairs {
             config,
             rng: SplitMix64::new(config.seed),
             values: Vec::new(),
+            all_pairs: AllPairs::default(),
         }
     }
 
@@ -119,10 +122,15 @@ impl RobustPairs {
             // The median of the ratios is the ratio of the median squared
             // ratio (a decreasing map): no square root per pair.
             RobustStatistic::Median => {
-                let square_ratio = |a: &Track, b: &Track| pair_square_ratio(a, b, baseline);
-                for_each_pair(tracks, sampling, &mut self.rng, square_ratio, |q| {
-                    values.push(q);
-                });
+                if sampling == PairSampling::All {
+                    // The same ratios, two pairs at a time.
+                    self.all_pairs.square_ratios(tracks, baseline, values);
+                } else {
+                    let square_ratio = |a: &Track, b: &Track| pair_square_ratio(a, b, baseline);
+                    for_each_pair(tracks, sampling, &mut self.rng, square_ratio, |q| {
+                        values.push(q);
+                    });
+                }
                 median_of_monotone(values, ratio_from_square_ratio)
             }
             RobustStatistic::TrimmedMean { trim_fraction } => {

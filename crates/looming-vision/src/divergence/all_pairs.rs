@@ -1,0 +1,166 @@
+//! The squared distance ratios of every pair of tracks, two pairs at a
+//! time on 128-bit vectors (`wide::f64x2`: SSE2 on x86_64, NEON on
+//! aarch64, plain arrays elsewhere; no `unsafe`).
+//!
+//! For tracks `i < j`, `q = d_curr² / d_prev²` with `d²` the squared
+//! distance (px²) between the two points before (`from`) and after (`to`),
+//! kept when `d_prev² > 0`, `d_prev ≥ min_baseline_px` (a baseline ≤ 0 asks
+//! nothing more; NaN refuses every pair) and `q` is finite: exactly
+//! [`super::pair_square_ratio`] over the pairs in the order of
+//! [`super::for_each_pair`] with [`super::PairSampling::All`], the same
+//! `f64` operations in the same order, so the same values (tested). The
+//! coordinates are widened to `f64` once per track rather than once per
+//! pair, and the kept ratios are stored without a branch per pair.
+
+use alloc::vec::Vec;
+
+use wide::{CmpEq, CmpGe, CmpGt, f64x2};
+
+use crate::Track;
+
+/// Coordinates of the tracks, one array per coordinate (px, in `f64`),
+/// reused from call to call.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct AllPairs {
+    /// `from[0]`, `from[1]`, `to[0]`, `to[1]` of each track.
+    coordinates: [Vec<f64>; 4],
+}
+
+impl AllPairs {
+    /// Replaces `values` with the kept squared ratios of every pair of
+    /// `tracks` (see the module docs). Allocates only while `values` or
+    /// the coordinate arrays grow.
+    pub(crate) fn square_ratios(
+        &mut self,
+        tracks: &[Track],
+        min_baseline_px: f64,
+        values: &mut Vec<f64>,
+    ) {
+        for (k, coordinate) in self.coordinates.iter_mut().enumerate() {
+            coordinate.clear();
+            coordinate.extend(tracks.iter().map(|track| {
+                let [x0, y0] = track.from;
+                let [x1, y1] = track.to;
+                f64::from([x0, y0, x1, y1][k])
+            }));
+        }
+        let n = tracks.len();
+        let pairs = n * n.saturating_sub(1) / 2;
+        values.clear();
+        // One spare cell: each pair is written before it is known to be
+        // kept, at the next free index.
+        values.resize(pairs + 1, 0.0);
+        // `d_prev² ≥ floor_sq` (besides `d_prev² > 0`); NaN refuses all.
+        let floor_sq = if min_baseline_px <= 0.0 {
+            0.0
+        } else {
+            min_baseline_px * min_baseline_px
+        };
+        let [x0, y0, x1, y1] = &self.coordinates;
+        let mut kept = 0;
+        for i in 0..n {
+            let (Some(&ax0), Some(&ay0), Some(&ax1), Some(&ay1)) =
+                (x0.get(i), y0.get(i), x1.get(i), y1.get(i))
+            else {
+                break;
+            };
+            let ratio = |dx0: f64, dy0: f64, dx1: f64, dy1: f64| {
+                let prev_sq = dx0 * dx0 + dy0 * dy0;
+                let curr_sq = dx1 * dx1 + dy1 * dy1;
+                let q = curr_sq / prev_sq;
+                let keep = prev_sq > 0.0 && prev_sq >= floor_sq && q.is_finite();
+                (q, keep)
+            };
+            let mut store = |q: f64, keep: bool| {
+                if let Some(cell) = values.get_mut(kept) {
+                    *cell = q;
+                }
+                kept += usize::from(keep);
+            };
+            let (bx0, by0, bx1, by1) = (rest(x0, i), rest(y0, i), rest(x1, i), rest(y1, i));
+            // Two pairs at a time, then the odd one.
+            let lanes = bx0.len() / 2 * 2;
+            let splat = |v: f64| f64x2::splat(v);
+            let (a0, b0, a1, b1) = (splat(ax0), splat(ay0), splat(ax1), splat(ay1));
+            let (zero, floor) = (splat(0.0), splat(floor_sq));
+            for j in (0..lanes).step_by(2) {
+                let pair = |c: &[f64]| -> f64x2 {
+                    let two: [f64; 2] = c
+                        .get(j..j + 2)
+                        .and_then(|two| two.try_into().ok())
+                        .unwrap_or([f64::NAN; 2]);
+                    f64x2::new(two)
+                };
+                let (dx0, dy0) = (a0 - pair(bx0), b0 - pair(by0));
+                let (dx1, dy1) = (a1 - pair(bx1), b1 - pair(by1));
+                let prev_sq = dx0 * dx0 + dy0 * dy0;
+                let curr_sq = dx1 * dx1 + dy1 * dy1;
+                let q = curr_sq / prev_sq;
+                // `q · 0` is 0 exactly when `q` is finite (NaN for ±∞ and NaN).
+                let finite = (q * zero).cmp_eq(zero);
+                let keep = prev_sq.cmp_gt(zero) & prev_sq.cmp_ge(floor) & finite;
+                let keep = keep.move_mask();
+                let [first, second] = q.to_array();
+                store(first, keep & 1 != 0);
+                store(second, keep & 2 != 0);
+            }
+            for j in lanes..bx0.len() {
+                let at = |c: &[f64]| c.get(j).copied().unwrap_or(f64::NAN);
+                let (q, keep) = ratio(ax0 - at(bx0), ay0 - at(by0), ax1 - at(bx1), ay1 - at(by1));
+                store(q, keep);
+            }
+        }
+        values.truncate(kept);
+    }
+}
+
+/// The coordinates of the tracks after track `i`.
+#[inline(always)]
+fn rest(coordinate: &[f64], i: usize) -> &[f64] {
+    coordinate.get(i + 1..).unwrap_or(&[])
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::divergence::test_tracks::scaled_tracks;
+    use crate::divergence::{PairSampling, for_each_pair, pair_square_ratio};
+    use looming_core::rng::SplitMix64;
+
+    /// The scalar reference: the generic pair walk with the scalar ratio.
+    fn reference(tracks: &[Track], baseline: f64) -> Vec<f64> {
+        let mut values = Vec::new();
+        let mut rng = SplitMix64::new(1);
+        let ratio = |a: &Track, b: &Track| pair_square_ratio(a, b, baseline);
+        for_each_pair(tracks, PairSampling::All, &mut rng, ratio, |q| {
+            values.push(q)
+        });
+        values
+    }
+
+    #[test]
+    fn equals_the_scalar_pair_walk_bit_for_bit() {
+        let mut all = AllPairs::default();
+        let mut values = Vec::new();
+        for (seed, count) in [(1, 0), (2, 1), (3, 2), (4, 3), (5, 17), (6, 50), (7, 64)] {
+            let mut tracks = scaled_tracks(seed, count, 1.01, [0.3, -0.2], 0.2, count / 8);
+            // Coincident points (d_prev = 0) and a far-away outlier.
+            if count > 4 {
+                tracks[3].from = tracks[1].from;
+                tracks[4].to = [1.0e30, -1.0e30];
+                tracks[5].to = [f32::NAN, 0.0];
+            }
+            for baseline in [20.0, 0.0, -5.0, 1.0e-200, f64::NAN] {
+                all.square_ratios(&tracks, baseline, &mut values);
+                let expected = reference(&tracks, baseline);
+                let bits = |v: &[f64]| v.iter().map(|q| q.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(&values),
+                    bits(&expected),
+                    "{count} tracks, baseline {baseline}"
+                );
+            }
+        }
+    }
+}
