@@ -11,6 +11,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use looming_vision::divergence::{RobustConfig, RobustPairs};
 use looming_vision::synthetic::{APPROACH_FPS, Texture, approach_sequence};
 use looming_vision::{
     FastConfig, FastDetector, GrayBuffer, LkConfig, LkTracker, Pipeline, PipelineConfig, Pyramid,
@@ -87,6 +88,25 @@ fn benches(c: &mut Criterion) {
                 tracker.track(&previous, &current, points.iter().copied(), &mut tracks);
                 black_box(tracks.len())
             });
+        });
+
+        // The default estimator (median over all pairs ≥ 20 px apart) on
+        // the tracks of the `lk` bench.
+        c.bench_with_input(BenchmarkId::new("divergence", &id), &frames, |b, frames| {
+            let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
+            previous.build(frames[0].view(), 3);
+            current.build(frames[1].view(), 3);
+            let mut detector = FastDetector::new(FastConfig::default());
+            for _ in 0..20 {
+                detector.detect(frames[0].view());
+            }
+            let points = detector.corners().iter().map(|c| [c.x as f32, c.y as f32]);
+            let mut tracker = LkTracker::new(LkConfig::default());
+            let mut tracks: Vec<Track> = Vec::new();
+            tracker.track(&previous, &current, points, &mut tracks);
+            tracks.retain(|t| t.is_tracked());
+            let mut estimator = RobustPairs::new(RobustConfig::default());
+            b.iter(|| black_box(estimator.estimate(black_box(&tracks), 1.0 / APPROACH_FPS)));
         });
 
         c.bench_with_input(BenchmarkId::new("pipeline", &id), &frames, |b, frames| {
