@@ -190,6 +190,9 @@ pub(super) fn sample_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut
     if grid.on_pixels {
         return copy_rows(grid, rows, stride, out);
     }
+    if blocks == 1 {
+        return sample_single_block_rows(grid, rows, stride, out);
+    }
     for row in 0..rows {
         let start = row * stride;
         let (Some(sources), Some(cells)) = (
@@ -204,6 +207,35 @@ pub(super) fn sample_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut
             };
             *cells = cast(samples);
         }
+    }
+    true
+}
+
+/// [`sample_rows`] for rows of one block (`stride ≤ BLOCK`, windows up
+/// to 13 wide): each source row is loaded and widened once, as the bottom
+/// of one grid row and the top of the next.
+#[inline(always)]
+fn sample_single_block_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut [i16]) -> bool {
+    let Some(first) = grid.source_row(0) else {
+        return false;
+    };
+    let weights = grid.weights;
+    let mut top = SourceRow::new(first);
+    for row in 0..rows {
+        let at = row * stride;
+        let (Some(bytes), Some(cells)) = (
+            grid.source_row(row + 1),
+            out.get_mut(at..at + BLOCK)
+                .and_then(|c| c.first_chunk_mut::<BLOCK>()),
+        ) else {
+            return false;
+        };
+        let bottom = SourceRow::new(bytes);
+        let samples = [0, 1].map(|k| {
+            weights.interpolate((top.here[k], top.next[k]), (bottom.here[k], bottom.next[k]))
+        });
+        *cells = cast(samples);
+        top = bottom;
     }
     true
 }
