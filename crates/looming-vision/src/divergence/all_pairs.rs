@@ -19,23 +19,19 @@ use wide::{CmpEq, CmpGe, CmpGt, f64x2};
 use crate::Track;
 
 /// Coordinates of the tracks, one array per coordinate (px, in `f64`),
-/// reused from call to call.
+/// and the ratios, reused from call to call.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct AllPairs {
     /// `from[0]`, `from[1]`, `to[0]`, `to[1]` of each track.
     coordinates: [Vec<f64>; 4],
+    /// One cell per pair and a spare one (the kept ratios first).
+    ratios: Vec<f64>,
 }
 
 impl AllPairs {
-    /// Replaces `values` with the kept squared ratios of every pair of
-    /// `tracks` (see the module docs). Allocates only while `values` or
-    /// the coordinate arrays grow.
-    pub(crate) fn square_ratios(
-        &mut self,
-        tracks: &[Track],
-        min_baseline_px: f64,
-        values: &mut Vec<f64>,
-    ) {
+    /// The kept squared ratios of every pair of `tracks` (see the module
+    /// docs), in pair order. Allocates only while the buffers grow.
+    pub(crate) fn square_ratios(&mut self, tracks: &[Track], min_baseline_px: f64) -> &mut [f64] {
         for (k, coordinate) in self.coordinates.iter_mut().enumerate() {
             coordinate.clear();
             coordinate.extend(tracks.iter().map(|track| {
@@ -46,10 +42,13 @@ impl AllPairs {
         }
         let n = tracks.len();
         let pairs = n * n.saturating_sub(1) / 2;
-        values.clear();
         // One spare cell: each pair is written before it is known to be
-        // kept, at the next free index.
-        values.resize(pairs + 1, 0.0);
+        // kept, at the next free index. Cells left from the last call are
+        // overwritten before they count, so they are not cleared.
+        if self.ratios.len() < pairs + 1 {
+            self.ratios.resize(pairs + 1, 0.0);
+        }
+        let values = &mut self.ratios;
         // `d_prev² ≥ floor_sq` (besides `d_prev² > 0`); NaN refuses all.
         let floor_sq = if min_baseline_px <= 0.0 {
             0.0
@@ -78,21 +77,20 @@ impl AllPairs {
                 kept += usize::from(keep);
             };
             let (bx0, by0, bx1, by1) = (rest(x0, i), rest(y0, i), rest(x1, i), rest(y1, i));
-            // Two pairs at a time, then the odd one.
-            let lanes = bx0.len() / 2 * 2;
+            // Two pairs at a time (zipped chunks: no bounds check per
+            // pair), then the odd one.
             let splat = |v: f64| f64x2::splat(v);
             let (a0, b0, a1, b1) = (splat(ax0), splat(ay0), splat(ax1), splat(ay1));
             let (zero, floor) = (splat(0.0), splat(floor_sq));
-            for j in (0..lanes).step_by(2) {
-                let pair = |c: &[f64]| -> f64x2 {
-                    let two: [f64; 2] = c
-                        .get(j..j + 2)
-                        .and_then(|two| two.try_into().ok())
-                        .unwrap_or([f64::NAN; 2]);
-                    f64x2::new(two)
-                };
-                let (dx0, dy0) = (a0 - pair(bx0), b0 - pair(by0));
-                let (dx1, dy1) = (a1 - pair(bx1), b1 - pair(by1));
+            let ((cx0, tx0), (cy0, ty0), (cx1, tx1), (cy1, ty1)) = (
+                bx0.as_chunks::<2>(),
+                by0.as_chunks::<2>(),
+                bx1.as_chunks::<2>(),
+                by1.as_chunks::<2>(),
+            );
+            for (((&px0, &py0), &px1), &py1) in cx0.iter().zip(cy0).zip(cx1).zip(cy1) {
+                let (dx0, dy0) = (a0 - f64x2::new(px0), b0 - f64x2::new(py0));
+                let (dx1, dy1) = (a1 - f64x2::new(px1), b1 - f64x2::new(py1));
                 let prev_sq = dx0 * dx0 + dy0 * dy0;
                 let curr_sq = dx1 * dx1 + dy1 * dy1;
                 let q = curr_sq / prev_sq;
@@ -104,13 +102,12 @@ impl AllPairs {
                 store(first, keep & 1 != 0);
                 store(second, keep & 2 != 0);
             }
-            for j in lanes..bx0.len() {
-                let at = |c: &[f64]| c.get(j).copied().unwrap_or(f64::NAN);
-                let (q, keep) = ratio(ax0 - at(bx0), ay0 - at(by0), ax1 - at(bx1), ay1 - at(by1));
+            for (((&px0, &py0), &px1), &py1) in tx0.iter().zip(ty0).zip(tx1).zip(ty1) {
+                let (q, keep) = ratio(ax0 - px0, ay0 - py0, ax1 - px1, ay1 - py1);
                 store(q, keep);
             }
         }
-        values.truncate(kept);
+        values.get_mut(..kept).unwrap_or(&mut [])
     }
 }
 
@@ -142,8 +139,18 @@ mod tests {
     #[test]
     fn equals_the_scalar_pair_walk_bit_for_bit() {
         let mut all = AllPairs::default();
-        let mut values = Vec::new();
-        for (seed, count) in [(1, 0), (2, 1), (3, 2), (4, 3), (5, 17), (6, 50), (7, 64)] {
+        // Growing and then shrinking: cells left from a larger call never count.
+        for (seed, count) in [
+            (1, 0),
+            (2, 1),
+            (3, 2),
+            (4, 3),
+            (5, 17),
+            (6, 50),
+            (7, 64),
+            (8, 9),
+            (9, 2),
+        ] {
             let mut tracks = scaled_tracks(seed, count, 1.01, [0.3, -0.2], 0.2, count / 8);
             // Coincident points (d_prev = 0) and a far-away outlier.
             if count > 4 {
@@ -152,11 +159,11 @@ mod tests {
                 tracks[5].to = [f32::NAN, 0.0];
             }
             for baseline in [20.0, 0.0, -5.0, 1.0e-200, f64::NAN] {
-                all.square_ratios(&tracks, baseline, &mut values);
+                let values = all.square_ratios(&tracks, baseline);
                 let expected = reference(&tracks, baseline);
                 let bits = |v: &[f64]| v.iter().map(|q| q.to_bits()).collect::<Vec<_>>();
                 assert_eq!(
-                    bits(&values),
+                    bits(values),
                     bits(&expected),
                     "{count} tracks, baseline {baseline}"
                 );

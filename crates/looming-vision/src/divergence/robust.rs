@@ -118,28 +118,32 @@ impl RobustPairs {
             PairSampling::Random { pairs: max_pairs }
         };
         let values = &mut self.values;
-        let statistic = match self.config.statistic {
+        let (statistic, count) = match self.config.statistic {
             // The median of the ratios is the ratio of the median squared
             // ratio (a decreasing map): no square root per pair.
             RobustStatistic::Median => {
-                if sampling == PairSampling::All {
+                let square_ratios = if sampling == PairSampling::All {
                     // The same ratios, two pairs at a time.
-                    self.all_pairs.square_ratios(tracks, baseline, values);
+                    self.all_pairs.square_ratios(tracks, baseline)
                 } else {
                     let square_ratio = |a: &Track, b: &Track| pair_square_ratio(a, b, baseline);
                     for_each_pair(tracks, sampling, &mut self.rng, square_ratio, |q| {
                         values.push(q);
                     });
-                }
-                median_of_monotone(values, ratio_from_square_ratio)
+                    &mut values[..]
+                };
+                let count = square_ratios.len();
+                (
+                    median_of_monotone(square_ratios, ratio_from_square_ratio)?,
+                    count,
+                )
             }
             RobustStatistic::TrimmedMean { trim_fraction } => {
                 let ratio = |a: &Track, b: &Track| pair_ratio(a, b, baseline);
                 for_each_pair(tracks, sampling, &mut self.rng, ratio, |r| values.push(r));
-                trimmed_mean(values, trim_fraction)
+                (trimmed_mean(values, trim_fraction)?, values.len())
             }
-        }?;
-        let count = self.values.len();
+        };
         Some(DivergenceEstimate {
             divergence_per_s: statistic / dt_s,
             samples: count,
