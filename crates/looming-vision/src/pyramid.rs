@@ -245,25 +245,26 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
     let half_len = target.width() + 2;
     scratch.clear();
     scratch.resize(2 * half_len, 0);
-    let (even, odd) = scratch.split_at_mut(half_len);
     let reflected = ReflectedEnds::new(width, half_len);
-    for target_y in 0..target.height() {
-        let y = 2 * target_y;
-        // Rows y − 2 ..= y + 2, reflected only near the top and bottom.
-        let rows = if y >= 2 && y + 2 < height {
-            [
-                source.row(y - 2),
-                source.row(y - 1),
-                source.row(y),
-                source.row(y + 1),
-                source.row(y + 2),
-            ]
+    // Rows y − 2 ..= y + 2 of output row y / 2 (reflected near the top and
+    // bottom); the next output row keeps the last three and reads two.
+    let row = |y: usize| {
+        if y < height {
+            source.row(y)
         } else {
-            let y = y as isize;
-            [-2, -1, 0, 1, 2].map(|dy| source.row(reflect101(y + dy, height)))
-        };
+            source.row(reflect101(y as isize, height))
+        }
+    };
+    let mut rows = [-2isize, -1, 0, 1, 2].map(|dy| source.row(reflect101(dy, height)));
+    for target_y in 0..target.height() {
+        if target_y > 0 {
+            let y = 2 * target_y;
+            rows = [rows[2], rows[3], rows[4], row(y + 1), row(y + 2)];
+        }
+        let (even, odd) = scratch.split_at_mut(half_len);
         vertical_row(&rows, width, even, odd);
-        reflected.fill(even, odd);
+        reflected.fill(scratch);
+        let (even, odd) = scratch.split_at(half_len);
         horizontal_row(even, odd, target.row_mut(target_y));
     }
 }
@@ -310,26 +311,13 @@ impl ReflectedEnds {
         ends
     }
 
-    /// Copies the reflected entries into `even` and `odd`.
+    /// Copies the reflected entries within `sums`, the concatenation
+    /// `even ++ odd`.
     #[inline]
-    fn fill(&self, even: &mut [u16], odd: &mut [u16]) {
-        let half_len = even.len();
+    fn fill(&self, sums: &mut [u16]) {
         for &(to, from) in self.copies.iter().take(self.len) {
-            let value = if from < half_len {
-                even.get(from)
-            } else {
-                odd.get(from - half_len)
-            };
-            let Some(&value) = value else {
-                continue;
-            };
-            let target = if to < half_len {
-                even.get_mut(to)
-            } else {
-                odd.get_mut(to - half_len)
-            };
-            if let Some(target) = target {
-                *target = value;
+            if let (Some(&value), true) = (sums.get(from), to < sums.len()) {
+                sums[to] = value;
             }
         }
     }
@@ -343,7 +331,7 @@ impl ReflectedEnds {
 /// whole number of vectors ends with one vector overlapping the previous
 /// one (recomputing identical sums), or in scalar code when it is shorter
 /// than a vector.
-#[inline(never)]
+#[inline(always)]
 fn vertical_row(rows: &[&[u8]; 5], width: usize, even: &mut [u16], odd: &mut [u16]) {
     let pairs = width / 2;
     let (Some(even_inner), Some(odd_inner)) =
@@ -391,7 +379,7 @@ fn vertical_row(rows: &[&[u8]; 5], width: usize, even: &mut [u16], odd: &mut [u1
 /// both `out.len() + 2` long): whole steps of sixteen pixels, then one step
 /// ending at the last pixel (or scalar pixels for a row narrower than a
 /// step).
-#[inline(never)]
+#[inline(always)]
 fn horizontal_row(even: &[u16], odd: &[u16], out: &mut [u8]) {
     let width = out.len();
     // Five views of the sums, each cut into steps: step i of

@@ -19,7 +19,6 @@ use bytemuck::cast;
 use wide::{i16x8, i32x4, u16x8};
 
 use super::VALUE_FRACTION_BITS;
-use super::sums::lanes_sum;
 use super::vector::{Grid, SourceRow};
 
 /// Cells of a row's head.
@@ -158,5 +157,8 @@ where
         }
         top = bottom;
     }
-    Some((lanes_sum(sum_x), lanes_sum(sum_y)))
+    // The four lanes together hold at most 4 · 36 products of at most
+    // 2040², under 6·10⁸: their i32 sum is exact.
+    let total = |lanes: i32x4| i64::from(lanes.reduce_add());
+    Some((total(sum_x), total(sum_y)))
 }
