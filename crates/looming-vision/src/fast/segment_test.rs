@@ -221,8 +221,8 @@ pub(super) fn nonzero_lanes(v: u8x16) -> u32 {
 /// Per lane: the best bright arc has contrast `max over arcs of min(v) − c`,
 /// the best dark one `c − min over arcs of max(v)` (saturated at 0); the
 /// pixel is a corner when the larger exceeds the threshold, and its score
-/// is that contrast minus 1. Arc minima by doubling over the circle (runs
-/// of 2, 4, 8, then 9), each step one byte-vector minimum per circle pixel.
+/// is that contrast minus 1. Arc minima as sliding-window minima over the
+/// circle ([`best_arcs`]), each step one byte-vector minimum.
 #[inline(always)]
 pub(super) fn block_scores(
     band: &[&[u8]; 7],
@@ -279,27 +279,49 @@ pub(super) fn block_scores(
 
 /// Lane-wise `outer` over the 16 arcs of `inner` over each arc's 9 circle
 /// pixels (bright: `inner` = min, `outer` = max).
+///
+/// The arc minima are sliding-window minima over the circle read twice
+/// round (`d[i] = circle[i mod 16]`), computed as van Herk / Gil-Werman
+/// do: with blocks of 9 (`0..9`, `9..18`, `18..27`), an arc `k..=k + 8`
+/// is the suffix of its first block from `k` and the prefix of the next up
+/// to `k + 8`, so suffix and prefix runs give all 16 arcs in 42 lane-wise
+/// operations instead of 64 by doubling.
 #[inline(always)]
 pub(super) fn best_arcs<I, O>(circle: &[[u8; LANES]; 16], inner: I, outer: O) -> [u8; LANES]
 where
     I: Fn([u8; LANES], [u8; LANES]) -> [u8; LANES],
     O: Fn([u8; LANES], [u8; LANES]) -> [u8; LANES],
 {
-    let mut run2 = [[0u8; LANES]; 16];
-    for (k, run) in run2.iter_mut().enumerate() {
-        *run = inner(circle[k], circle[(k + 1) % 16]);
+    let d = |i: usize| circle[i % 16];
+    // suffix[i]: `inner` over d[i ..= end of i's block], for i in 0..18.
+    let mut suffix = [[0u8; LANES]; 18];
+    suffix[8] = d(8);
+    for i in (0..8).rev() {
+        suffix[i] = inner(d(i), suffix[i + 1]);
     }
-    let mut run4 = [[0u8; LANES]; 16];
-    for (k, run) in run4.iter_mut().enumerate() {
-        *run = inner(run2[k], run2[(k + 2) % 16]);
+    suffix[17] = d(17);
+    for i in (9..17).rev() {
+        suffix[i] = inner(d(i), suffix[i + 1]);
     }
-    let mut run8 = [[0u8; LANES]; 16];
-    for (k, run) in run8.iter_mut().enumerate() {
-        *run = inner(run4[k], run4[(k + 4) % 16]);
+    // prefix[i]: `inner` over d[start of i's block ..= i], for i in 9..24.
+    let mut prefix = [[0u8; LANES]; 24];
+    prefix[9] = d(9);
+    for i in 10..17 {
+        prefix[i] = inner(prefix[i - 1], d(i));
     }
+    prefix[18] = d(18);
+    for i in 19..24 {
+        prefix[i] = inner(prefix[i - 1], d(i));
+    }
+    // Arcs 0 and 9 are whole blocks; the others straddle two.
     let mut run9 = [[0u8; LANES]; 16];
-    for (k, run) in run9.iter_mut().enumerate() {
-        *run = inner(run8[k], circle[(k + 8) % 16]);
+    run9[0] = suffix[0];
+    run9[9] = suffix[9];
+    for k in 1..9 {
+        run9[k] = inner(suffix[k], prefix[k + 8]);
+    }
+    for k in 10..16 {
+        run9[k] = inner(suffix[k], prefix[k + 8]);
     }
     // Balanced reduction over the 16 arcs.
     let mut width = 8;
