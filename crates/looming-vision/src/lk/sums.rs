@@ -22,6 +22,22 @@ pub(super) fn lanes_sum(lanes: i32x4) -> i64 {
     lanes.to_array().iter().map(|&lane| i64::from(lane)).sum()
 }
 
+/// Cells of a chunk whose products, all four lanes together, still sum
+/// exactly in `i32`: `512 · 2040² < 2³¹`.
+const CELLS_PER_I32_TOTAL: usize = 512;
+
+/// The total of the lanes of a chunk of `cells` cells (one product of at
+/// most `2040²` each): a horizontal `i32` add when it cannot overflow
+/// (the usual windows), else [`lanes_sum`].
+#[inline(always)]
+fn chunk_total(lanes: i32x4, cells: usize) -> i64 {
+    if cells <= CELLS_PER_I32_TOTAL {
+        i64::from(lanes.reduce_add())
+    } else {
+        lanes_sum(lanes)
+    }
+}
+
 /// The eight-cell vectors of `cells` (whose length is a multiple of 8),
 /// in chunks of at most [`CHUNK_CELLS`] cells.
 #[inline(always)]
@@ -90,7 +106,7 @@ pub(super) fn gradient_moments(
             lanes[2] += gy.dot(gy);
         }
         for (total, lanes) in total.iter_mut().zip(lanes) {
-            *total += lanes_sum(lanes);
+            *total += chunk_total(lanes, end - start);
         }
         start = end;
     }
@@ -118,8 +134,8 @@ pub(super) fn mismatch(
             sum_x += difference.dot(i16x8::from(gx));
             sum_y += difference.dot(i16x8::from(gy));
         }
-        total_x += lanes_sum(sum_x);
-        total_y += lanes_sum(sum_y);
+        total_x += chunk_total(sum_x, 8 * t.len());
+        total_y += chunk_total(sum_y, 8 * t.len());
     }
     (total_x, total_y)
 }
@@ -144,7 +160,7 @@ pub(super) fn stats_sums(template: &[i16], patch: &[i16], mask: &[i16]) -> [i64;
             lanes[5] += t.dot(p);
         }
         for (total, lanes) in total.iter_mut().zip(lanes) {
-            *total += lanes_sum(lanes);
+            *total += chunk_total(lanes, 8 * t.len());
         }
     }
     total

@@ -707,32 +707,35 @@ fn gradient_and_moments_in_one_pass_match_the_reference() {
 #[test]
 fn gradient_moments_stay_exact_at_the_extreme_gradients() {
     // Columns (then rows) 0, 0, 2040, 2040, …: every central difference is
-    // ±2040, the largest the tracker can produce, over the largest window
-    // (more cells than one exact chunk).
-    let n = MAX_WINDOW_SIZE;
-    let stride = n + 3;
-    let len = window_len(n, stride);
-    let mask = window_mask(n, stride);
-    for along_x in [true, false] {
-        let template: Vec<i16> = (0..len + 2 * stride + 2)
-            .map(|k| {
-                let phase = if along_x { k % stride } else { k / stride };
-                if phase % 4 >= 2 { 2040 } else { 0 }
-            })
-            .collect();
-        let (mut gx, mut gy) = (vec![0; len], vec![0; len]);
-        let sums = sums::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy));
-        let (mut rx, mut ry, mut r_inner) = (vec![0; len], vec![0; len], vec![0; len]);
-        reference_template_gradient(&template, stride, &mask, (&mut rx, &mut ry), &mut r_inner);
-        let big = if along_x { &rx } else { &ry };
-        assert!(
-            big.iter()
-                .zip(&mask)
-                .all(|(&g, &m)| m == 0 || g.abs() == 2040)
-        );
-        assert_eq!(sums, reference_moments(&rx, &ry));
-        let expected = (n * n) as i64 * 2040 * 2040;
-        assert_eq!(if along_x { sums[0] } else { sums[2] }, expected);
+    // ±2040, the largest the tracker can produce, over windows whose totals
+    // are added in i32 (up to 21: 504 cells, the largest such sum) or in
+    // i64 (23 and up), and over the largest window (more cells than one
+    // exact chunk).
+    for n in [11, 21, 23, MAX_WINDOW_SIZE] {
+        let stride = n + 3;
+        let len = window_len(n, stride);
+        let mask = window_mask(n, stride);
+        for along_x in [true, false] {
+            let template: Vec<i16> = (0..len + 2 * stride + 2)
+                .map(|k| {
+                    let phase = if along_x { k % stride } else { k / stride };
+                    if phase % 4 >= 2 { 2040 } else { 0 }
+                })
+                .collect();
+            let (mut gx, mut gy) = (vec![0; len], vec![0; len]);
+            let sums = sums::gradient_moments(&template, stride, &mask, (&mut gx, &mut gy));
+            let (mut rx, mut ry, mut r_inner) = (vec![0; len], vec![0; len], vec![0; len]);
+            reference_template_gradient(&template, stride, &mask, (&mut rx, &mut ry), &mut r_inner);
+            let big = if along_x { &rx } else { &ry };
+            assert!(
+                big.iter()
+                    .zip(&mask)
+                    .all(|(&g, &m)| m == 0 || g.abs() == 2040)
+            );
+            assert_eq!(sums, reference_moments(&rx, &ry));
+            let expected = (n * n) as i64 * 2040 * 2040;
+            assert_eq!(if along_x { sums[0] } else { sums[2] }, expected, "n = {n}");
+        }
     }
 }
 
