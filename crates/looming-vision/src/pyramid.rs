@@ -149,14 +149,15 @@ fn binomial(a0: u16x8, a1: u16x8, a2: u16x8, a3: u16x8, a4: u16x8) -> u16x8 {
 
 /// Vertical sums of eight column pairs (16 bytes of each of the five
 /// rows), split into the even and the odd columns (each at most
-/// `16 · 255`).
+/// `16 · 255`). The odd sums come from the high bytes; the even ones are
+/// the sums of the whole words less the odd sums shifted up, exact in
+/// wrapping `u16` arithmetic because they are below `2¹⁶`.
 #[inline(always)]
 fn vertical_vector(chunks: [&[u8; 16]; 5]) -> (u16x8, u16x8) {
     let [w0, w1, w2, w3, w4] = chunks.map(words);
-    let low = u16x8::splat(0xFF);
-    let even = binomial(w0 & low, w1 & low, w2 & low, w3 & low, w4 & low);
+    let whole = binomial(w0, w1, w2, w3, w4);
     let odd = binomial(w0 >> 8, w1 >> 8, w2 >> 8, w3 >> 8, w4 >> 8);
-    (even, odd)
+    (whole - (odd << 8), odd)
 }
 
 /// [`vertical_vector`] of the eight column pairs from pair `pair` on,
