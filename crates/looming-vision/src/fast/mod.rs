@@ -488,11 +488,20 @@ impl FastDetector {
         let mut first = 0;
         while first < blocks {
             let count = (blocks - first).min(64);
+            // Two blocks per step (one loop overhead and one bitmap update
+            // for both).
+            let passes = |block: usize| {
+                let (bright, dark) = prefilter.margins((block * LANES).min(n - LANES));
+                u64::from(nonzero_lanes(bright | dark) != 0)
+            };
             let mut bitmap = 0u64;
-            for i in 0..count {
-                let start = ((first + i) * LANES).min(n - LANES);
-                let (bright, dark) = prefilter.margins(start);
-                bitmap |= u64::from(nonzero_lanes(bright | dark) != 0) << i;
+            let mut i = 0;
+            while i + 1 < count {
+                bitmap |= (passes(first + i) | passes(first + i + 1) << 1) << i;
+                i += 2;
+            }
+            if i < count {
+                bitmap |= passes(first + i) << i;
             }
             while bitmap != 0 {
                 let b = first + bitmap.trailing_zeros() as usize;
