@@ -236,45 +236,80 @@ pub(super) fn block_scores(
     for (window, row) in windows.iter_mut().zip(band) {
         *window = row.get(left..)?.first_chunk::<SPAN>()?;
     }
-    // Lanes of row `r` shifted by `dx`: constant indices into fixed-size
-    // windows, so no further checks.
-    let shifted = |r: usize, dx: isize| -> Option<[u8; LANES]> {
-        let from = CIRCLE_RADIUS.checked_add_signed(dx)?;
-        windows[r].get(from..)?.first_chunk::<LANES>().copied()
+    // The circle pixels of the 16 lanes: constant indices into the
+    // fixed-size windows, so no further checks.
+    let circle = |w: &[&[u8; SPAN]; 7]| -> [[u8; LANES]; 16] {
+        let tap = |i: usize| lanes_at(w[CIRCLE_TAPS[i].0], CIRCLE_TAPS[i].1);
+        [
+            tap(0),
+            tap(1),
+            tap(2),
+            tap(3),
+            tap(4),
+            tap(5),
+            tap(6),
+            tap(7),
+            tap(8),
+            tap(9),
+            tap(10),
+            tap(11),
+            tap(12),
+            tap(13),
+            tap(14),
+            tap(15),
+        ]
     };
-    let centre = shifted(3, 0)?;
-    let circle: [[u8; LANES]; 16] = [
-        shifted(0, 0)?,
-        shifted(0, 1)?,
-        shifted(1, 2)?,
-        shifted(2, 3)?,
-        shifted(3, 3)?,
-        shifted(4, 3)?,
-        shifted(5, 2)?,
-        shifted(6, 1)?,
-        shifted(6, 0)?,
-        shifted(6, -1)?,
-        shifted(5, -2)?,
-        shifted(4, -3)?,
-        shifted(3, -3)?,
-        shifted(2, -3)?,
-        shifted(1, -2)?,
-        shifted(0, -1)?,
-    ];
+    let centre = lanes_at(windows[3], CIRCLE_RADIUS);
     let mut contrast = [0u8; LANES];
     if bright {
-        let best = best_arcs(&circle, lanewise_min, lanewise_max);
+        let best = best_arcs(&circle(&windows), lanewise_min, lanewise_max);
         for ((c, &b), &p) in contrast.iter_mut().zip(&best).zip(&centre) {
             *c = b.saturating_sub(p);
         }
     }
     if dark {
-        let best = best_arcs(&circle, lanewise_max, lanewise_min);
+        // Read again rather than kept from the bright pass: sixteen
+        // vectors would not stay in registers across it, and reloading
+        // them from the image is cheaper than spilling them.
+        let windows = core::hint::black_box(&windows);
+        let best = best_arcs(&circle(windows), lanewise_max, lanewise_min);
         for ((c, &b), &p) in contrast.iter_mut().zip(&best).zip(&centre) {
             *c = (*c).max(p.saturating_sub(b));
         }
     }
     Some(contrast.map(|c| if c > threshold { c - 1 } else { 0 }))
+}
+
+/// The band rows and columns (offsets in a [`SPAN`] window, the block's
+/// first pixel at [`CIRCLE_RADIUS`]) of the circle, in
+/// [`CIRCLE`](super::CIRCLE) order.
+const CIRCLE_TAPS: [(usize, usize); 16] = [
+    (0, 3),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 6),
+    (4, 6),
+    (5, 5),
+    (6, 4),
+    (6, 3),
+    (6, 2),
+    (5, 1),
+    (4, 0),
+    (3, 0),
+    (2, 0),
+    (1, 1),
+    (0, 2),
+];
+
+/// The [`LANES`] bytes of `window` from `from` (at most `SPAN − LANES`).
+#[inline(always)]
+fn lanes_at(window: &[u8; SPAN], from: usize) -> [u8; LANES] {
+    let mut lanes = [0u8; LANES];
+    if let Some(bytes) = window.get(from..from + LANES) {
+        lanes.copy_from_slice(bytes);
+    }
+    lanes
 }
 
 /// Lane-wise `outer` over the 16 arcs of `inner` over each arc's 9 circle
