@@ -4,13 +4,18 @@
 //! times (robust to the preemptions of a shared machine), and the RMS error
 //! of the raw divergence on the forward steps.
 //!
+//! A second line times the same vision chain without the divergence
+//! estimate: the pyramid, LK and FAST calls `Pipeline::process` makes, with
+//! its settings, the work that OpenCV's FAST + `calcOpticalFlowPyrLK`
+//! calls do (OpenCV builds its pyramids inside `calcOpticalFlowPyrLK`).
+//!
 //! `cargo run --release -p looming-vision --example pipeline_timing -- [WIDTH HEIGHT [PASSES]]`
 
 use std::error::Error;
 use std::time::Instant;
 
 use looming_vision::synthetic::{APPROACH_FPS, Texture, approach_sequence};
-use looming_vision::{Pipeline, PipelineConfig};
+use looming_vision::{FastDetector, GrayBuffer, LkTracker, Pipeline, PipelineConfig, Pyramid};
 
 fn percentile(sorted: &[f64], fraction: f64) -> f64 {
     let index = ((sorted.len() - 1) as f64 * fraction).round() as usize;
@@ -48,6 +53,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             previous = Some(index);
         }
     }
+    let chain_us = chain_times(&frames, &ping_pong, passes);
     times_us.sort_by(f64::total_cmp);
     println!(
         "looming {width}x{height}, {} frames: median {:.1} us/frame (p10 {:.1}, p90 {:.1}); \
@@ -58,5 +64,45 @@ fn main() -> Result<(), Box<dyn Error>> {
         percentile(&times_us, 0.9),
         (sum_sq / measured.max(1) as f64).sqrt(),
     );
+    println!(
+        "looming {width}x{height}, pyramid + LK + FAST only (no divergence estimate): \
+         median {:.1} us/frame (p10 {:.1}, p90 {:.1})",
+        percentile(&chain_us, 0.5),
+        percentile(&chain_us, 0.1),
+        percentile(&chain_us, 0.9),
+    );
     Ok(())
+}
+
+/// Per-frame times (µs, sorted) of the pyramid, LK and FAST calls of
+/// `Pipeline::process` with the default settings, ping-ponging as above.
+fn chain_times(frames: &[GrayBuffer], order: &[usize], passes: usize) -> Vec<f64> {
+    let config = PipelineConfig::default();
+    let mut detector = FastDetector::new(config.fast);
+    let mut tracker = LkTracker::new(config.lk);
+    let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
+    let mut tracks = Vec::new();
+    let mut have_previous = false;
+    let mut times_us = Vec::new();
+    for pass in 0..=passes {
+        for &index in order {
+            let start = Instant::now();
+            current.build(frames[index].view(), config.lk.levels);
+            if have_previous {
+                let points = detector.corners().iter().map(|c| [c.x as f32, c.y as f32]);
+                tracker.track(&previous, &current, points, &mut tracks);
+            }
+            if let Some(level0) = current.level(0) {
+                detector.detect(level0);
+            }
+            std::mem::swap(&mut previous, &mut current);
+            have_previous = true;
+            let elapsed = start.elapsed();
+            if pass > 0 {
+                times_us.push(elapsed.as_secs_f64() * 1e6);
+            }
+        }
+    }
+    times_us.sort_by(f64::total_cmp);
+    times_us
 }
