@@ -326,9 +326,11 @@ impl ReflectedEnds {
 
 /// Vertical pass of one output row: `even[1 + k] = V(2k)` and
 /// `odd[1 + k] = V(2k + 1)` for every column of the five `width`-pixel
-/// rows. 16 bytes of a row are read as eight little-endian `u16` words and
-/// split with a mask and a shift, so the sums come out deinterleaved in
-/// `u16` lanes (`wide::u16x8`: SSE2, NEON or scalar). A row that is not a
+/// rows. 16 bytes of a row are read as eight little-endian `u16` words:
+/// the odd columns' sums are those of the words' high bytes, the even
+/// columns' the sums of the whole words less the odd sums shifted up, so
+/// the sums come out deinterleaved in `u16` lanes (`wide::u16x8`: SSE2,
+/// NEON or scalar) without masks. A row that is not a
 /// whole number of vectors ends with one vector overlapping the previous
 /// one (recomputing identical sums), or in scalar code when it is shorter
 /// than a vector.

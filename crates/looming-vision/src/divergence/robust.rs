@@ -111,7 +111,6 @@ impl RobustPairs {
         let n = tracks.len();
         let all_pairs = n.saturating_mul(n - 1) / 2;
         self.values.clear();
-        self.values.reserve(all_pairs.min(max_pairs));
         let sampling = if all_pairs <= max_pairs {
             PairSampling::All
         } else {
@@ -126,6 +125,7 @@ impl RobustPairs {
                     // The same ratios, two pairs at a time.
                     self.all_pairs.square_ratios(tracks, baseline)
                 } else {
+                    values.reserve(all_pairs.min(max_pairs));
                     let square_ratio = |a: &Track, b: &Track| pair_square_ratio(a, b, baseline);
                     for_each_pair(tracks, sampling, &mut self.rng, square_ratio, |q| {
                         values.push(q);
@@ -139,6 +139,7 @@ impl RobustPairs {
                 )
             }
             RobustStatistic::TrimmedMean { trim_fraction } => {
+                values.reserve(all_pairs.min(max_pairs));
                 let ratio = |a: &Track, b: &Track| pair_ratio(a, b, baseline);
                 for_each_pair(tracks, sampling, &mut self.rng, ratio, |r| values.push(r));
                 (trimmed_mean(values, trim_fraction)?, values.len())

@@ -497,7 +497,7 @@ impl FastDetector {
             let mut bitmap = 0u64;
             let mut i = 0;
             while i + 1 < count {
-                bitmap |= (passes(first + i) | passes(first + i + 1) << 1) << i;
+                bitmap |= (passes(first + i) | (passes(first + i + 1) << 1)) << i;
                 i += 2;
             }
             if i < count {

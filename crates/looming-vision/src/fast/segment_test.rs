@@ -5,7 +5,7 @@
 //! pixels of a row that can be corners (a 9-arc holds one pixel of each
 //! opposite pair of the circle); [`block_scores`] then computes the exact
 //! score of 16 consecutive pixels in byte-vector minima and maxima over the
-//! nine arcs, for the blocks that have such a pixel. [`score_from_values`]
+//! 16 arcs of nine, for the blocks that have such a pixel. [`score_from_values`]
 //! is the same arc formula for one pixel.
 
 use wide::u8x16;
@@ -301,6 +301,17 @@ const CIRCLE_TAPS: [(usize, usize); 16] = [
     (1, 1),
     (0, 2),
 ];
+
+// Every tap inside the band and inside a window, checked at compile time
+// (a tap past a window would read zeros, silently).
+const _: () = {
+    let mut index = 0;
+    while index < CIRCLE_TAPS.len() {
+        let (row, column) = CIRCLE_TAPS[index];
+        assert!(row < 7 && column <= SPAN - LANES);
+        index += 1;
+    }
+};
 
 /// The [`LANES`] bytes of `window` from `from` (at most `SPAN − LANES`).
 #[inline(always)]

@@ -24,7 +24,9 @@
 //! than a short loop per row. The kernels run on 128-bit vectors (`vector`
 //! and `sums`, through the `wide` crate: SSE2, NEON or plain arrays, no
 //! `unsafe`): windows inside the image are interpolated 16 cells at a time
-//! straight from it, and each Gauss–Newton iteration samples the matched
+//! straight from it (a grid on source pixels, as the full-resolution
+//! template of an integer corner, is copied and scaled instead: the same
+//! values), and each Gauss–Newton iteration samples the matched
 //! window and sums its mismatch in one pass (for windows 9–12 wide,
 //! `narrow`, as 8-cell heads and paired 4-cell tails). Results are
 //! bit-identical to the plain loops (tested).

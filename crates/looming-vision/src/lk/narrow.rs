@@ -16,10 +16,9 @@
 //! interpolating.
 
 use bytemuck::cast;
-use wide::{i16x8, i32x4, u16x8};
+use wide::{i16x8, i32x4};
 
-use super::VALUE_FRACTION_BITS;
-use super::vector::{Grid, SourceRow};
+use super::vector::{Grid, SourceRow, pixel_samples};
 
 /// Cells of a row's head.
 const HEAD: usize = 8;
@@ -61,8 +60,8 @@ pub(super) fn sample_mismatch(
     patch: Option<&mut [i16]>,
 ) -> Option<(i64, i64)> {
     if grid.on_pixels() {
-        // On source pixels the samples are the pixels, scaled: `(256·a) >> 5`.
-        let scaled = |v: u16x8| -> i16x8 { cast(v << VALUE_FRACTION_BITS) };
+        // On source pixels the samples are the pixels, scaled.
+        let scaled = pixel_samples;
         let copies = |top: &SourceRow, middle: &SourceRow, _: &SourceRow| {
             let tails = low_quads(top.here[1], middle.here[1]);
             [scaled(top.here[0]), scaled(tails), scaled(middle.here[0])]
@@ -111,8 +110,8 @@ where
     // Source rows 0..=n exist; the row after the last (the partner of an
     // odd last row) reuses row n: its cells meet zero gradients.
     let source = |row: usize| grid.source_row(row.min(n)).map(SourceRow::new);
-    // Each lane adds 2 products per head and per tail vector: at most
-    // 6 per row pair, 36 for the window, far below PRODUCTS_PER_I32_SUM.
+    // Each lane adds 2 products per head and per tail vector: at most 6
+    // per row pair, 36 for the window (see the totals at the end).
     let (mut sum_x, mut sum_y) = (i32x4::splat(0), i32x4::splat(0));
     let mut add = |at: (usize, usize), sample: i16x8, quads: bool| -> Option<()> {
         let cells = |array: &[i16]| -> Option<i16x8> {
@@ -157,8 +156,8 @@ where
         }
         top = bottom;
     }
-    // The four lanes together hold at most 4 · 36 products of at most
-    // 2040², under 6·10⁸: their i32 sum is exact.
+    // The four lanes together hold at most 4 · 36 = 144 products of at
+    // most 2040², under 6·10⁸: their i32 sum is exact.
     let total = |lanes: i32x4| i64::from(lanes.reduce_add());
     Some((total(sum_x), total(sum_y)))
 }

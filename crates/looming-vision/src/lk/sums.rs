@@ -2,8 +2,10 @@
 //! `window`) on 128-bit vectors (`wide`), with `pmaddwd`-style dot products:
 //! `i16 × i16` products added in pairs into `i32` lanes. Each lane adds at
 //! most [`PRODUCTS_PER_I32_SUM`] products of at most `2040²` before it is
-//! flushed to `i64`, so every total equals the plain `i64` sum (the tests
-//! compare them with one).
+//! flushed to `i64`, and a chunk of at most [`CELLS_PER_I32_TOTAL`] cells
+//! (every window up to 21 wide) totals its four lanes with one `i32`
+//! horizontal add, so every total equals the plain `i64` sum (the tests
+//! compare them with one, at the extreme values).
 
 use wide::{i16x8, i32x4};
 
@@ -23,8 +25,9 @@ pub(super) fn lanes_sum(lanes: i32x4) -> i64 {
 }
 
 /// Cells of a chunk whose products, all four lanes together, still sum
-/// exactly in `i32`: `512 · 2040² < 2³¹`.
-const CELLS_PER_I32_TOTAL: usize = 512;
+/// exactly in `i32`: the same `512 · 2040² < 2³¹` as
+/// [`PRODUCTS_PER_I32_SUM`], one product per cell.
+pub(super) const CELLS_PER_I32_TOTAL: usize = PRODUCTS_PER_I32_SUM;
 
 /// The total of the lanes of a chunk of `cells` cells (one product of at
 /// most `2040²` each): a horizontal `i32` add when it cannot overflow

@@ -246,6 +246,36 @@ fn clamped_rows_repeat_the_edges() {
 /// position and residual, and every status, must be unchanged.
 #[test]
 fn tracks_match_the_golden_digest_of_the_scalar_tracker() {
+    assert_eq!(track_digest([0.3, -0.2], &[]), (750, 0x8b13_8328_6ad6_57c3));
+}
+
+/// The same on the integer FAST corners themselves (whose templates and
+/// backward iterations fall on source pixels, the copy paths), and on
+/// integer points at the border and outside it (staged windows): the
+/// digest of the tracker of `7b9c4bc`, before the copy paths.
+#[test]
+fn tracks_of_integer_corners_match_the_golden_digest() {
+    let edges = [
+        [0.0, 0.0],
+        [1.0, 60.0],
+        [158.0, 2.0],
+        [80.0, 119.0],
+        [-3.0, 50.0],
+        [161.0, 70.0],
+    ];
+    assert_eq!(
+        track_digest([0.0, 0.0], &edges),
+        (GOLDEN_INTEGER.0, GOLDEN_INTEGER.1)
+    );
+}
+
+/// Count and digest of [`track_digest`] on integer corners at `7b9c4bc`.
+const GOLDEN_INTEGER: (usize, u64) = (840, 0x9a7e_927f_f18e_6a30);
+
+/// FNV-1a digest of every position, residual and status of the tracks of
+/// the FAST corners (shifted by `offset`) and of `extra` points, over
+/// three frame pairs and windows 7, 11, 25, 31 and 63; and the track count.
+fn track_digest(offset: [f32; 2], extra: &[[f32; 2]]) -> (usize, u64) {
     let frames = crate::synthetic::approach_sequence(&Texture::new(2), 160, 120, 4);
     let (mut digest, mut count) = (0xcbf2_9ce4_8422_2325_u64, 0usize);
     for window_size in [7, 11, 25, 31, 63] {
@@ -260,7 +290,8 @@ fn tracks_match_the_golden_digest_of_the_scalar_tracker() {
             let points: Vec<[f32; 2]> = detector
                 .detect(pair[0].view())
                 .iter()
-                .map(|c| [c.x as f32 + 0.3, c.y as f32 - 0.2])
+                .map(|c| [c.x as f32 + offset[0], c.y as f32 + offset[1]])
+                .chain(extra.iter().copied())
                 .collect();
             tracker.track(&a, &b, points, &mut tracks);
             for t in &tracks {
@@ -273,7 +304,7 @@ fn tracks_match_the_golden_digest_of_the_scalar_tracker() {
             }
         }
     }
-    assert_eq!((count, digest), (750, 0x8b13_8328_6ad6_57c3));
+    (count, digest)
 }
 
 #[test]
@@ -597,8 +628,8 @@ proptest! {
     }
 
     /// Sampling and summing in one pass, inside the image or across its
-    /// border, at any position or on source pixels, gives the slow sums over the portably sampled window, and
-    /// stores that window when asked.
+    /// border, at any position or on source pixels, gives the slow sums
+    /// over the portably sampled window, and stores that window when asked.
     #[test]
     fn fused_mismatch_matches_sampling_then_summing(
         n in (1usize..=31).prop_map(|k| 2 * k + 1),
@@ -649,6 +680,86 @@ proptest! {
         } else {
             prop_assert_eq!(narrow, None);
         }
+    }
+}
+
+/// The narrow kernel on grids on source pixels (its copy path), for every
+/// side it takes and integer positions inside the image, at its edges and
+/// past them (staged windows), with and without storing the window: the
+/// slow sums over the portably sampled window.
+#[test]
+fn narrow_kernel_on_pixels_matches_the_slow_sums() {
+    let frame = render(&Texture::new(9), 64, 52, 1.0, [0.0, 0.0]);
+    let mut rng = looming_core::rng::SplitMix64::new(11);
+    for n in super::narrow::SIDES.filter(|n| n % 2 == 1) {
+        let stride = n + 3;
+        let len = window_len(n, stride);
+        let padded = len + vector::MAX_BLOCKS * BLOCK;
+        let real = |k: usize| k / stride < n && k % stride < n;
+        let mut draw = |low: i16, high: i16| -> Vec<i16> {
+            (0..padded)
+                .map(|k| {
+                    let value = low + (rng.next_u64() % (high - low + 1) as u64) as i16;
+                    if real(k) || low >= 0 { value } else { 0 }
+                })
+                .collect()
+        };
+        let (template, gx, gy) = (draw(0, 2040), draw(-2040, 2040), draw(-2040, 2040));
+        for (x, y) in [
+            (20, 17),
+            (0, 0),
+            (-4, 30),
+            (64 - n as i32, 52 - n as i32),
+            (60, -3),
+        ] {
+            let (x, y) = (x as f32, y as f32);
+            let mut source = vec![0u8; staging_len(stride, n)];
+            let grid = super::sampling::grid(frame.view(), (x, y), (stride, n), &mut source);
+            let grid = grid.unwrap();
+            let sampled = portable_samples(frame.view(), (x, y), stride, len);
+            let expected = reference_mismatch(&template[..len], &sampled, &gx, &gy);
+            let kernel = |patch| {
+                super::narrow::sample_mismatch(&grid, (n, stride), &template, (&gx, &gy), patch)
+            };
+            assert_eq!(kernel(None), Some(expected), "n {n} at ({x}, {y})");
+            let mut patch = vec![0i16; len + BLOCK];
+            assert_eq!(
+                kernel(Some(&mut patch)),
+                Some(expected),
+                "n {n} at ({x}, {y})"
+            );
+            for k in (0..len).filter(|&k| real(k)) {
+                assert_eq!(patch[k], sampled[k], "n {n} at ({x}, {y}), cell {k}");
+            }
+        }
+    }
+}
+
+/// The flat sums at their largest, all products of one sign (`2040 · 2040`
+/// each), over chunks either side of the 512 cells whose lanes are totalled
+/// in `i32`: exact.
+#[test]
+fn flat_sums_stay_exact_at_the_extreme_products() {
+    for len in [8, 504, 512, 520, 1024, 2056] {
+        let (t, p, g) = (vec![2040i16; len], vec![0i16; len], vec![2040i16; len]);
+        let expected = len as i64 * 2040 * 2040;
+        assert_eq!(
+            sums::mismatch(&t, &p, &g, &g),
+            (expected, expected),
+            "{len} cells"
+        );
+        let negative = vec![-2040i16; len];
+        assert_eq!(
+            sums::mismatch(&t, &p, &negative, &g),
+            (-expected, expected),
+            "{len} cells"
+        );
+        let mask = vec![-1i16; len];
+        assert_eq!(
+            sums::stats_sums(&t, &p, &mask),
+            reference_stats_sums(&t, &p, &mask),
+            "{len} cells"
+        );
     }
 }
 

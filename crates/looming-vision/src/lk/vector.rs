@@ -240,8 +240,17 @@ fn sample_single_block_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &m
     true
 }
 
-/// [`sample_rows`] for a grid on source pixels: `(256·a) >> 5 = a << 3`,
-/// the same samples without the interpolation.
+/// The samples of source pixels `v` (widened) on a grid on pixels:
+/// `(256·a) >> 5 = a << 3`, the interpolation's value without it.
+#[inline(always)]
+pub(super) fn pixel_samples(v: u16x8) -> i16x8 {
+    cast(v << VALUE_FRACTION_BITS)
+}
+
+/// [`sample_rows`] for a grid on source pixels ([`pixel_samples`]). It
+/// reads only the grid's own rows, so it accepts a grid without the row
+/// below its last one (which interpolation needs); [`super::sampling::grid`]
+/// builds none such.
 #[inline(always)]
 fn copy_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut [i16]) -> bool {
     let cells_per_row = blocks_per_row(stride) * BLOCK;
@@ -257,7 +266,7 @@ fn copy_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &mut [i16]) -> bo
         for (pixels, cells) in blocks.iter().zip(cells.as_chunks_mut::<BLOCK>().0) {
             let bytes = u8x16::from(*pixels);
             let widened = [u16x8::from_u8x16_low(bytes), u16x8::from_u8x16_high(bytes)];
-            let samples: [i16x8; 2] = widened.map(|v| cast(v << VALUE_FRACTION_BITS));
+            let samples: [i16x8; 2] = widened.map(pixel_samples);
             *cells = cast(samples);
         }
     }
