@@ -85,7 +85,12 @@ impl SourceRow {
 /// in `u16`, exactly as the portable interpolation.
 #[inline(always)]
 fn interpolate_block(top: &[u8; BLOCK + 1], bottom: &[u8; BLOCK + 1], w: &Weights) -> [i16x8; 2] {
-    let (top, bottom) = (SourceRow::new(top), SourceRow::new(bottom));
+    interpolate_rows(&SourceRow::new(top), &SourceRow::new(bottom), w)
+}
+
+/// Samples of `BLOCK` cells between two widened source rows.
+#[inline(always)]
+fn interpolate_rows(top: &SourceRow, bottom: &SourceRow, w: &Weights) -> [i16x8; 2] {
     [0, 1].map(|k| w.interpolate((top.here[k], top.next[k]), (bottom.here[k], bottom.next[k])))
 }
 
@@ -231,10 +236,7 @@ fn sample_single_block_rows(grid: &Grid<'_>, rows: usize, stride: usize, out: &m
             return false;
         };
         let bottom = SourceRow::new(bytes);
-        let samples = [0, 1].map(|k| {
-            weights.interpolate((top.here[k], top.next[k]), (bottom.here[k], bottom.next[k]))
-        });
-        *cells = cast(samples);
+        *cells = cast(interpolate_rows(&top, &bottom, &weights));
         top = bottom;
     }
     true
