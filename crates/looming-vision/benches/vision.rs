@@ -29,6 +29,24 @@ fn label(width: usize, height: usize) -> String {
     format!("{width}x{height}")
 }
 
+/// The pyramids of frames 0 and 1 and the corners of frame 0 (after the
+/// adaptive threshold has settled): the input of the `lk` bench.
+fn first_pair(frames: &[GrayBuffer]) -> (Pyramid, Pyramid, Vec<[f32; 2]>) {
+    let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
+    previous.build(frames[0].view(), 3);
+    current.build(frames[1].view(), 3);
+    let mut detector = FastDetector::new(FastConfig::default());
+    for _ in 0..20 {
+        detector.detect(frames[0].view());
+    }
+    let points = detector
+        .corners()
+        .iter()
+        .map(|c| [c.x as f32, c.y as f32])
+        .collect();
+    (previous, current, points)
+}
+
 fn benches(c: &mut Criterion) {
     for (width, height) in SIZES {
         let frames = frames(width, height);
@@ -70,18 +88,7 @@ fn benches(c: &mut Criterion) {
         );
 
         c.bench_with_input(BenchmarkId::new("lk", &id), &frames, |b, frames| {
-            let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
-            previous.build(frames[0].view(), 3);
-            current.build(frames[1].view(), 3);
-            let mut detector = FastDetector::new(FastConfig::default());
-            for _ in 0..20 {
-                detector.detect(frames[0].view());
-            }
-            let points: Vec<[f32; 2]> = detector
-                .corners()
-                .iter()
-                .map(|c| [c.x as f32, c.y as f32])
-                .collect();
+            let (previous, current, points) = first_pair(frames);
             let mut tracker = LkTracker::new(LkConfig::default());
             let mut tracks: Vec<Track> = Vec::with_capacity(points.len());
             b.iter(|| {
@@ -93,14 +100,7 @@ fn benches(c: &mut Criterion) {
         // The default estimator (median over all pairs ≥ 20 px apart) on
         // the tracks of the `lk` bench.
         c.bench_with_input(BenchmarkId::new("divergence", &id), &frames, |b, frames| {
-            let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
-            previous.build(frames[0].view(), 3);
-            current.build(frames[1].view(), 3);
-            let mut detector = FastDetector::new(FastConfig::default());
-            for _ in 0..20 {
-                detector.detect(frames[0].view());
-            }
-            let points = detector.corners().iter().map(|c| [c.x as f32, c.y as f32]);
+            let (previous, current, points) = first_pair(frames);
             let mut tracker = LkTracker::new(LkConfig::default());
             let mut tracks: Vec<Track> = Vec::new();
             tracker.track(&previous, &current, points, &mut tracks);

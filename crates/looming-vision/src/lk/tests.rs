@@ -50,23 +50,25 @@ fn track_errors(seed: u64, scale: f64, translation: [f64; 2]) -> (Vec<f32>, usiz
     let mut tracker = LkTracker::new(LkConfig::default());
     let mut tracks = Vec::new();
     tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
-    let errors = tracks
+    let errors = tracked_errors(&tracks, (W, H), (scale, translation));
+    (errors, points.len())
+}
+
+/// Distances (px) of the tracked tracks' ends from where a `w × h` frame's
+/// points go under `motion` (scale, translation), the frame itself at
+/// (1, 0).
+fn tracked_errors(tracks: &[Track], (w, h): (usize, usize), motion: (f64, [f64; 2])) -> Vec<f32> {
+    tracks
         .iter()
         .filter(|t| t.is_tracked())
         .map(|t| {
-            let truth = map_point(
-                [f64::from(t.from[0]), f64::from(t.from[1])],
-                W,
-                H,
-                (1.0, [0.0, 0.0]),
-                (scale, translation),
-            );
+            let from = [f64::from(t.from[0]), f64::from(t.from[1])];
+            let truth = map_point(from, w, h, (1.0, [0.0, 0.0]), motion);
             let dx = f64::from(t.to[0]) - truth[0];
             let dy = f64::from(t.to[1]) - truth[1];
             (dx * dx + dy * dy).sqrt() as f32
         })
-        .collect();
-    (errors, points.len())
+        .collect()
 }
 
 fn summary(errors: &mut [f32]) -> (f32, f32) {
@@ -870,21 +872,7 @@ fn large_windows_track_a_known_translation() {
             .collect();
         let mut tracks = Vec::new();
         tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
-        let mut errors: Vec<f32> = tracks
-            .iter()
-            .filter(|t| t.is_tracked())
-            .map(|t| {
-                let truth = map_point(
-                    [f64::from(t.from[0]), f64::from(t.from[1])],
-                    w,
-                    h,
-                    (1.0, [0.0, 0.0]),
-                    (1.0, [1.3, -0.6]),
-                );
-                let (dx, dy) = (f64::from(t.to[0]) - truth[0], f64::from(t.to[1]) - truth[1]);
-                (dx * dx + dy * dy).sqrt() as f32
-            })
-            .collect();
+        let mut errors = tracked_errors(&tracks, (w, h), (1.0, [1.3, -0.6]));
         assert!(
             errors.len() >= 10,
             "window {window_size}: {} tracked",
