@@ -8,14 +8,16 @@
 //! nothing more; NaN refuses every pair) and `q` is finite: exactly
 //! [`super::pair_square_ratio`] over the pairs in the order of
 //! [`super::for_each_pair`] with [`super::PairSampling::All`], the same
-//! `f64` operations in the same order, so the same values (tested). The
-//! coordinates are widened to `f64` once per track rather than once per
-//! pair, and the kept ratios are stored without a branch per pair.
+//! `f64` operations in the same order, so the same values (tested); the
+//! odd last pair of each track goes through `pair_square_ratio` itself.
+//! The coordinates are widened to `f64` once per track rather than once
+//! per pair, and the kept ratios are stored without a branch per pair.
 
 use alloc::vec::Vec;
 
 use wide::{CmpEq, CmpGe, CmpGt, f64x2};
 
+use super::pair_square_ratio;
 use crate::Track;
 
 /// Coordinates of the tracks, one array per coordinate (px, in `f64`),
@@ -63,13 +65,6 @@ impl AllPairs {
             else {
                 break;
             };
-            let ratio = |dx0: f64, dy0: f64, dx1: f64, dy1: f64| {
-                let prev_sq = dx0 * dx0 + dy0 * dy0;
-                let curr_sq = dx1 * dx1 + dy1 * dy1;
-                let q = curr_sq / prev_sq;
-                let keep = prev_sq > 0.0 && prev_sq >= floor_sq && q.is_finite();
-                (q, keep)
-            };
             let mut store = |q: f64, keep: bool| {
                 if let Some(cell) = values.get_mut(kept) {
                     *cell = q;
@@ -78,11 +73,11 @@ impl AllPairs {
             };
             let (bx0, by0, bx1, by1) = (rest(x0, i), rest(y0, i), rest(x1, i), rest(y1, i));
             // Two pairs at a time (zipped chunks: no bounds check per
-            // pair), then the odd one.
+            // pair).
             let splat = |v: f64| f64x2::splat(v);
             let (a0, b0, a1, b1) = (splat(ax0), splat(ay0), splat(ax1), splat(ay1));
             let (zero, floor) = (splat(0.0), splat(floor_sq));
-            let ((cx0, tx0), (cy0, ty0), (cx1, tx1), (cy1, ty1)) = (
+            let ((cx0, tx0), (cy0, _), (cx1, _), (cy1, _)) = (
                 bx0.as_chunks::<2>(),
                 by0.as_chunks::<2>(),
                 bx1.as_chunks::<2>(),
@@ -102,9 +97,13 @@ impl AllPairs {
                 store(first, keep & 1 != 0);
                 store(second, keep & 2 != 0);
             }
-            for (((&px0, &py0), &px1), &py1) in tx0.iter().zip(ty0).zip(tx1).zip(ty1) {
-                let (q, keep) = ratio(ax0 - px0, ay0 - py0, ax1 - px1, ay1 - py1);
-                store(q, keep);
+            // The odd last pair, if any, as the scalar walk does it.
+            if let (Some(a), Some(b)) = (tracks.get(i), tracks.get(n - tx0.len()..)) {
+                for b in b {
+                    if let Some(q) = pair_square_ratio(a, b, min_baseline_px) {
+                        store(q, true);
+                    }
+                }
             }
         }
         values.get_mut(..kept).unwrap_or(&mut [])
