@@ -27,16 +27,10 @@ pub(super) fn circle_values(rows: &[&[u8]; 7], x: usize) -> Option<[u8; 16]> {
         rows[5].get(left..)?.first_chunk::<7>()?,
         rows[6].get(left..)?.first_chunk::<7>()?,
     ];
-    // CIRCLE, as (row, column) of the block, packed into one 128-bit word
-    // (which keeps the compiler's vectoriser on the byte-vector path).
-    let pack = |bytes: [u8; 8]| u64::from_le_bytes(bytes);
-    let low = pack([
-        b[0][3], b[0][4], b[1][5], b[2][6], b[3][6], b[4][6], b[5][5], b[6][4],
-    ]);
-    let high = pack([
-        b[6][3], b[6][2], b[5][1], b[4][0], b[3][0], b[2][0], b[1][1], b[0][2],
-    ]);
-    Some(core::hint::black_box((u128::from(high) << 64) | u128::from(low)).to_le_bytes())
+    // The circle's taps in the block, as one 128-bit word (which keeps the
+    // compiler's vectoriser on the byte-vector path).
+    let values = CIRCLE_TAPS.map(|(row, column)| b[row][column]);
+    Some(core::hint::black_box(u128::from_le_bytes(values)).to_le_bytes())
 }
 
 /// `values` rotated left by `K` lanes: lane `i` holds `values[(i + K) % 16]`.
@@ -281,36 +275,23 @@ pub(super) fn block_scores(
 }
 
 /// The band rows and columns (offsets in a [`SPAN`] window, the block's
-/// first pixel at [`CIRCLE_RADIUS`]) of the circle, in
-/// [`CIRCLE`](super::CIRCLE) order.
-const CIRCLE_TAPS: [(usize, usize); 16] = [
-    (0, 3),
-    (0, 4),
-    (1, 5),
-    (2, 6),
-    (3, 6),
-    (4, 6),
-    (5, 5),
-    (6, 4),
-    (6, 3),
-    (6, 2),
-    (5, 1),
-    (4, 0),
-    (3, 0),
-    (2, 0),
-    (1, 1),
-    (0, 2),
-];
-
-// Every tap inside the band and inside a window, checked at compile time
-// (a tap past a window would read zeros, silently).
-const _: () = {
+/// first pixel at [`CIRCLE_RADIUS`]; equally, in the 7×7 neighbourhood of
+/// one pixel) of the circle, in [`CIRCLE`](super::CIRCLE) order: each
+/// `(dx, dy)` moved by the radius. Checked at compile time to stay inside
+/// the band and inside a window (a tap past a window would read zeros,
+/// silently).
+const CIRCLE_TAPS: [(usize, usize); 16] = {
+    let radius = CIRCLE_RADIUS as isize;
+    let mut taps = [(0, 0); 16];
     let mut index = 0;
-    while index < CIRCLE_TAPS.len() {
-        let (row, column) = CIRCLE_TAPS[index];
+    while index < 16 {
+        let (dx, dy) = super::CIRCLE[index];
+        let (row, column) = ((dy + radius) as usize, (dx + radius) as usize);
         assert!(row < 7 && column <= SPAN - LANES);
+        taps[index] = (row, column);
         index += 1;
     }
+    taps
 };
 
 /// The [`LANES`] bytes of `window` from `from` (at most `SPAN − LANES`).
