@@ -249,17 +249,14 @@ fn pyr_down(source: GrayImage<'_>, target: &mut GrayBuffer, scratch: &mut Vec<u1
     let reflected = ReflectedEnds::new(width, half_len);
     // Rows y − 2 ..= y + 2 of output row y / 2 (reflected near the top and
     // bottom); the next output row keeps the last three and reads two.
-    let row = |y: usize| {
-        if y < height {
-            source.row(y)
-        } else {
-            source.row(reflect101(y as isize, height))
-        }
+    let row = |y: isize| match usize::try_from(y) {
+        Ok(y) if y < height => source.row(y),
+        _ => source.row(reflect101(y, height)),
     };
-    let mut rows = [-2isize, -1, 0, 1, 2].map(|dy| source.row(reflect101(dy, height)));
+    let mut rows = [-2, -1, 0, 1, 2].map(row);
     for target_y in 0..target.height() {
         if target_y > 0 {
-            let y = 2 * target_y;
+            let y = 2 * target_y as isize;
             rows = [rows[2], rows[3], rows[4], row(y + 1), row(y + 2)];
         }
         let (even, odd) = scratch.split_at_mut(half_len);
