@@ -30,7 +30,8 @@ fn ekf_step(c: &mut Criterion) {
             b.iter(|| {
                 let (accel, divergence) = rows[index];
                 let measurement = with_measurement.then_some(divergence);
-                let result = ekf.step(black_box(t_s), black_box(accel), black_box(measurement));
+                let result = ekf.step(black_box(t_s), black_box(measurement));
+                black_box(ekf.hold_input(black_box(accel))).ok();
                 black_box(&result);
                 index += 1;
                 t_s += DT_S;

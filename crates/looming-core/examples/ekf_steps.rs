@@ -43,7 +43,8 @@ fn main() {
     if mode == "log" {
         for (index, &(accel, divergence)) in rows.iter().enumerate() {
             let t_s = index as f64 * DT_S;
-            let out = ekf.step(t_s, accel, Some(divergence)).unwrap();
+            let out = ekf.step(t_s, Some(divergence)).unwrap();
+            ekf.hold_input(accel).unwrap();
             let s = out.state;
             let c = s.covariance;
             println!(
@@ -87,8 +88,9 @@ fn run<const N: usize>(
         let (accel, divergence) = rows[index];
         let measurement = with_measurement.then_some(divergence);
         for ekf in &mut filters {
-            let result = ekf.step(black_box(t_s), black_box(accel), black_box(measurement));
+            let result = ekf.step(black_box(t_s), black_box(measurement));
             black_box(&result);
+            black_box(ekf.hold_input(black_box(accel))).ok();
         }
         index += 1;
         t_s += DT_S;

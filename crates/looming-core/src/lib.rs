@@ -20,9 +20,12 @@
 //!
 //! - [`estimation`] — the paper's EKF on [Z, Vz] (Eqs. 7–13).
 //! - [`filter`] — low-pass and jump-limit filters for the divergence.
+//! - [`flight`] — the on-board loop ([`flight::Autopilot`]): one sample
+//!   in, one command out; the simulator, the CLI and the bindings run it.
 //! - [`control`] — constant-divergence P/PI (Eq. 2) and the linear PI height
 //!   controller (Eq. 15).
 //! - [`guidance`] — height profiles to track.
+//! - [`landing`] — the landing state machine (the paper's strategies).
 //! - [`model`] — the vertical double integrator (Eq. 3).
 //! - [`rng`] — a seeded `no_std` random generator.
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -31,6 +34,7 @@
 pub mod control;
 pub mod estimation;
 pub mod filter;
+pub mod flight;
 pub mod guidance;
 pub mod landing;
 pub mod model;

@@ -40,8 +40,9 @@ proptest! {
         for (dt_s, accel, divergence) in rows {
             t_s += dt_s;
             let before = ekf.clone();
-            match ekf.step(t_s, accel, divergence) {
+            match ekf.step(t_s, divergence) {
                 Ok(out) => {
+                    ekf.hold_input(accel).unwrap();
                     let state = out.state;
                     prop_assert!(state.height_m.is_finite() && state.height_m > 0.0);
                     prop_assert!(state.velocity_mps.is_finite());
@@ -89,8 +90,9 @@ proptest! {
         for (dt_s, accel, divergence) in rows {
             t_s += dt_s;
             let before = ekf.clone();
-            match ekf.step(t_s, accel, divergence) {
+            match ekf.step(t_s, divergence) {
                 Ok(out) => {
+                    ekf.hold_input(accel).unwrap();
                     prop_assert!(out.state.height_m.is_finite() && out.state.height_m > 0.0);
                     prop_assert!(out.state.velocity_mps.is_finite());
                     prop_assert!(out.state.covariance.is_positive_definite());

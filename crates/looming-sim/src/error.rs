@@ -36,6 +36,14 @@ pub enum SimError {
         /// The pipeline's error.
         source: VisionError,
     },
+    /// A setting of the flight loop is out of its domain.
+    #[error("flight loop: `{parameter}` = {value} is out of its domain")]
+    InvalidLoop {
+        /// The setting.
+        parameter: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// The controller refused an update.
     #[error("controller at t = {t_s:.3} s: {source}")]
     Controller {

@@ -31,14 +31,23 @@ use nalgebra::{Matrix3, RowVector3, Vector3};
 use super::ekf::{check_step_inputs, guarded_height};
 use super::{Covariance2, EkfConfig, EkfError, StateAndCovariance, StepOutput};
 
-/// Tuning of the bias state of [`BiasEkf`].
+/// Tuning of the bias state of [`BiasEkf`]. In settings files the keys
+/// are `bias0_mps2` (optional, default 0), `var_bias` and `noise_density`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct BiasConfig {
     /// Initial bias estimate (m/s²).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub bias0_mps2: f64,
     /// Initial bias variance (m²/s⁴, > 0).
+    #[cfg_attr(feature = "serde", serde(rename = "var_bias"))]
     pub var_bias0: f64,
     /// Spectral density of the bias random walk q_b (m²/s⁵, ≥ 0).
+    #[cfg_attr(feature = "serde", serde(rename = "noise_density"))]
     pub bias_noise_density: f64,
 }
 
@@ -67,8 +76,9 @@ impl Default for BiasConfig {
 ///     covariance: Covariance2::diagonal(1.0, 0.1),
 /// };
 /// let mut ekf = BiasEkf::new(EkfConfig::default(), BiasConfig::default(), initial)?;
-/// let out = ekf.step(0.0, 0.0, Some(-0.1))?;
-/// assert!(out.accel_bias_mps2.is_some());
+/// ekf.step(0.0, Some(-0.1))?;
+/// let (bias_mps2, var_bias) = ekf.accel_bias();
+/// assert!(bias_mps2.is_finite() && var_bias > 0.0);
 /// # Ok::<(), looming_core::estimation::EkfError>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
@@ -153,10 +163,9 @@ impl BiasEkf {
     pub fn step(
         &mut self,
         t_s: f64,
-        accel_mps2: f64,
         divergence_per_s: Option<f64>,
     ) -> Result<StepOutput, EkfError> {
-        check_step_inputs(t_s, accel_mps2, divergence_per_s)?;
+        check_step_inputs(t_s, divergence_per_s)?;
         let (mut x, mut p) = (self.x, self.p);
         if let Some(previous_t_s) = self.last_t_s {
             let dt = t_s - previous_t_s;
@@ -200,12 +209,10 @@ impl BiasEkf {
         self.x = x;
         self.p = p;
         self.last_t_s = Some(t_s);
-        self.held_accel_mps2 = accel_mps2;
         Ok(StepOutput {
             state: self.state(),
             innovation_per_s,
             innovation_var,
-            accel_bias_mps2: Some(self.x[2]),
         })
     }
 
@@ -253,8 +260,10 @@ mod tests {
             // motion is the same small oscillation in both cases.
             let accel = -0.1 * (core::f64::consts::TAU * t / 6.0).cos() - bias_mps2;
             let measured = vehicle.divergence_per_s() + 0.01 * noise.next_gaussian();
-            let a = paper.step(t, accel, Some(measured)).unwrap().state;
-            let b = biased.step(t, accel, Some(measured)).unwrap().state;
+            let a = paper.step(t, Some(measured)).unwrap().state;
+            let b = biased.step(t, Some(measured)).unwrap().state;
+            paper.hold_input(accel).unwrap();
+            biased.hold_input(accel).unwrap();
             if t > 20.0 {
                 sum_paper += ((a.height_m - vehicle.height_m) / vehicle.height_m).powi(2);
                 sum_biased += ((b.height_m - vehicle.height_m) / vehicle.height_m).powi(2);
@@ -296,11 +305,12 @@ mod tests {
             covariance: Covariance2::diagonal(1.0, 1.0),
         };
         let mut ekf = BiasEkf::new(EkfConfig::default(), BiasConfig::default(), initial).unwrap();
-        ekf.step(0.0, 0.0, Some(-0.15)).unwrap();
+        ekf.step(0.0, Some(-0.15)).unwrap();
         let before = ekf.clone();
-        assert!(ekf.step(0.0, 0.0, None).is_err());
-        assert!(ekf.step(0.1, f64::NAN, None).is_err());
-        assert!(ekf.step(100.0, 0.0, None).is_err());
+        assert!(ekf.step(0.0, None).is_err());
+        assert!(ekf.hold_input(f64::NAN).is_err());
+        assert!(ekf.step(0.1, Some(f64::NAN)).is_err());
+        assert!(ekf.step(100.0, None).is_err());
         assert_eq!(ekf, before);
     }
 }

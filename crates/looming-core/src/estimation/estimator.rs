@@ -18,7 +18,8 @@ use super::{BiasEkf, DivergenceEkf, EkfError, StateAndCovariance, StepOutput};
 /// };
 /// let filter = BiasEkf::new(EkfConfig::default(), BiasConfig::default(), initial)?;
 /// let mut estimator = Estimator::from(filter);
-/// estimator.step(0.0, 0.0, Some(-0.1))?;
+/// estimator.step(0.0, Some(-0.1))?;
+/// estimator.hold_input(-0.2)?;
 /// assert!(estimator.state().height_m > 0.0);
 /// # Ok::<(), looming_core::estimation::EkfError>(())
 /// ```
@@ -47,12 +48,11 @@ impl Estimator {
     pub fn step(
         &mut self,
         t_s: f64,
-        accel_mps2: f64,
         divergence_per_s: Option<f64>,
     ) -> Result<StepOutput, EkfError> {
         match self {
-            Self::Paper(filter) => filter.step(t_s, accel_mps2, divergence_per_s),
-            Self::Bias(filter) => filter.step(t_s, accel_mps2, divergence_per_s),
+            Self::Paper(filter) => filter.step(t_s, divergence_per_s),
+            Self::Bias(filter) => filter.step(t_s, divergence_per_s),
         }
     }
 
@@ -61,6 +61,15 @@ impl Estimator {
         match self {
             Self::Paper(filter) => filter.hold_input(accel_mps2),
             Self::Bias(filter) => filter.hold_input(accel_mps2),
+        }
+    }
+
+    /// The acceleration-bias estimate and its variance (m/s², m²/s⁴), for
+    /// the filter that has one.
+    pub fn accel_bias(&self) -> Option<(f64, f64)> {
+        match self {
+            Self::Paper(_) => None,
+            Self::Bias(filter) => Some(filter.accel_bias()),
         }
     }
 

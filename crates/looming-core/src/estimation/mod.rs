@@ -5,12 +5,14 @@
 //! the flow divergence `D = Vz / Z` (1/s, < 0 approaching).
 
 mod bias_ekf;
+mod config;
 mod ekf;
 mod error;
 mod estimator;
 mod state;
 
 pub use bias_ekf::{BiasConfig, BiasEkf};
+pub use config::EstimatorConfig;
 pub use ekf::{DivergenceEkf, EkfConfig, StepOutput};
 pub use error::EkfError;
 pub use estimator::Estimator;

@@ -19,7 +19,7 @@
 /// let y = filter.update(0.0, 0.1); // α = 0.1 / (0.1 + 0.1) = 0.5
 /// assert!((y - 0.5).abs() < 1e-12);
 /// ```
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LowPass {
     time_constant_s: f64,
     output: Option<f64>,

@@ -1,10 +1,12 @@
 //! The running state machine.
 
-use crate::control::{ControlError, DivergenceController, HeightController, OutputLimits};
+use crate::control::{
+    ControlError, DivergenceController, HeightController, HeightGains, OutputLimits,
+};
 use crate::estimation::StateAndCovariance;
 use crate::guidance::{ExponentialProfile, HeightProfile, RampProfile};
 
-use super::{LandingConfig, LandingStrategy};
+use super::{LandingConfig, LandingStrategy, TouchdownConfig};
 
 /// Phase of a landing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,6 +60,65 @@ impl Profile {
     }
 }
 
+/// The block input of the excitation start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Block {
+    accel_mps2: f64,
+    duration_s: f64,
+    doublet: bool,
+}
+
+/// What follows the start-up phase: the height controller with these
+/// gains, on a profile made from the estimates at the switch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ProfileStart {
+    /// A ramp at this velocity (m/s) from the estimated height.
+    Ramp { velocity_mps: f64 },
+    /// A constant-divergence profile from the estimated height and
+    /// divergence.
+    Exponential,
+}
+
+/// The running phase, owning what it runs: no phase can be entered
+/// without its controller.
+#[derive(Debug, Clone, PartialEq)]
+enum Stage {
+    /// The block input, then a ramp.
+    Excitation {
+        block: Block,
+        ramp_velocity_mps: f64,
+        gains: HeightGains,
+    },
+    /// PI on the measured divergence, possibly switching to a profile.
+    ConstantDivergence {
+        controller: DivergenceController,
+        /// `Some`: after this long, switch to the height controller.
+        then: Option<(f64, HeightGains)>,
+    },
+    /// The height controller on a profile.
+    TrackProfile {
+        controller: HeightController,
+        profile: Profile,
+    },
+    /// Near the ground: damping, trim lowered.
+    Touchdown {
+        config: TouchdownConfig,
+        /// Trim offset accumulated so far (m/s², ≤ 0).
+        trim_offset_mps2: f64,
+    },
+}
+
+impl Stage {
+    fn phase(&self) -> Phase {
+        match self {
+            Self::Excitation { .. } => Phase::Excitation,
+            Self::ConstantDivergence { .. } => Phase::ConstantDivergence,
+            Self::TrackProfile { .. } => Phase::TrackProfile,
+            Self::Touchdown { .. } => Phase::Touchdown,
+        }
+    }
+}
+
 /// Steepest and gentlest divergence of a profile built from the estimates
 /// at a switch (1/s): a vehicle still hovering at the switch would
 /// otherwise get a profile that never descends.
@@ -97,68 +158,99 @@ const PROFILE_DIVERGENCE_RANGE_PER_S: (f64, f64) = (-1.0, -0.05);
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lander {
     config: LandingConfig,
-    phase: Phase,
-    /// Time the current phase started (s).
+    stage: Stage,
+    /// Time the current phase started (s); `None` before the first update.
     phase_start_s: Option<f64>,
-    divergence: Option<DivergenceController>,
-    height: Option<HeightController>,
-    profile: Option<Profile>,
-    /// Trim offset accumulated in the touchdown phase (m/s², ≤ 0).
-    trim_offset_mps2: f64,
 }
 
 impl Lander {
     /// A state machine at the start of its landing.
     pub fn new(config: LandingConfig) -> Self {
         let limits = OutputLimits::symmetric(config.accel_limit_mps2);
-        let (phase, divergence, height) = match config.strategy {
+        let stage = match config.strategy {
             LandingStrategy::ConstantDivergence {
                 setpoint_per_s,
                 gains,
-            } => (
-                Phase::ConstantDivergence,
-                Some(DivergenceController::new(setpoint_per_s, gains, limits)),
-                None,
-            ),
-            LandingStrategy::ExcitationStart { gains, .. } => (
-                Phase::Excitation,
-                None,
-                Some(HeightController::new(gains, limits)),
-            ),
+            } => Stage::ConstantDivergence {
+                controller: DivergenceController::new(setpoint_per_s, gains, limits),
+                then: None,
+            },
+            LandingStrategy::ExcitationStart {
+                block_accel_mps2,
+                block_duration_s,
+                doublet,
+                ramp_velocity_mps,
+                gains,
+            } => Stage::Excitation {
+                block: Block {
+                    accel_mps2: block_accel_mps2,
+                    duration_s: block_duration_s,
+                    doublet,
+                },
+                ramp_velocity_mps,
+                gains,
+            },
             LandingStrategy::DivergenceStart {
                 setpoint_per_s,
                 divergence_gains,
+                duration_s,
                 gains,
-                ..
-            } => (
-                Phase::ConstantDivergence,
-                Some(DivergenceController::new(
-                    setpoint_per_s,
-                    divergence_gains,
-                    limits,
-                )),
-                Some(HeightController::new(gains, limits)),
-            ),
+            } => Stage::ConstantDivergence {
+                controller: DivergenceController::new(setpoint_per_s, divergence_gains, limits),
+                then: Some((duration_s, gains)),
+            },
         };
         Self {
             config,
-            phase,
+            stage,
             phase_start_s: None,
-            divergence,
-            height,
-            profile: None,
-            trim_offset_mps2: 0.0,
         }
     }
 
     /// The current phase.
     pub fn phase(&self) -> Phase {
-        self.phase
+        self.stage.phase()
     }
 
-    fn enter(&mut self, phase: Phase, t_s: f64) {
-        self.phase = phase;
+    /// The configuration.
+    pub fn config(&self) -> &LandingConfig {
+        &self.config
+    }
+
+    fn enter(&mut self, stage: Stage, t_s: f64) {
+        self.stage = stage;
         self.phase_start_s = Some(t_s);
+    }
+
+    /// The height controller on a profile made from the estimate at the
+    /// switch.
+    fn track_profile(
+        &self,
+        start: ProfileStart,
+        gains: HeightGains,
+        estimate: &StateAndCovariance,
+    ) -> Stage {
+        let profile = match start {
+            ProfileStart::Ramp { velocity_mps } => {
+                Profile::Ramp(RampProfile::new(estimate.height_m, velocity_mps, 0.0))
+            }
+            ProfileStart::Exponential => {
+                let (steepest, gentlest) = PROFILE_DIVERGENCE_RANGE_PER_S;
+                let divergence_at_switch =
+                    (estimate.velocity_mps / estimate.height_m).clamp(steepest, gentlest);
+                Profile::Exponential(ExponentialProfile::new(
+                    estimate.height_m,
+                    divergence_at_switch,
+                ))
+            }
+        };
+        Stage::TrackProfile {
+            controller: HeightController::new(
+                gains,
+                OutputLimits::symmetric(self.config.accel_limit_mps2),
+            ),
+            profile,
+        }
     }
 
     /// The command at time `t_s` for a control step of `dt_s` seconds,
@@ -175,84 +267,60 @@ impl Lander {
         }
         let phase_start_s = *self.phase_start_s.get_or_insert(t_s);
         let in_phase_s = t_s - phase_start_s;
+        // Touchdown pre-empts every other phase.
         if let Some(touchdown) = self.config.touchdown
-            && self.phase != Phase::Touchdown
+            && !matches!(self.stage, Stage::Touchdown { .. })
             && estimate.height_m < touchdown.height_m
         {
-            self.enter(Phase::Touchdown, t_s);
+            let stage = Stage::Touchdown {
+                config: touchdown,
+                trim_offset_mps2: 0.0,
+            };
+            self.enter(stage, t_s);
         }
-        // Phase transitions of the start-up.
-        match (self.phase, self.config.strategy) {
-            (
-                Phase::Excitation,
-                LandingStrategy::ExcitationStart {
-                    block_duration_s,
-                    ramp_velocity_mps,
-                    ..
+        // The start-up's switch to the profile.
+        let switch = match self.stage {
+            Stage::Excitation {
+                block,
+                ramp_velocity_mps,
+                gains,
+            } if in_phase_s >= block.duration_s => Some((
+                ProfileStart::Ramp {
+                    velocity_mps: ramp_velocity_mps,
                 },
-            ) if in_phase_s >= block_duration_s => {
-                self.profile = Some(Profile::Ramp(RampProfile::new(
-                    estimate.height_m,
-                    ramp_velocity_mps,
-                    0.0,
-                )));
-                self.enter(Phase::TrackProfile, t_s);
-            }
-            (Phase::ConstantDivergence, LandingStrategy::DivergenceStart { duration_s, .. })
-                if in_phase_s >= duration_s =>
-            {
-                let (steepest, gentlest) = PROFILE_DIVERGENCE_RANGE_PER_S;
-                let divergence_at_switch =
-                    (estimate.velocity_mps / estimate.height_m).clamp(steepest, gentlest);
-                self.profile = Some(Profile::Exponential(ExponentialProfile::new(
-                    estimate.height_m,
-                    divergence_at_switch,
-                )));
-                self.enter(Phase::TrackProfile, t_s);
-            }
-            _ => {}
+                gains,
+            )),
+            Stage::ConstantDivergence {
+                then: Some((after_s, gains)),
+                ..
+            } if in_phase_s >= after_s => Some((ProfileStart::Exponential, gains)),
+            _ => None,
+        };
+        if let Some((start, gains)) = switch {
+            let stage = self.track_profile(start, gains, estimate);
+            self.enter(stage, t_s);
         }
 
         let limit = self.config.accel_limit_mps2;
-        let command = match self.phase {
-            Phase::Excitation => {
-                let LandingStrategy::ExcitationStart {
-                    block_accel_mps2,
-                    block_duration_s,
-                    doublet,
-                    ..
-                } = self.config.strategy
-                else {
-                    return Ok(self.hold());
+        let (accel_mps2, height_ref_m) = match &mut self.stage {
+            Stage::Excitation { block, .. } => {
+                let second_half = in_phase_s >= 0.5 * block.duration_s;
+                let sign = if block.doublet && second_half {
+                    -1.0
+                } else {
+                    1.0
                 };
-                let second_half = in_phase_s >= 0.5 * block_duration_s;
-                let sign = if doublet && second_half { -1.0 } else { 1.0 };
-                LandingCommand {
-                    accel_mps2: (sign * block_accel_mps2).clamp(-limit, limit),
-                    height_ref_m: None,
-                    phase: Phase::Excitation,
-                }
+                ((sign * block.accel_mps2).clamp(-limit, limit), None)
             }
-            Phase::ConstantDivergence => {
-                let accel_mps2 = match (self.divergence.as_mut(), divergence_per_s) {
-                    (Some(controller), Some(divergence_per_s)) => {
-                        controller.update(divergence_per_s, dt_s)?
-                    }
-                    // No measurement this step: hold level flight.
-                    _ => 0.0,
-                };
-                LandingCommand {
-                    accel_mps2,
-                    height_ref_m: None,
-                    phase: Phase::ConstantDivergence,
-                }
-            }
-            Phase::TrackProfile => {
-                let (Some(controller), Some(profile)) =
-                    (self.height.as_mut(), self.profile.as_mut())
-                else {
-                    return Ok(self.hold());
-                };
+            Stage::ConstantDivergence { controller, .. } => match divergence_per_s {
+                Some(divergence_per_s) => (controller.update(divergence_per_s, dt_s)?, None),
+                // No measurement this step: hold level flight.
+                None => (0.0, None),
+            },
+            Stage::TrackProfile {
+                controller,
+                profile,
+            } => {
                 let profile = profile.as_dyn();
                 profile.advance(dt_s);
                 let accel_mps2 = controller.update(
@@ -262,35 +330,22 @@ impl Lander {
                     profile.velocity_mps(),
                     dt_s,
                 )?;
-                LandingCommand {
-                    accel_mps2,
-                    height_ref_m: Some(profile.height_m()),
-                    phase: Phase::TrackProfile,
-                }
+                (accel_mps2, Some(profile.height_m()))
             }
-            Phase::Touchdown => {
-                let Some(touchdown) = self.config.touchdown else {
-                    return Ok(self.hold());
-                };
-                self.trim_offset_mps2 -= touchdown.trim_decrease_rate_mps3 * dt_s;
-                let damping = touchdown.velocity_gain_per_s
-                    * (touchdown.velocity_mps - estimate.velocity_mps);
-                LandingCommand {
-                    accel_mps2: (damping + self.trim_offset_mps2).clamp(-limit, limit),
-                    height_ref_m: None,
-                    phase: Phase::Touchdown,
-                }
+            Stage::Touchdown {
+                config,
+                trim_offset_mps2,
+            } => {
+                *trim_offset_mps2 -= config.trim_decrease_rate_mps3 * dt_s;
+                let damping =
+                    config.velocity_gain_per_s * (config.velocity_mps - estimate.velocity_mps);
+                ((damping + *trim_offset_mps2).clamp(-limit, limit), None)
             }
         };
-        Ok(command)
-    }
-
-    /// Level flight (a configuration that cannot happen by construction).
-    fn hold(&self) -> LandingCommand {
-        LandingCommand {
-            accel_mps2: 0.0,
-            height_ref_m: None,
-            phase: self.phase,
-        }
+        Ok(LandingCommand {
+            accel_mps2,
+            height_ref_m,
+            phase: self.stage.phase(),
+        })
     }
 }

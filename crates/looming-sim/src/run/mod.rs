@@ -1,21 +1,18 @@
-//! Running a scenario: the sensor–estimator–controller loop over the
-//! vehicle physics.
+//! Running a scenario: the flight loop over the vehicle physics.
 //!
 //! At each sensor sample `t_k = k / sample_rate_hz` the sensor measures
 //! the true state (an ideal divergence, or a rendered camera frame through
-//! the vision pipeline), the EKF steps with that measurement — none once
-//! the landing is in its touchdown phase, where vision is unreliable —
-//! (predicting
-//! over the interval with the command it was told was held), the strategy
-//! computes the command μ_k from the measurement and the estimates, the EKF
-//! is told μ_k is held until `t_(k+1)` (the efference copy), and the
-//! vehicle integrates μ_k — through its own lag, bias, drag and gusts — at
-//! `physics_rate_hz` until the next sample or ground contact. The estimator
-//! and the controller never see the truth.
+//! the vision pipeline), and the core's flight loop
+//! ([`looming_core::flight::Autopilot`]) takes that raw measurement:
+//! it filters it, steps the estimator, asks the strategy for the command
+//! μ_k and holds it as the efference copy (the loop's rules are in its
+//! docs: they are the same on board). The vehicle integrates μ_k —
+//! through its own lag, bias, drag and gusts — at `physics_rate_hz` until
+//! the next sample or ground contact. The estimator and the controller
+//! never see the truth.
 //!
 //! A scenario with several runs runs them in parallel (rayon).
 
-mod estimator;
 mod strategy;
 
 pub use crate::error::SimError;
@@ -26,7 +23,9 @@ use crate::scenario::Scenario;
 use crate::sensor::Sensor;
 use crate::trace::{RunTrace, Sample, Touchdown};
 use crate::vehicle::Vehicle;
-use strategy::Controller;
+use looming_core::estimation::Estimator;
+use looming_core::flight::{Autopilot, FlightError, LoopConfig};
+use strategy::ScenarioPilot;
 
 /// Runs every run of `scenario`; `on_samples(n)` is called as samples are
 /// done (from several threads when there are several runs).
@@ -80,9 +79,14 @@ fn simulate_run(
 
     let mut vehicle = Vehicle::new(&scenario.vehicle);
     let mut sensor = Sensor::new(&scenario.sensor)?;
-    let mut ekf = estimator::estimator(&scenario.estimator)
+    let estimator = Estimator::new(&scenario.estimator)
         .map_err(|source| SimError::Estimator { t_s: 0.0, source })?;
-    let mut controller = Controller::new(scenario);
+    let loop_config = LoopConfig {
+        low_pass_time_constant_s: scenario.sensor.low_pass_time_constant_s(),
+        first_step_s: sample_dt_s,
+    };
+    let mut autopilot = Autopilot::new(estimator, ScenarioPilot::new(scenario), loop_config)
+        .map_err(flight_error)?;
 
     let mut samples = Vec::with_capacity(total);
     let mut touchdown = None;
@@ -90,30 +94,20 @@ fn simulate_run(
     for sample_index in 0..total {
         let t_s = sample_index as f64 * sample_dt_s;
         let reading = sensor.measure(t_s, &vehicle)?;
-        let used_divergence_per_s = if controller.distrusts_vision() {
-            None
-        } else {
-            reading.divergence_per_s
-        };
-        let estimate = ekf
-            // The input is set right after, by `hold_input`.
-            .step(t_s, 0.0, used_divergence_per_s)
-            .map_err(|source| SimError::Estimator { t_s, source })?;
-        let command = controller
-            .command(t_s, sample_dt_s, reading.divergence_per_s, &estimate.state)
-            .map_err(|source| SimError::Controller { t_s, source })?;
-        ekf.hold_input(command.accel_mps2)
-            .map_err(|source| SimError::Estimator { t_s, source })?;
+        let step = autopilot
+            .on_sample(t_s, reading.divergence_per_s)
+            .map_err(flight_error)?;
+        let command = step.command;
         samples.push(Sample {
             t_s,
             height_m: vehicle.height_m,
             velocity_mps: vehicle.velocity_mps,
             divergence_per_s: vehicle.divergence_per_s(),
-            divergence_measured_per_s: reading.divergence_per_s,
-            height_est_m: estimate.state.height_m,
-            velocity_est_mps: estimate.state.velocity_mps,
-            accel_bias_est_mps2: estimate.accel_bias_mps2,
-            innovation_per_s: estimate.innovation_per_s,
+            divergence_measured_per_s: step.divergence_per_s,
+            height_est_m: step.estimate.state.height_m,
+            velocity_est_mps: step.estimate.state.velocity_mps,
+            accel_bias_est_mps2: step.accel_bias.map(|(bias_mps2, _)| bias_mps2),
+            innovation_per_s: step.estimate.innovation_per_s,
             accel_cmd_mps2: command.accel_mps2,
             height_ref_m: command.height_ref_m,
             phase: command.phase,
@@ -148,4 +142,15 @@ fn simulate_run(
         samples,
         touchdown,
     })
+}
+
+/// The loop's error as the simulator's (with the sample's time).
+fn flight_error(error: FlightError) -> SimError {
+    match error {
+        FlightError::Estimator { t_s, source } => SimError::Estimator { t_s, source },
+        FlightError::Controller { t_s, source } => SimError::Controller { t_s, source },
+        FlightError::InvalidConfig { parameter, value } => {
+            SimError::InvalidLoop { parameter, value }
+        }
+    }
 }

@@ -1,26 +1,19 @@
-//! The scenario's strategy as a running controller.
+//! The scenario's strategy as a [`Pilot`] of the flight loop: a landing
+//! (the core's state machine) or a scripted open-loop input.
 
 use looming_core::control::{ControlError, HeightGains, PiGains};
 use looming_core::estimation::StateAndCovariance;
-use looming_core::landing::{Lander, LandingConfig, LandingStrategy, Phase, TouchdownConfig};
+use looming_core::flight::{Pilot, PilotCommand};
+use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownConfig};
 
 use crate::scenario::{CosineInput, HeightGainsConfig, Scenario, Strategy};
 
-/// A command and what produced it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Command {
-    /// Commanded acceleration (m/s²).
-    pub accel_mps2: f64,
-    /// Height reference tracked, if any (m).
-    pub height_ref_m: Option<f64>,
-    /// Phase name for the trace.
-    pub phase: &'static str,
-}
-
-/// A strategy with its running state.
+/// The pilot of a scenario.
 #[derive(Debug, Clone)]
-pub(crate) enum Controller {
+pub(crate) enum ScenarioPilot {
+    /// `μ(t) = Σ amplitude·cos(2π t / period + phase)`, no feedback.
     OpenLoop(Vec<CosineInput>),
+    /// The landing state machine.
     Landing(Box<Lander>),
 }
 
@@ -32,7 +25,7 @@ fn height_gains(gains: &HeightGainsConfig) -> HeightGains {
     }
 }
 
-impl Controller {
+impl ScenarioPilot {
     pub(crate) fn new(scenario: &Scenario) -> Self {
         let (strategy, accel_limit_mps2) = match &scenario.strategy {
             Strategy::OpenLoop { inputs } => return Self::OpenLoop(inputs.clone()),
@@ -94,27 +87,21 @@ impl Controller {
             accel_limit_mps2,
         })))
     }
+}
 
-    /// True once the landing is in its touchdown phase: vision is
-    /// unreliable that close to the ground (the paper's Section 5.1), so
-    /// the estimator then predicts on the efference copy alone.
-    pub(crate) fn distrusts_vision(&self) -> bool {
-        matches!(self, Self::Landing(lander) if lander.phase() == Phase::Touchdown)
-    }
-
-    /// The command at `t_s` from the measurement and the posterior estimate.
-    pub(crate) fn command(
+impl Pilot for ScenarioPilot {
+    fn command(
         &mut self,
         t_s: f64,
         dt_s: f64,
         divergence_per_s: Option<f64>,
         estimate: &StateAndCovariance,
-    ) -> Result<Command, ControlError> {
+    ) -> Result<PilotCommand, ControlError> {
         match self {
             // Sampled at the middle of the hold interval: a cosine held from
             // its value at the interval's start would carry a mean offset of
             // amplitude·dt/2 into the velocity and make the vehicle drift.
-            Self::OpenLoop(inputs) => Ok(Command {
+            Self::OpenLoop(inputs) => Ok(PilotCommand {
                 accel_mps2: inputs
                     .iter()
                     .map(|input| {
@@ -127,14 +114,14 @@ impl Controller {
                 height_ref_m: None,
                 phase: "open-loop",
             }),
-            Self::Landing(lander) => {
-                let command = lander.update(t_s, dt_s, divergence_per_s, estimate)?;
-                Ok(Command {
-                    accel_mps2: command.accel_mps2,
-                    height_ref_m: command.height_ref_m,
-                    phase: command.phase.name(),
-                })
-            }
+            Self::Landing(lander) => lander.command(t_s, dt_s, divergence_per_s, estimate),
+        }
+    }
+
+    fn trusts_vision(&self) -> bool {
+        match self {
+            Self::OpenLoop(_) => true,
+            Self::Landing(lander) => lander.trusts_vision(),
         }
     }
 }

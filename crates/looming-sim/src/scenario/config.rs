@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 pub use crate::vehicle::{GustConfig, VehicleConfig};
+pub use looming_core::estimation::{BiasConfig, EstimatorConfig};
 
 /// One simulation: vehicle, sensor, estimator and strategy, and optionally
 /// several runs that vary them.
@@ -24,7 +25,8 @@ pub struct Scenario {
     pub vehicle: VehicleConfig,
     /// The divergence sensor.
     pub sensor: SensorConfig,
-    /// The estimator's tuning and initial guess.
+    /// The estimator's tuning and initial guess (the core's type: the
+    /// paper's EKF, or with `[estimator.accel_bias]` the three-state one).
     pub estimator: EstimatorConfig,
     /// How the vehicle is flown.
     pub strategy: Strategy,
@@ -54,6 +56,19 @@ pub enum SensorConfig {
     /// A downward camera rendering the textured ground, through the vision
     /// pipeline (the camera in the loop).
     Camera(CameraSensorConfig),
+}
+
+impl SensorConfig {
+    /// Time constant of the flight loop's low-pass filter on this sensor's
+    /// divergence (s): the camera's when it delivers the filtered value,
+    /// else 0 (raw).
+    pub fn low_pass_time_constant_s(&self) -> f64 {
+        match self {
+            Self::Ideal { .. } => 0.0,
+            Self::Camera(camera) if camera.use_filtered => camera.low_pass_time_constant_s,
+            Self::Camera(_) => 0.0,
+        }
+    }
 }
 
 /// The camera in the loop. Frames are rendered at `sample_rate_hz`.
@@ -92,10 +107,11 @@ pub struct CameraSensorConfig {
     /// Seed of the pixel noise.
     #[serde(default)]
     pub seed: u64,
-    /// Time constant of the vision's low-pass filter (s, ≥ 0).
+    /// Time constant of the low-pass filter on the divergence, in the
+    /// flight loop (s, ≥ 0).
     #[serde(default = "default_low_pass_s")]
     pub low_pass_time_constant_s: f64,
-    /// Deliver the low-passed divergence (the paper) rather than the raw.
+    /// Fly on the low-passed divergence (the paper) rather than the raw.
     #[serde(default = "default_true")]
     pub use_filtered: bool,
     /// Fewer tracked corners than this: no measurement for the frame.
@@ -141,43 +157,6 @@ fn default_low_pass_s() -> f64 {
 }
 fn default_true() -> bool {
     true
-}
-
-/// The EKF's tuning and initial guess.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EstimatorConfig {
-    /// Initial height guess (m, > 0).
-    pub height_m: f64,
-    /// Initial velocity guess (m/s).
-    #[serde(default)]
-    pub velocity_mps: f64,
-    /// Initial height variance (m², > 0).
-    pub var_height: f64,
-    /// Initial velocity variance (m²/s², > 0).
-    pub var_velocity: f64,
-    /// Acceleration noise variance q (m²/s⁴, ≥ 0).
-    pub accel_noise_var: f64,
-    /// Divergence noise variance r (1/s², > 0).
-    pub divergence_noise_var: f64,
-    /// Clamp the height estimate to at least this (m, > 0); none: the
-    /// paper's filter, which stops the run if its height reaches 0.
-    #[serde(default)]
-    pub height_floor_m: Option<f64>,
-    /// Also estimate an acceleration bias (trim error, drag) with
-    /// `looming_core::estimation::BiasEkf`; none: the paper's EKF.
-    #[serde(default)]
-    pub accel_bias: Option<AccelBiasConfig>,
-}
-
-/// The bias state of the three-state filter.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AccelBiasConfig {
-    /// Initial bias variance (m²/s⁴, > 0).
-    pub var_bias: f64,
-    /// Random-walk spectral density of the bias (m²/s⁵, ≥ 0).
-    pub noise_density: f64,
 }
 
 /// How the vehicle is flown.

@@ -18,9 +18,8 @@ mod validate;
 
 pub use builtin::{BUILTIN_NAMES, builtin};
 pub use config::{
-    AccelBiasConfig, CameraSensorConfig, CosineInput, EstimatorConfig, GustConfig,
-    HeightGainsConfig, RunOverride, Scenario, SensorConfig, Strategy, TouchdownSettings,
-    VehicleConfig,
+    BiasConfig, CameraSensorConfig, CosineInput, EstimatorConfig, GustConfig, HeightGainsConfig,
+    RunOverride, Scenario, SensorConfig, Strategy, TouchdownSettings, VehicleConfig,
 };
 pub use validate::ScenarioError;
 

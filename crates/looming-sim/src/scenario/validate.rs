@@ -14,6 +14,9 @@ pub enum ScenarioError {
         "`sensor.texture` = {0:?} is not a built-in texture (fine, coarse, low-contrast, checker)"
     )]
     UnknownTexture(String),
+    /// The `[estimator]` settings are refused by the estimator.
+    #[error("`estimator`: {0}")]
+    Estimator(looming_core::estimation::EkfError),
     /// A value is out of its domain.
     #[error("`{key}` = {value} is impossible: {reason}")]
     Invalid {
@@ -125,23 +128,9 @@ impl Scenario {
                 }
             }
         }
-        let estimator = &self.estimator;
-        positive("estimator.height_m", estimator.height_m)?;
-        finite("estimator.velocity_mps", estimator.velocity_mps)?;
-        positive("estimator.var_height", estimator.var_height)?;
-        positive("estimator.var_velocity", estimator.var_velocity)?;
-        non_negative("estimator.accel_noise_var", estimator.accel_noise_var)?;
-        positive(
-            "estimator.divergence_noise_var",
-            estimator.divergence_noise_var,
-        )?;
-        if let Some(floor_m) = estimator.height_floor_m {
-            positive("estimator.height_floor_m", floor_m)?;
-        }
-        if let Some(bias) = &estimator.accel_bias {
-            positive("estimator.accel_bias.var_bias", bias.var_bias)?;
-            non_negative("estimator.accel_bias.noise_density", bias.noise_density)?;
-        }
+        // The estimator checks its own settings.
+        looming_core::estimation::Estimator::new(&self.estimator)
+            .map_err(ScenarioError::Estimator)?;
         self.validate_strategy()?;
         if let Some(touchdown) = &self.touchdown {
             positive("touchdown.height_m", touchdown.height_m)?;

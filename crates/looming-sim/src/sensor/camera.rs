@@ -4,9 +4,9 @@
 //! Each sample renders the downward pinhole camera's view from the true
 //! height (the only use of the truth: it is what the camera sees), hands
 //! the frame and its timestamp to [`looming_vision::Pipeline`], and
-//! delivers its divergence (1/s, < 0 approaching; the low-passed one by
-//! default, as in the paper) — or no measurement when the pipeline found
-//! too little texture or too few tracks. The frame buffer is reused: no
+//! delivers its raw divergence (1/s, < 0 approaching; the flight loop
+//! filters it) — or no measurement when the pipeline found too little
+//! texture or too few tracks. The frame buffer is reused: no
 //! allocation per frame.
 
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
@@ -31,7 +31,6 @@ pub struct CameraSensor {
     frame_index: u64,
     width_px: usize,
     height_px: usize,
-    use_filtered: bool,
 }
 
 impl CameraSensor {
@@ -61,7 +60,6 @@ impl CameraSensor {
             config.texture_seed,
         )?;
         let pipeline_config = PipelineConfig {
-            low_pass_time_constant_s: config.low_pass_time_constant_s,
             min_tracks: config.min_tracks,
             ..PipelineConfig::default()
         };
@@ -73,7 +71,6 @@ impl CameraSensor {
             frame_index: 0,
             width_px: config.width_px,
             height_px: config.height_px,
-            use_filtered: config.use_filtered,
         })
     }
 
@@ -101,14 +98,7 @@ impl CameraSensor {
             .pipeline
             .process(image, t_s)
             .map_err(|source| SimError::Vision { t_s, source })?;
-        let divergence_per_s = if self.use_filtered {
-            measurement.divergence_filtered_per_s
-        } else {
-            measurement.divergence_per_s
-        };
-        // The filtered value persists through frames without a raw
-        // estimate; deliver a measurement only when this frame had one.
-        let divergence_per_s = measurement.divergence_per_s.and(divergence_per_s);
+        let divergence_per_s = measurement.divergence_per_s;
         Ok(Reading {
             divergence_per_s,
             corners: Some(measurement.corners),

@@ -12,9 +12,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
-use looming_core::estimation::{
-    BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, Estimator, StateAndCovariance,
-};
+use looming_core::estimation::{BiasConfig, EkfConfig, Estimator, EstimatorConfig};
+use looming_core::flight::{Autopilot, ExternalInput, FlightError, LoopConfig};
 
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
@@ -74,30 +73,25 @@ enum Filter {
 /// Runs `looming estimate`.
 pub fn run(args: &EstimateArgs) -> Result<()> {
     let rows = read_measurements(&args.measurements)?;
-    let config = EkfConfig {
+    let config = EstimatorConfig {
+        height_m: args.height0,
+        velocity_mps: args.velocity0,
+        var_height: args.var_height0,
+        var_velocity: args.var_velocity0,
         accel_noise_var: args.q,
         divergence_noise_var: args.r,
         height_floor_m: args.height_floor,
+        accel_bias: (args.filter == Filter::EkfBias).then_some(BiasConfig {
+            bias0_mps2: 0.0,
+            var_bias0: args.var_bias0,
+            bias_noise_density: args.bias_noise,
+        }),
     };
-    let initial = StateAndCovariance {
-        height_m: args.height0,
-        velocity_mps: args.velocity0,
-        covariance: Covariance2::diagonal(args.var_height0, args.var_velocity0),
-    };
-    let mut ekf: Estimator = match args.filter {
-        Filter::Ekf => DivergenceEkf::new(config, initial).map(Estimator::from),
-        Filter::EkfBias => BiasEkf::new(
-            config,
-            BiasConfig {
-                bias0_mps2: 0.0,
-                var_bias0: args.var_bias0,
-                bias_noise_density: args.bias_noise,
-            },
-            initial,
-        )
-        .map(Estimator::from),
-    }
-    .context("invalid filter settings")?;
+    let estimator = Estimator::new(&config).context("invalid filter settings")?;
+    // The log's acceleration is the input: the loop only estimates, with
+    // the divergence as logged (no low-pass).
+    let mut flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())
+        .context("invalid filter settings")?;
 
     let mut csv = String::with_capacity(rows.len() * 112);
     csv.push_str("t,height,velocity,innovation,var_height,cov_height_velocity,var_velocity");
@@ -108,9 +102,17 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     });
     let name = args.measurements.display();
     for row in &rows {
-        let out = ekf
-            .step(row.t_s, row.accel_mps2, row.divergence_per_s)
+        // Row k: predicted with accel(k−1) held, updated with D(k); then
+        // accel(k) is held until row k+1.
+        flight.pilot_mut().set(row.accel_mps2);
+        let step = flight
+            .on_sample(row.t_s, row.divergence_per_s)
+            .map_err(|error| match error {
+                FlightError::Estimator { source, .. } => anyhow::Error::new(source),
+                other => anyhow::Error::new(other),
+            })
             .with_context(|| format!("{name} line {}", row.line))?;
+        let out = step.estimate;
         let state = out.state;
         let innovation = optional_cell(out.innovation_per_s);
         // Writing to a String cannot fail.
@@ -125,7 +127,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             state.covariance.cov_height_velocity,
             state.covariance.var_velocity
         );
-        if let Some(bias) = out.accel_bias_mps2 {
+        if let Some((bias, _)) = step.accel_bias {
             let _ = write!(csv, ",{bias}");
         }
         csv.push('\n');

@@ -1,9 +1,10 @@
-//! Tests of the filter: known trajectories, every guard against the
-//! step-by-step reference implementation kept here, random runs.
+//! Tests of the filter: known trajectories, every guard against a
+//! textbook reference written with nalgebra matrices, random runs.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use super::*;
 use approx::assert_relative_eq;
+use nalgebra::{Matrix2, RowVector2, Vector2};
 
 fn initial(height_m: f64, velocity_mps: f64) -> StateAndCovariance {
     StateAndCovariance {
@@ -18,7 +19,8 @@ fn first_step_updates_without_prediction() {
     let mut ekf = DivergenceEkf::new(EkfConfig::default(), initial(2.0, 0.0)).unwrap();
     // A large acceleration on the first row must not move the state:
     // there is no interval to integrate it over.
-    let out = ekf.step(10.0, 5.0, None).unwrap();
+    ekf.hold_input(5.0).unwrap();
+    let out = ekf.step(10.0, None).unwrap();
     assert_eq!(out.state, initial(2.0, 0.0));
     assert_eq!(out.innovation_per_s, None);
 }
@@ -30,9 +32,12 @@ fn prediction_holds_previous_acceleration_over_real_dt() {
         ..EkfConfig::default()
     };
     let mut ekf = DivergenceEkf::new(config, initial(2.0, -0.5)).unwrap();
-    ekf.step(1.0, 0.4, None).unwrap();
-    // Input given at the second row applies only from then on.
-    let out = ekf.step(1.3, -9.0, None).unwrap();
+    ekf.step(1.0, None).unwrap();
+    ekf.hold_input(0.4).unwrap();
+    let out = ekf.step(1.3, None).unwrap();
+    // Input held at the second row applies only from then on.
+    ekf.hold_input(-9.0).unwrap();
+    assert_eq!(ekf.state(), out.state);
     let dt = 0.3;
     assert_relative_eq!(out.state.height_m, 2.0 - 0.5 * dt + 0.5 * 0.4 * dt * dt);
     assert_relative_eq!(out.state.velocity_mps, -0.5 + 0.4 * dt);
@@ -45,7 +50,7 @@ fn prediction_holds_previous_acceleration_over_real_dt() {
 #[test]
 fn update_moves_prediction_towards_measurement() {
     let mut ekf = DivergenceEkf::new(EkfConfig::default(), initial(2.0, 0.0)).unwrap();
-    let out = ekf.step(0.0, 0.0, Some(-0.2)).unwrap();
+    let out = ekf.step(0.0, Some(-0.2)).unwrap();
     let innovation = out.innovation_per_s.unwrap();
     assert_relative_eq!(innovation, -0.2);
     assert!(out.state.divergence_per_s() < 0.0);
@@ -57,144 +62,123 @@ fn update_moves_prediction_towards_measurement() {
 #[test]
 fn refused_steps_leave_the_filter_unchanged() {
     let mut ekf = DivergenceEkf::new(EkfConfig::default(), initial(2.0, -0.3)).unwrap();
-    ekf.step(0.0, 0.0, Some(-0.15)).unwrap();
+    ekf.step(0.0, Some(-0.15)).unwrap();
     let before = ekf.clone();
     assert!(matches!(
-        ekf.step(0.0, 0.0, None),
+        ekf.step(0.0, None),
         Err(EkfError::NonIncreasingTime { .. })
     ));
     assert!(matches!(
-        ekf.step(f64::NAN, 0.0, None),
+        ekf.step(f64::NAN, None),
         Err(EkfError::NonFiniteTime { .. })
     ));
     assert!(matches!(
-        ekf.step(0.1, f64::INFINITY, None),
+        ekf.hold_input(f64::INFINITY),
         Err(EkfError::NonFiniteInput { .. })
     ));
     assert!(matches!(
-        ekf.step(0.1, 0.0, Some(f64::NAN)),
+        ekf.step(0.1, Some(f64::NAN)),
         Err(EkfError::NonFiniteMeasurement { .. })
     ));
     // Predicting 10 s at −0.3 m/s from 2 m goes below the ground.
     assert!(matches!(
-        ekf.step(10.0, 0.0, None),
+        ekf.step(10.0, None),
         Err(EkfError::HeightNotPositive { .. })
     ));
     assert_eq!(ekf, before);
 }
 
-/// The step as it was before the fast path (checks interleaved with
-/// the math, Joseph form as three matrix products), kept as the
-/// reference for the order of the errors.
+/// The textbook filter with nalgebra matrices (Φ P Φᵀ + Γ q Γᵀ, K = P Hᵀ
+/// S⁻¹, the Joseph form as matrix products): an independent reference for
+/// the values and the order of the errors.
 #[derive(Debug, Clone, PartialEq)]
 struct Reference {
     config: EkfConfig,
-    state: StateAndCovariance,
+    x: Vector2<f64>,
+    p: Matrix2<f64>,
     last_t_s: Option<f64>,
     held_accel_mps2: f64,
 }
 
 impl Reference {
     fn new(config: EkfConfig, state: StateAndCovariance) -> Self {
+        let c = state.covariance;
         Self {
             config,
-            state,
+            x: Vector2::new(state.height_m, state.velocity_mps),
+            p: Matrix2::new(
+                c.var_height,
+                c.cov_height_velocity,
+                c.cov_height_velocity,
+                c.var_velocity,
+            ),
             last_t_s: None,
             held_accel_mps2: 0.0,
         }
     }
 
-    fn step(&mut self, t_s: f64, accel: f64, d: Option<f64>) -> Result<StepOutput, EkfError> {
-        check_step_inputs(t_s, accel, d)?;
+    fn state(&self) -> StateAndCovariance {
+        StateAndCovariance {
+            height_m: self.x[0],
+            velocity_mps: self.x[1],
+            covariance: Covariance2::from_matrix_symmetrised([
+                [self.p[(0, 0)], self.p[(0, 1)]],
+                [self.p[(1, 0)], self.p[(1, 1)]],
+            ]),
+        }
+    }
+
+    fn checked(p: &Matrix2<f64>) -> Result<(), EkfError> {
+        Covariance2::from_matrix_symmetrised([[p[(0, 0)], p[(0, 1)]], [p[(1, 0)], p[(1, 1)]]])
+            .checked()
+            .map(|_| ())
+    }
+
+    fn step(&mut self, t_s: f64, d: Option<f64>) -> Result<StepOutput, EkfError> {
+        check_step_inputs(t_s, d)?;
         let floor = self.config.height_floor_m;
-        let prior = match self.last_t_s {
-            None => self.state,
-            Some(previous_t_s) => {
-                let dt = t_s - previous_t_s;
-                if dt <= 0.0 {
-                    return Err(EkfError::NonIncreasingTime { previous_t_s, t_s });
-                }
-                let StateAndCovariance {
-                    height_m: z,
-                    velocity_mps: v,
-                    covariance: p,
-                } = self.state;
-                let (a, b, c) = (p.var_height, p.cov_height_velocity, p.var_velocity);
-                let (dt2, q, mu) = (dt * dt, self.config.accel_noise_var, self.held_accel_mps2);
-                StateAndCovariance {
-                    height_m: guarded_height(floor, z + v * dt + 0.5 * mu * dt2)?,
-                    velocity_mps: v + mu * dt,
-                    covariance: Covariance2 {
-                        var_height: a + 2.0 * dt * b + dt2 * c + q * 0.25 * dt2 * dt2,
-                        cov_height_velocity: b + dt * c + q * 0.5 * dt2 * dt,
-                        var_velocity: c + q * dt2,
-                    },
-                }
+        let (mut x, mut p) = (self.x, self.p);
+        if let Some(previous_t_s) = self.last_t_s {
+            let dt = t_s - previous_t_s;
+            if dt <= 0.0 {
+                return Err(EkfError::NonIncreasingTime { previous_t_s, t_s });
             }
-        };
-        let output = match d {
-            None => StepOutput {
-                state: StateAndCovariance {
-                    covariance: prior.covariance.checked()?,
-                    ..prior
-                },
-                innovation_per_s: None,
-                innovation_var: None,
-                accel_bias_mps2: None,
-            },
+            let phi = Matrix2::new(1.0, dt, 0.0, 1.0);
+            let gamma = Vector2::new(0.5 * dt * dt, dt);
+            x = phi * x + gamma * self.held_accel_mps2;
+            p = phi * p * phi.transpose() + gamma * self.config.accel_noise_var * gamma.transpose();
+            x[0] = guarded_height(floor, x[0])?;
+        }
+        let (mut innovation_per_s, mut innovation_var) = (None, None);
+        match d {
+            None => Self::checked(&p)?,
             Some(d) => {
-                let (z, v) = (prior.height_m, prior.velocity_mps);
-                let p = prior.covariance.to_matrix();
+                let (z, v) = (x[0], x[1]);
                 let r = self.config.divergence_noise_var;
-                let h = [-v / (z * z), 1.0 / z];
-                let p_ht = [
-                    p[0][0] * h[0] + p[0][1] * h[1],
-                    p[1][0] * h[0] + p[1][1] * h[1],
-                ];
-                let s = h[0] * p_ht[0] + h[1] * p_ht[1] + r;
-                let k = [p_ht[0] / s, p_ht[1] / s];
+                let h = RowVector2::new(-v / (z * z), 1.0 / z);
+                let s = (h * p * h.transpose())[(0, 0)] + r;
+                let k = p * h.transpose() / s;
                 let e = d - v / z;
-                let (z, v) = (z + k[0] * e, v + k[1] * e);
-                let a = [
-                    [1.0 - k[0] * h[0], -k[0] * h[1]],
-                    [-k[1] * h[0], 1.0 - k[1] * h[1]],
-                ];
-                let ap = [
-                    [
-                        a[0][0] * p[0][0] + a[0][1] * p[1][0],
-                        a[0][0] * p[0][1] + a[0][1] * p[1][1],
-                    ],
-                    [
-                        a[1][0] * p[0][0] + a[1][1] * p[1][0],
-                        a[1][0] * p[0][1] + a[1][1] * p[1][1],
-                    ],
-                ];
-                let mut joseph = [[0.0; 2]; 2];
-                for i in 0..2 {
-                    for j in 0..2 {
-                        joseph[i][j] = ap[i][0] * a[j][0] + ap[i][1] * a[j][1] + k[i] * r * k[j];
-                    }
+                x += k * e;
+                let a = Matrix2::identity() - k * h;
+                p = a * p * a.transpose() + k * r * k.transpose();
+                Self::checked(&p)?;
+                if !(x[0].is_finite() && x[1].is_finite()) {
+                    return Err(EkfError::HeightNotPositive { height_m: x[0] });
                 }
-                let covariance = Covariance2::from_matrix_symmetrised(joseph).checked()?;
-                if !(z.is_finite() && v.is_finite()) {
-                    return Err(EkfError::HeightNotPositive { height_m: z });
-                }
-                StepOutput {
-                    state: StateAndCovariance {
-                        height_m: guarded_height(floor, z)?,
-                        velocity_mps: v,
-                        covariance,
-                    },
-                    innovation_per_s: Some(e),
-                    innovation_var: Some(s),
-                    accel_bias_mps2: None,
-                }
+                x[0] = guarded_height(floor, x[0])?;
+                innovation_per_s = Some(e);
+                innovation_var = Some(s);
             }
-        };
-        self.state = output.state;
+        }
+        self.x = x;
+        self.p = p;
         self.last_t_s = Some(t_s);
-        self.held_accel_mps2 = accel;
-        Ok(output)
+        Ok(StepOutput {
+            state: self.state(),
+            innovation_per_s,
+            innovation_var,
+        })
     }
 }
 
@@ -255,8 +239,8 @@ fn same_error(a: &EkfError, b: &EkfError) -> bool {
     }
 }
 
-/// One step's arguments: time, acceleration, divergence.
-type Row = (f64, f64, Option<f64>);
+/// One log row: time, divergence, then the acceleration held from then on.
+type Row = (f64, Option<f64>, f64);
 
 /// Runs `steps` on the filter and on the reference; every result must
 /// agree (same error, or outputs within 1e-9), and a refused step must
@@ -269,10 +253,10 @@ fn agree(
     let mut ekf = DivergenceEkf::new(config, initial).unwrap();
     let mut reference = Reference::new(config, initial);
     let mut last = Err(EkfError::NonFiniteTime { t_s: f64::NAN });
-    for &(t_s, accel, d) in steps {
+    for &(t_s, d, accel) in steps {
         let before = ekf.clone();
-        let got = ekf.step(t_s, accel, d);
-        let want = reference.step(t_s, accel, d);
+        let got = ekf.step(t_s, d);
+        let want = reference.step(t_s, d);
         match (&got, &want) {
             (Ok(g), Ok(w)) => {
                 assert!(same_state(&g.state, &w.state), "{g:?} vs {w:?}");
@@ -288,13 +272,15 @@ fn agree(
                     g.innovation_var.unwrap_or(0.0),
                     w.innovation_var.unwrap_or(0.0)
                 ));
-                assert!(same_state(&ekf.state(), &reference.state));
+                assert!(same_state(&ekf.state(), &reference.state()));
+                ekf.hold_input(accel).unwrap();
+                reference.held_accel_mps2 = accel;
             }
             (Err(g), Err(w)) => {
-                assert!(same_error(g, w), "step {t_s} {accel} {d:?}: {g:?} vs {w:?}");
+                assert!(same_error(g, w), "step {t_s} {d:?}: {g:?} vs {w:?}");
                 assert_eq!(ekf, before, "a refused step changed the filter");
             }
-            _ => panic!("step {t_s} {accel} {d:?}: {got:?} vs {want:?}"),
+            _ => panic!("step {t_s} {d:?}: {got:?} vs {want:?}"),
         }
         last = got;
     }
@@ -311,38 +297,36 @@ fn errors_and_their_order_match_the_reference() {
         ..EkfConfig::default()
     };
     let start = initial(2.0, -0.3);
-    let warm = (0.0, 0.0, Some(-0.15));
+    let warm = (0.0, Some(-0.15), 0.0);
     // (config, bad step after `warm`, expected error variant).
     let cases: &[(EkfConfig, Row, &str)] = &[
-        // Inputs first, in the order time, input, measurement, even when
-        // the time also does not increase.
-        (no_floor, (nan, nan, Some(nan)), "NonFiniteTime"),
-        (no_floor, (inf, 0.0, None), "NonFiniteTime"),
-        (no_floor, (-inf, 0.0, Some(0.1)), "NonFiniteTime"),
-        (no_floor, (-1.0, nan, Some(nan)), "NonFiniteInput"),
-        (no_floor, (0.1, -inf, None), "NonFiniteInput"),
-        (no_floor, (-1.0, 0.0, Some(nan)), "NonFiniteMeasurement"),
-        (no_floor, (0.1, 0.0, Some(inf)), "NonFiniteMeasurement"),
-        (floor, (0.1, 0.0, Some(-inf)), "NonFiniteMeasurement"),
+        // Inputs first, in the order time, measurement, even when the
+        // time also does not increase.
+        (no_floor, (nan, Some(nan), 0.0), "NonFiniteTime"),
+        (no_floor, (inf, None, 0.0), "NonFiniteTime"),
+        (no_floor, (-inf, Some(0.1), 0.0), "NonFiniteTime"),
+        (no_floor, (-1.0, Some(nan), 0.0), "NonFiniteMeasurement"),
+        (no_floor, (0.1, Some(inf), 0.0), "NonFiniteMeasurement"),
+        (floor, (0.1, Some(-inf), 0.0), "NonFiniteMeasurement"),
         // Then the time, before the prediction it would give.
-        (no_floor, (0.0, 0.0, None), "NonIncreasingTime"),
-        (no_floor, (-5.0, 0.0, Some(0.1)), "NonIncreasingTime"),
-        (floor, (-0.0, 0.0, Some(0.1)), "NonIncreasingTime"),
+        (no_floor, (0.0, None, 0.0), "NonIncreasingTime"),
+        (no_floor, (-5.0, Some(0.1), 0.0), "NonIncreasingTime"),
+        (floor, (-0.0, Some(0.1), 0.0), "NonIncreasingTime"),
         // Then the predicted height (10 s at −0.3 m/s from 2 m), with
         // or without a measurement.
-        (no_floor, (10.0, 0.0, None), "HeightNotPositive"),
-        (no_floor, (10.0, 0.0, Some(-0.1)), "HeightNotPositive"),
+        (no_floor, (10.0, None, 0.0), "HeightNotPositive"),
+        (no_floor, (10.0, Some(-0.1), 0.0), "HeightNotPositive"),
         // A NaN predicted height (dt² overflows, 0·∞): refused without
         // a floor, floored with one, and then the covariance fails.
-        (no_floor, (1e300, 0.0, None), "HeightNotPositive"),
-        (floor, (1e300, 0.0, None), "CovarianceNotPositiveDefinite"),
+        (no_floor, (1e300, None, 0.0), "HeightNotPositive"),
+        (floor, (1e300, None, 0.0), "CovarianceNotPositiveDefinite"),
         (
             floor,
-            (1e300, 0.0, Some(-0.1)),
+            (1e300, Some(-0.1), 0.0),
             "CovarianceNotPositiveDefinite",
         ),
         // A posterior height below zero.
-        (no_floor, (0.05, 0.0, Some(-40.0)), "HeightNotPositive"),
+        (no_floor, (0.05, Some(-40.0), 0.0), "HeightNotPositive"),
     ];
     for &(config, bad, expected) in cases {
         let result = agree(config, start, &[warm, bad]);
@@ -360,7 +344,7 @@ fn errors_and_their_order_match_the_reference() {
     };
     for config in [no_floor, floor] {
         for d in [f64::MAX, -f64::MAX] {
-            let result = agree(config, uncertain, &[(0.0, 0.0, Some(d))]);
+            let result = agree(config, uncertain, &[(0.0, Some(d), 0.0)]);
             assert!(
                 matches!(result, Err(HeightNotPositive { .. })),
                 "{d}: {result:?}"
@@ -379,16 +363,16 @@ fn errors_and_their_order_match_the_reference() {
             var_velocity: 0.2,
         },
     };
-    let result = agree(floor, skewed, &[(0.0, 0.0, Some(-1e308))]);
+    let result = agree(floor, skewed, &[(0.0, Some(-1e308), 0.0)]);
     assert!(
         matches!(result, Err(HeightNotPositive { height_m }) if height_m == f64::NEG_INFINITY),
         "{result:?}"
     );
     // Where the floor clamps instead, both accept.
     for bad in [
-        (10.0, 0.0, None),
-        (10.0, 0.0, Some(-0.1)),
-        (0.05, 0.0, Some(-40.0)),
+        (10.0, None, 0.0),
+        (10.0, Some(-0.1), 0.0),
+        (0.05, Some(-40.0), 0.0),
     ] {
         let out = agree(floor, start, &[warm, bad]).unwrap();
         assert!(out.state.height_m >= 0.05, "{bad:?}: {out:?}");
@@ -396,25 +380,24 @@ fn errors_and_their_order_match_the_reference() {
     // Before the first step there is no time to compare with, and the
     // state is used as it is (even below the floor).
     let low = initial(0.01, 0.0);
-    let out = agree(floor, low, &[(-3.0, 1.0, None)]).unwrap();
+    let out = agree(floor, low, &[(-3.0, None, 1.0)]).unwrap();
     assert_eq!(out.state, low);
-    assert!(agree(floor, low, &[(-3.0, 1.0, Some(0.0))]).is_ok());
+    assert!(agree(floor, low, &[(-3.0, Some(0.0), 1.0)]).is_ok());
     assert!(matches!(
-        agree(no_floor, start, &[(nan, 0.0, None)]),
+        agree(no_floor, start, &[(nan, None, 0.0)]),
         Err(NonFiniteTime { .. })
     ));
 }
 
 #[test]
-fn a_valid_step_the_fast_test_doubts_is_accepted() {
-    // det = 1e400 overflows to ∞: the fast test refuses it, the
-    // diagnosis finds the covariance positive definite after all (all
-    // entries finite, det > 0), as the reference does.
+fn a_huge_but_finite_covariance_is_accepted() {
+    // det = 1e400 overflows to ∞, but every entry is finite and the
+    // matrix positive definite: the filter and the reference accept it.
     let huge = StateAndCovariance {
         covariance: Covariance2::diagonal(1e200, 1e200),
         ..initial(2.0, -0.3)
     };
-    let out = agree(EkfConfig::default(), huge, &[(0.0, 0.0, None)]).unwrap();
+    let out = agree(EkfConfig::default(), huge, &[(0.0, None, 0.0)]).unwrap();
     assert!(out.state.covariance.determinant().is_infinite());
 }
 
@@ -431,51 +414,11 @@ fn agrees_with_the_reference_over_a_long_random_run() {
     for k in 0..3000 {
         let accel = 0.3 * (k as f64 * 0.01).sin();
         let d = (k % 13 != 0).then(|| -0.1 + 0.05 * noise.next_gaussian());
-        steps.push((t_s, accel, d));
+        steps.push((t_s, d, accel));
         t_s += 0.02 + 0.03 * noise.next_f64();
     }
     // `agree` compares every step at 1e-9.
     agree(config, initial(5.0, -0.2), &steps).unwrap();
-}
-
-#[test]
-fn fast_covariance_test_implies_positive_definite() {
-    let values = [
-        f64::NEG_INFINITY,
-        -f64::MAX,
-        -1.0,
-        -f64::MIN_POSITIVE,
-        -0.0,
-        0.0,
-        f64::MIN_POSITIVE * 1e-10,
-        f64::MIN_POSITIVE,
-        1e-200,
-        0.5,
-        1.0,
-        2.0,
-        1e154,
-        1e200,
-        f64::MAX,
-        f64::INFINITY,
-        f64::NAN,
-    ];
-    for var_height in values {
-        for cov_height_velocity in values {
-            for var_velocity in values {
-                let c = Covariance2 {
-                    var_height,
-                    cov_height_velocity,
-                    var_velocity,
-                };
-                let det = c.determinant();
-                // The test of `DivergenceEkf::step`.
-                let fast = var_height > 0.0 && det > 0.0 && det * 0.0 == 0.0;
-                if fast {
-                    assert!(c.is_positive_definite(), "{c:?}");
-                }
-            }
-        }
-    }
 }
 
 #[test]
@@ -485,8 +428,8 @@ fn height_floor_clamps_instead_of_failing() {
         ..EkfConfig::default()
     };
     let mut ekf = DivergenceEkf::new(config, initial(2.0, -0.3)).unwrap();
-    ekf.step(0.0, 0.0, None).unwrap();
-    let out = ekf.step(10.0, 0.0, None).unwrap();
+    ekf.step(0.0, None).unwrap();
+    let out = ekf.step(10.0, None).unwrap();
     assert_eq!(out.state.height_m, 0.05);
 }
 

@@ -1,0 +1,102 @@
+//! Which estimator to run, with its tuning and initial guess, as one
+//! value (what a scenario's `[estimator]` table holds).
+
+use super::{
+    BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, EkfError, Estimator,
+    StateAndCovariance,
+};
+
+/// The estimator's tuning and initial guess: the paper's EKF, or the
+/// three-state filter when `accel_bias` is set.
+///
+/// # Examples
+///
+/// ```
+/// use looming_core::estimation::{Estimator, EstimatorConfig};
+///
+/// let config = EstimatorConfig {
+///     height_m: 3.0,
+///     var_height: 4.0,
+///     ..EstimatorConfig::default()
+/// };
+/// let estimator = Estimator::new(&config)?;
+/// assert_eq!(estimator.state().height_m, 3.0);
+/// # Ok::<(), looming_core::estimation::EkfError>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct EstimatorConfig {
+    /// Initial height guess (m, > 0).
+    pub height_m: f64,
+    /// Initial velocity guess (m/s).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub velocity_mps: f64,
+    /// Initial height variance (m², > 0).
+    pub var_height: f64,
+    /// Initial velocity variance (m²/s², > 0).
+    pub var_velocity: f64,
+    /// Acceleration noise variance q (m²/s⁴, ≥ 0).
+    pub accel_noise_var: f64,
+    /// Divergence noise variance r (1/s², > 0).
+    pub divergence_noise_var: f64,
+    /// Clamp the height estimate to at least this (m, > 0); none: the
+    /// paper's filter, which refuses a step whose height reaches 0.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub height_floor_m: Option<f64>,
+    /// Also estimate an acceleration bias (trim error, drag) with
+    /// [`BiasEkf`]; none: the paper's EKF.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub accel_bias: Option<BiasConfig>,
+}
+
+impl Default for EstimatorConfig {
+    /// The paper's EKF with [`EkfConfig::default`], started at 1 m and at
+    /// rest with variances 1 m² and 1 m²/s².
+    fn default() -> Self {
+        let ekf = EkfConfig::default();
+        Self {
+            height_m: 1.0,
+            velocity_mps: 0.0,
+            var_height: 1.0,
+            var_velocity: 1.0,
+            accel_noise_var: ekf.accel_noise_var,
+            divergence_noise_var: ekf.divergence_noise_var,
+            height_floor_m: ekf.height_floor_m,
+            accel_bias: None,
+        }
+    }
+}
+
+impl EstimatorConfig {
+    /// The filter's tuning.
+    pub fn ekf(&self) -> EkfConfig {
+        EkfConfig {
+            accel_noise_var: self.accel_noise_var,
+            divergence_noise_var: self.divergence_noise_var,
+            height_floor_m: self.height_floor_m,
+        }
+    }
+
+    /// The initial estimate.
+    pub fn initial(&self) -> StateAndCovariance {
+        StateAndCovariance {
+            height_m: self.height_m,
+            velocity_mps: self.velocity_mps,
+            covariance: Covariance2::diagonal(self.var_height, self.var_velocity),
+        }
+    }
+}
+
+impl Estimator {
+    /// The estimator `config` describes; every value is checked.
+    pub fn new(config: &EstimatorConfig) -> Result<Self, EkfError> {
+        Ok(match config.accel_bias {
+            None => DivergenceEkf::new(config.ekf(), config.initial())?.into(),
+            Some(bias) => BiasEkf::new(config.ekf(), bias, config.initial())?.into(),
+        })
+    }
+}

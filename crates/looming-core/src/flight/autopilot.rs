@@ -1,0 +1,189 @@
+//! The loop itself (see the module docs of [`crate::flight`]).
+
+use crate::estimation::{Estimator, StepOutput};
+use crate::filter::LowPass;
+
+use super::{FlightError, Pilot, PilotCommand};
+
+/// Settings of the loop that are not the estimator's or the pilot's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct LoopConfig {
+    /// Time constant of the low-pass filter on the divergence before the
+    /// estimator and the pilot (s, ≥ 0; 0 = the raw divergence). Keep it
+    /// short: the EKF is the main filter and its model does not know this
+    /// lag.
+    pub low_pass_time_constant_s: f64,
+    /// The control step of the first sample (s, > 0), which has no
+    /// previous sample to measure it from: the nominal sample period.
+    pub first_step_s: f64,
+}
+
+impl Default for LoopConfig {
+    /// Raw divergence, a first step of 1/30 s.
+    fn default() -> Self {
+        Self {
+            low_pass_time_constant_s: 0.0,
+            first_step_s: 1.0 / 30.0,
+        }
+    }
+}
+
+impl LoopConfig {
+    fn validate(&self) -> Result<(), FlightError> {
+        let tau = self.low_pass_time_constant_s;
+        if !(tau.is_finite() && tau >= 0.0) {
+            return Err(FlightError::InvalidConfig {
+                parameter: "low_pass_time_constant_s",
+                value: tau,
+            });
+        }
+        let first = self.first_step_s;
+        if !(first.is_finite() && first > 0.0) {
+            return Err(FlightError::InvalidConfig {
+                parameter: "first_step_s",
+                value: first,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What one sample produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightStep {
+    /// The divergence after the loop's filter (1/s), if measured.
+    pub divergence_per_s: Option<f64>,
+    /// Whether the estimator used it (not in the touchdown phase).
+    pub divergence_used: bool,
+    /// The estimator's posterior at this sample.
+    pub estimate: StepOutput,
+    /// The acceleration-bias estimate and its variance (m/s², m²/s⁴), for
+    /// the estimator that has one.
+    pub accel_bias: Option<(f64, f64)>,
+    /// The command to fly until the next sample.
+    pub command: PilotCommand,
+}
+
+/// The flight loop: estimator, divergence filter and pilot.
+///
+/// # Examples
+///
+/// A constant-divergence landing fed by an ideal sensor:
+///
+/// ```
+/// use looming_core::control::PiGains;
+/// use looming_core::estimation::{Estimator, EstimatorConfig};
+/// use looming_core::flight::{Autopilot, LoopConfig};
+/// use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownConfig};
+/// use looming_core::model::DoubleIntegrator;
+///
+/// let estimator = Estimator::new(&EstimatorConfig { height_m: 3.0, ..Default::default() })?;
+/// let lander = Lander::new(LandingConfig {
+///     strategy: LandingStrategy::ConstantDivergence {
+///         setpoint_per_s: -0.3,
+///         gains: PiGains { kp: 2.0, ki: 0.0 },
+///     },
+///     touchdown: Some(TouchdownConfig::default()),
+///     accel_limit_mps2: 5.0,
+/// });
+/// let config = LoopConfig { first_step_s: 0.02, ..LoopConfig::default() };
+/// let mut autopilot = Autopilot::new(estimator, lander, config)?;
+/// let mut vehicle = DoubleIntegrator::new(3.0, 0.0);
+/// for k in 0..500 {
+///     let t_s = k as f64 * 0.02;
+///     let step = autopilot.on_sample(t_s, Some(vehicle.divergence_per_s()))?;
+///     vehicle.step(step.command.accel_mps2, 0.02);
+/// }
+/// assert!(vehicle.height_m < 0.3);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Autopilot<P> {
+    estimator: Estimator,
+    pilot: P,
+    config: LoopConfig,
+    low_pass: LowPass,
+    /// Time of the last accepted sample (s).
+    last_t_s: Option<f64>,
+    /// Time of the last measured divergence (s).
+    last_measured_t_s: Option<f64>,
+}
+
+impl<P: Pilot> Autopilot<P> {
+    /// A loop around `estimator` and `pilot`.
+    pub fn new(estimator: Estimator, pilot: P, config: LoopConfig) -> Result<Self, FlightError> {
+        config.validate()?;
+        Ok(Self {
+            estimator,
+            pilot,
+            config,
+            low_pass: LowPass::new(config.low_pass_time_constant_s),
+            last_t_s: None,
+            last_measured_t_s: None,
+        })
+    }
+
+    /// The estimator.
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// The pilot.
+    pub fn pilot(&self) -> &P {
+        &self.pilot
+    }
+
+    /// The pilot, to change its input ([`super::ExternalInput::set`]).
+    pub fn pilot_mut(&mut self) -> &mut P {
+        &mut self.pilot
+    }
+
+    /// One sample at `t_s` (s) with the raw divergence measured then (1/s),
+    /// if any: filter, estimate, command, hold (the module docs give the
+    /// rules). On an estimator error nothing changes.
+    pub fn on_sample(
+        &mut self,
+        t_s: f64,
+        raw_divergence_per_s: Option<f64>,
+    ) -> Result<FlightStep, FlightError> {
+        let estimator_error = |source| FlightError::Estimator { t_s, source };
+        let dt_s = match self.last_t_s {
+            Some(last_t_s) => t_s - last_t_s,
+            None => self.config.first_step_s,
+        };
+        let mut low_pass = self.low_pass;
+        let divergence_per_s = raw_divergence_per_s.and_then(|raw| {
+            let since_s = self.last_measured_t_s.map_or(dt_s, |last| t_s - last);
+            let filtered = low_pass.update(raw, since_s);
+            filtered.is_finite().then_some(filtered)
+        });
+        let divergence_used = self.pilot.trusts_vision();
+        let used = divergence_per_s.filter(|_| divergence_used);
+        let estimate = self.estimator.step(t_s, used).map_err(estimator_error)?;
+        // The sample is accepted from here on.
+        self.low_pass = low_pass;
+        self.last_t_s = Some(t_s);
+        if raw_divergence_per_s.is_some() {
+            self.last_measured_t_s = Some(t_s);
+        }
+        let command = self
+            .pilot
+            .command(t_s, dt_s, divergence_per_s, &estimate.state)
+            .map_err(|source| FlightError::Controller { t_s, source })?;
+        self.estimator
+            .hold_input(command.accel_mps2)
+            .map_err(estimator_error)?;
+        Ok(FlightStep {
+            divergence_per_s,
+            divergence_used,
+            estimate,
+            accel_bias: self.estimator.accel_bias(),
+            command,
+        })
+    }
+}
