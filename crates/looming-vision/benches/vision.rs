@@ -6,6 +6,7 @@
 //! `cargo bench -p looming-vision --bench vision`
 
 #![allow(missing_docs)] // criterion_group! generates an undocumented pub fn
+#![allow(clippy::unwrap_used)] // set-up of default configs
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -35,7 +36,7 @@ fn first_pair(frames: &[GrayBuffer]) -> (Pyramid, Pyramid, Vec<[f32; 2]>) {
     let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
     previous.build(frames[0].view(), 3);
     current.build(frames[1].view(), 3);
-    let mut detector = FastDetector::new(FastConfig::default());
+    let mut detector = FastDetector::new(FastConfig::default()).unwrap();
     for _ in 0..20 {
         detector.detect(frames[0].view());
     }
@@ -58,7 +59,7 @@ fn benches(c: &mut Criterion) {
         });
 
         c.bench_with_input(BenchmarkId::new("fast", &id), &frames, |b, frames| {
-            let mut detector = FastDetector::new(FastConfig::default());
+            let mut detector = FastDetector::new(FastConfig::default()).unwrap();
             for _ in 0..20 {
                 detector.detect(frames[0].view()); // let the threshold settle
             }
@@ -74,7 +75,7 @@ fn benches(c: &mut Criterion) {
             &frames,
             |b, frames| {
                 let order: Vec<usize> = (0..FRAMES).chain((1..FRAMES - 1).rev()).collect();
-                let mut detector = FastDetector::new(FastConfig::default());
+                let mut detector = FastDetector::new(FastConfig::default()).unwrap();
                 for &index in &order {
                     detector.detect(frames[index].view());
                 }
@@ -89,7 +90,7 @@ fn benches(c: &mut Criterion) {
 
         c.bench_with_input(BenchmarkId::new("lk", &id), &frames, |b, frames| {
             let (previous, current, points) = first_pair(frames);
-            let mut tracker = LkTracker::new(LkConfig::default());
+            let mut tracker = LkTracker::new(LkConfig::default()).unwrap();
             let mut tracks: Vec<Track> = Vec::with_capacity(points.len());
             b.iter(|| {
                 tracker.track(&previous, &current, points.iter().copied(), &mut tracks);
@@ -101,16 +102,16 @@ fn benches(c: &mut Criterion) {
         // the tracks of the `lk` bench.
         c.bench_with_input(BenchmarkId::new("divergence", &id), &frames, |b, frames| {
             let (previous, current, points) = first_pair(frames);
-            let mut tracker = LkTracker::new(LkConfig::default());
+            let mut tracker = LkTracker::new(LkConfig::default()).unwrap();
             let mut tracks: Vec<Track> = Vec::new();
             tracker.track(&previous, &current, points, &mut tracks);
             tracks.retain(|t| t.is_tracked());
-            let mut estimator = RobustPairs::new(RobustConfig::default());
+            let mut estimator = RobustPairs::new(RobustConfig::default()).unwrap();
             b.iter(|| black_box(estimator.estimate(black_box(&tracks), 1.0 / APPROACH_FPS)));
         });
 
         c.bench_with_input(BenchmarkId::new("pipeline", &id), &frames, |b, frames| {
-            let mut pipeline = Pipeline::new(PipelineConfig::default());
+            let mut pipeline = Pipeline::new(PipelineConfig::default()).unwrap();
             // Ping-pong through the sequence so consecutive frames are
             // always neighbours.
             let order: Vec<usize> = (0..FRAMES).chain((1..FRAMES - 1).rev()).collect();

@@ -26,7 +26,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let height: usize = args.next().map_or(Ok(240), |s| s.parse())?;
     fs::create_dir_all(&out)?;
     let frames = approach_sequence(&Texture::new(1), width, height, 30);
-    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut pipeline = Pipeline::new(PipelineConfig::default())?;
     let mut csv =
         String::from("file,t,divergence_truth,divergence,corners,tracked,fast_threshold\n");
     for (index, frame) in frames.iter().enumerate() {

@@ -15,7 +15,9 @@ use std::error::Error;
 use std::time::Instant;
 
 use looming_vision::synthetic::{APPROACH_FPS, Texture, approach_sequence};
-use looming_vision::{FastDetector, GrayBuffer, LkTracker, Pipeline, PipelineConfig, Pyramid};
+use looming_vision::{
+    FastDetector, GrayBuffer, LkTracker, Pipeline, PipelineConfig, Pyramid, VisionError,
+};
 
 fn percentile(sorted: &[f64], fraction: f64) -> f64 {
     let index = ((sorted.len() - 1) as f64 * fraction).round() as usize;
@@ -30,7 +32,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let count = 30;
     let frames = approach_sequence(&Texture::new(1), width, height, count);
     let ping_pong: Vec<usize> = (0..count).chain((1..count - 1).rev()).collect();
-    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut pipeline = Pipeline::new(PipelineConfig::default())?;
     let mut times_us = Vec::new();
     let (mut sum_sq, mut measured) = (0.0, 0usize);
     let mut previous: Option<usize> = None;
@@ -53,7 +55,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             previous = Some(index);
         }
     }
-    let chain_us = chain_times(&frames, &ping_pong, passes);
+    let chain_us = chain_times(&frames, &ping_pong, passes)?;
     times_us.sort_by(f64::total_cmp);
     println!(
         "looming {width}x{height}, {} frames: median {:.1} us/frame (p10 {:.1}, p90 {:.1}); \
@@ -76,10 +78,14 @@ fn main() -> Result<(), Box<dyn Error>> {
 
 /// Per-frame times (µs, sorted) of the pyramid, LK and FAST calls of
 /// `Pipeline::process` with the default settings, ping-ponging as above.
-fn chain_times(frames: &[GrayBuffer], order: &[usize], passes: usize) -> Vec<f64> {
+fn chain_times(
+    frames: &[GrayBuffer],
+    order: &[usize],
+    passes: usize,
+) -> Result<Vec<f64>, VisionError> {
     let config = PipelineConfig::default();
-    let mut detector = FastDetector::new(config.fast);
-    let mut tracker = LkTracker::new(config.lk);
+    let mut detector = FastDetector::new(config.fast)?;
+    let mut tracker = LkTracker::new(config.lk)?;
     let (mut previous, mut current) = (Pyramid::new(), Pyramid::new());
     let mut tracks = Vec::new();
     let mut have_previous = false;
@@ -104,5 +110,5 @@ fn chain_times(frames: &[GrayBuffer], order: &[usize], passes: usize) -> Vec<f64
         }
     }
     times_us.sort_by(f64::total_cmp);
-    times_us
+    Ok(times_us)
 }

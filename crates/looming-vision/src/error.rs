@@ -50,6 +50,27 @@ pub enum VisionError {
         /// Timestamp given (s).
         t_s: f64,
     },
+    /// A setting is outside its valid range: constructors refuse it rather
+    /// than silently rewriting it.
+    InvalidConfig {
+        /// The setting, as `struct.field` (e.g. `"LkConfig.window_size"`).
+        parameter: &'static str,
+        /// The value given (converted to `f64` for the message).
+        value: f64,
+        /// What is accepted (e.g. `"odd, 3..=63"`).
+        expected: &'static str,
+    },
+    /// Rotation compensation was asked for but the pipeline has no
+    /// [`crate::CameraModel`] (set `PipelineConfig::camera`).
+    MissingCameraModel,
+    /// The camera model does not describe this frame size: its principal
+    /// point lies outside the frame.
+    CameraModelMismatch {
+        /// Frame size `(width, height)` (pixels).
+        frame: (usize, usize),
+        /// The model's principal point (pixels).
+        principal_point_px: [f64; 2],
+    },
 }
 
 impl fmt::Display for VisionError {
@@ -74,9 +95,48 @@ impl fmt::Display for VisionError {
                 f,
                 "frame timestamp {t_s} s does not increase (previous {previous_s} s)"
             ),
+            Self::InvalidConfig {
+                parameter,
+                value,
+                expected,
+            } => write!(
+                f,
+                "invalid setting {parameter} = {value} (expected {expected})"
+            ),
+            Self::MissingCameraModel => write!(
+                f,
+                "rotation compensation needs a camera model (focal length, principal point)"
+            ),
+            Self::CameraModelMismatch {
+                frame,
+                principal_point_px,
+            } => write!(
+                f,
+                "camera principal point ({}, {}) px lies outside the {}×{} frame",
+                principal_point_px[0], principal_point_px[1], frame.0, frame.1
+            ),
         }
     }
 }
 
 #[cfg(feature = "std")]
 impl std::error::Error for VisionError {}
+
+/// `Ok(())` when `valid`, else [`VisionError::InvalidConfig`] naming the
+/// setting: the one way every config of the chain refuses a bad value.
+pub(crate) fn require(
+    valid: bool,
+    parameter: &'static str,
+    value: f64,
+    expected: &'static str,
+) -> Result<(), VisionError> {
+    if valid {
+        Ok(())
+    } else {
+        Err(VisionError::InvalidConfig {
+            parameter,
+            value,
+            expected,
+        })
+    }
+}

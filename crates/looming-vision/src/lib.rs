@@ -11,7 +11,7 @@
 //!             └──────────▶ LkTracker (forward–backward) ◀─────┘
 //!                               │ tracks
 //!                               ▼
-//!                    DivergenceEstimator ─▶ LowPass ─▶ Measurement
+//!                    DivergenceEstimator ─▶ Measurement (raw D; filtering is the caller's)
 //! ```
 //!
 //! - [`GrayImage`] / [`GrayBuffer`] — borrowed view and owned buffer.
@@ -37,7 +37,7 @@
 //! use looming_vision::{Pipeline, PipelineConfig, Quality};
 //!
 //! let texture = Texture::new(3);
-//! let mut pipeline = Pipeline::new(PipelineConfig::default());
+//! let mut pipeline = Pipeline::new(PipelineConfig::default())?;
 //! // Approach: each frame the ground looks 1 % larger (Z_prev / Z_curr = 1.01).
 //! let mut scale = 1.0;
 //! for k in 0..5 {
@@ -64,6 +64,7 @@ mod image;
 pub mod lk;
 mod pipeline;
 pub mod pyramid;
+pub mod rng;
 pub mod synthetic;
 
 pub use divergence::{

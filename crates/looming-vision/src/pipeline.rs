@@ -1,21 +1,20 @@
 //! Per-frame driver: pyramid → FAST (adaptive threshold) → Lucas–Kanade from
-//! the previous frame → divergence → low-pass filter.
+//! the previous frame → divergence.
 //!
 //! For each frame at time `t_s` (seconds, strictly increasing), the corners
-//! detected on the *previous* frame are tracked into this one, the
+//! detected on the *previous* frame are tracked into this one and the raw
 //! divergence `D` (1/s, negative when approaching, see
 //! [`crate::divergence`]) is estimated from the surviving tracks over the
-//! real interval `dt_s = t_s − t_prev`, and fed to a
-//! [`LowPass`] with time constant `low_pass_time_constant_s` (its α is
-//! computed from the time since the last accepted measurement). Corners are
-//! then re-detected on this frame, for tracking into the next.
+//! real interval `dt_s = t_s − t_prev`. Corners are then re-detected on this
+//! frame, for tracking into the next. The pipeline does not filter: a
+//! low-pass or any other smoothing belongs to the caller (the flight loop),
+//! which knows which measurements it accepted.
 //!
 //! The pipeline owns every buffer (two pyramids, detector, tracker and
 //! estimator scratch) and swaps the pyramids between frames: once warm (a
 //! few frames at a fixed size), `process` does not allocate.
 
-use looming_core::filter::LowPass;
-
+use crate::error::require;
 use crate::{
     Corner, DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FastConfig, FastDetector,
     GrayImage, LkConfig, LkTracker, Pyramid, Track, VisionError,
@@ -24,6 +23,8 @@ use alloc::vec::Vec;
 
 /// Settings of the whole chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PipelineConfig {
     /// Corner detection.
     pub fast: FastConfig,
@@ -31,8 +32,6 @@ pub struct PipelineConfig {
     pub lk: LkConfig,
     /// Divergence estimator.
     pub divergence: DivergenceMethod,
-    /// Time constant of the low-pass filter on the divergence (s; 0 = none).
-    pub low_pass_time_constant_s: f64,
     /// Fewer corners than this in the previous frame: no estimate.
     pub min_corners: usize,
     /// Fewer surviving tracks than this: no estimate.
@@ -42,16 +41,38 @@ pub struct PipelineConfig {
 impl Default for PipelineConfig {
     /// Default FAST (50 corners, adaptive threshold), 11×11 / 3-level LK
     /// with a 0.5 px forward–backward check, median pair-ratio divergence,
-    /// 0.1 s low-pass, at least 8 corners and 6 tracks.
+    /// at least 8 corners and 6 tracks.
     fn default() -> Self {
         Self {
             fast: FastConfig::default(),
             lk: LkConfig::default(),
             divergence: DivergenceMethod::default(),
-            low_pass_time_constant_s: 0.1,
             min_corners: 8,
             min_tracks: 6,
         }
+    }
+}
+
+impl PipelineConfig {
+    /// Checks the whole chain's settings: FAST, LK and the divergence
+    /// estimator (see their `validate`), and at least one corner and one
+    /// track required.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        self.fast.validate()?;
+        self.lk.validate()?;
+        self.divergence.validate()?;
+        require(
+            self.min_corners >= 1,
+            "PipelineConfig.min_corners",
+            self.min_corners as f64,
+            "at least 1",
+        )?;
+        require(
+            self.min_tracks >= 1,
+            "PipelineConfig.min_tracks",
+            self.min_tracks as f64,
+            "at least 1",
+        )
     }
 }
 
@@ -97,10 +118,8 @@ pub struct Measurement {
     pub t_s: f64,
     /// Time since the previous frame (s); 0 on the first frame.
     pub dt_s: f64,
-    /// Raw divergence of this frame pair (1/s), if measured.
+    /// Raw divergence of this frame pair (1/s, finite), if measured.
     pub divergence_per_s: Option<f64>,
-    /// Low-passed divergence (1/s), when this frame was measured.
-    pub divergence_filtered_per_s: Option<f64>,
     /// Corners detected in the previous frame (the ones tracked).
     pub corners: usize,
     /// Of those, how many survived tracking and the forward–backward check.
@@ -118,7 +137,7 @@ pub struct Measurement {
 /// use looming_vision::{Pipeline, PipelineConfig, Quality};
 ///
 /// let texture = Texture::new(42);
-/// let mut pipeline = Pipeline::new(PipelineConfig::default());
+/// let mut pipeline = Pipeline::new(PipelineConfig::default())?;
 /// // Descend from 4 m at 1 m/s, 30 frames per second: D = Vz / Z < 0.
 /// let mut last = None;
 /// for k in 0..10 {
@@ -141,33 +160,32 @@ pub struct Pipeline {
     detector: FastDetector,
     tracker: LkTracker,
     estimator: DivergenceEstimator,
-    filter: LowPass,
     tracks: Vec<Track>,
     last_estimate: Option<DivergenceEstimate>,
     previous_t_s: Option<f64>,
-    last_filtered_t_s: Option<f64>,
     frame_size: Option<(usize, usize)>,
     previous_textureless: bool,
 }
 
 impl Pipeline {
-    /// A pipeline with `config`; buffers are allocated on the first frames.
-    pub fn new(config: PipelineConfig) -> Self {
-        Self {
+    /// A pipeline with `config`, or [`VisionError::InvalidConfig`] naming
+    /// the first setting out of range (see [`PipelineConfig::validate`]).
+    /// Buffers are allocated on the first frames.
+    pub fn new(config: PipelineConfig) -> Result<Self, VisionError> {
+        config.validate()?;
+        Ok(Self {
             config,
             previous: Pyramid::new(),
             current: Pyramid::new(),
-            detector: FastDetector::new(config.fast),
-            tracker: LkTracker::new(config.lk),
-            estimator: DivergenceEstimator::new(config.divergence),
-            filter: LowPass::new(config.low_pass_time_constant_s),
+            detector: FastDetector::new(config.fast)?,
+            tracker: LkTracker::new(config.lk)?,
+            estimator: DivergenceEstimator::new(config.divergence)?,
             tracks: Vec::new(),
             last_estimate: None,
             previous_t_s: None,
-            last_filtered_t_s: None,
             frame_size: None,
             previous_textureless: false,
-        }
+        })
     }
 
     /// The settings.
@@ -203,7 +221,6 @@ impl Pipeline {
             t_s,
             dt_s: 0.0,
             divergence_per_s: None,
-            divergence_filtered_per_s: None,
             corners: 0,
             tracked: 0,
             quality: Quality::FirstFrame,
@@ -215,7 +232,7 @@ impl Pipeline {
             measurement.dt_s = dt_s;
             let corners = self.detector.corners();
             measurement.corners = corners.len();
-            if corners.len() < self.config.min_corners.max(1) {
+            if corners.len() < self.config.min_corners {
                 measurement.quality = if self.previous_textureless {
                     Quality::Textureless
                 } else {
@@ -230,7 +247,7 @@ impl Pipeline {
                 );
                 let tracked = self.tracks.iter().filter(|t| t.is_tracked()).count();
                 measurement.tracked = tracked;
-                if tracked < self.config.min_tracks.max(1) {
+                if tracked < self.config.min_tracks {
                     measurement.quality = Quality::TooFewTracks;
                 } else {
                     let centre = [(size.0 as f32 - 1.0) * 0.5, (size.1 as f32 - 1.0) * 0.5];
@@ -240,13 +257,7 @@ impl Pipeline {
                         .filter(|e| e.divergence_per_s.is_finite());
                     match self.last_estimate {
                         Some(estimate) => {
-                            let d = estimate.divergence_per_s;
-                            let since = self.last_filtered_t_s.map_or(dt_s, |last| t_s - last);
-                            let filtered = self.filter.update(d, since);
-                            self.last_filtered_t_s = Some(t_s);
-                            measurement.divergence_per_s = Some(d);
-                            measurement.divergence_filtered_per_s =
-                                filtered.is_finite().then_some(filtered);
+                            measurement.divergence_per_s = Some(estimate.divergence_per_s);
                             measurement.quality = Quality::Good;
                         }
                         None => measurement.quality = Quality::EstimateFailed,
@@ -257,10 +268,11 @@ impl Pipeline {
 
         // Detect on this frame, for tracking into the next one.
         let Some(level0) = self.current.level(0) else {
+            debug_assert!(false, "a built pyramid has its full-resolution level");
             return Ok(measurement);
         };
         let found = self.detector.detect(level0).len();
-        self.previous_textureless = found < self.config.min_corners.max(1)
+        self.previous_textureless = found < self.config.min_corners
             && (self.detector.at_min_threshold() || low_contrast(&self.current, &self.config));
         core::mem::swap(&mut self.previous, &mut self.current);
         self.previous_t_s = Some(t_s);
@@ -268,16 +280,14 @@ impl Pipeline {
         Ok(measurement)
     }
 
-    /// Forgets the sequence (time, frame size, previous frame, filter and
+    /// Forgets the sequence (time, frame size, previous frame and
     /// threshold state) but keeps the buffers.
     pub fn reset(&mut self) {
         self.detector.reset();
         self.estimator.reset();
-        self.filter.reset();
         self.tracks.clear();
         self.last_estimate = None;
         self.previous_t_s = None;
-        self.last_filtered_t_s = None;
         self.frame_size = None;
         self.previous_textureless = false;
     }
@@ -311,9 +321,9 @@ fn low_contrast(pyramid: &Pyramid, config: &PipelineConfig) -> bool {
     let floor = config
         .fast
         .adaptive
-        .map_or(config.fast.threshold, |a| a.min_threshold)
-        .max(1);
+        .map_or(config.fast.threshold, |a| a.min_threshold);
     let Some(level) = pyramid.level(pyramid.levels().saturating_sub(1)) else {
+        debug_assert!(false, "a built pyramid has at least one level");
         return true;
     };
     let (min, max) = level
@@ -327,8 +337,9 @@ fn low_contrast(pyramid: &Pyramid, config: &PipelineConfig) -> bool {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::GrayBuffer;
+    use crate::fast::{AdaptiveThreshold, MAX_GRID_CELLS_PER_SIDE};
     use crate::synthetic::{Texture, render};
-    use crate::{GrayBuffer, fast::AdaptiveThreshold};
 
     const W: usize = 160;
     const H: usize = 120;
@@ -336,7 +347,7 @@ mod tests {
     #[test]
     fn first_frame_then_measurements() {
         let texture = Texture::new(1);
-        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let mut pipeline = Pipeline::new(PipelineConfig::default()).unwrap();
         let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
         let m = pipeline.process(a.view(), 10.0).unwrap();
         assert_eq!(m.quality, Quality::FirstFrame);
@@ -351,14 +362,13 @@ mod tests {
         assert!(m.tracked >= 40, "{m:?}");
         let d = m.divergence_per_s.unwrap();
         assert!((d - (1.0 - 1.01) / 0.05).abs() < 0.02, "{d}");
-        assert_eq!(m.divergence_filtered_per_s, Some(d)); // first filtered sample
         assert!(pipeline.last_estimate().unwrap().samples > 500);
     }
 
     #[test]
     fn errors_leave_the_state_unchanged() {
         let texture = Texture::new(2);
-        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let mut pipeline = Pipeline::new(PipelineConfig::default()).unwrap();
         let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
         pipeline.process(a.view(), 1.0).unwrap();
         assert_eq!(
@@ -392,11 +402,10 @@ mod tests {
     #[test]
     fn blank_frames_are_textureless_not_errors() {
         let blank = GrayBuffer::new(W, H).unwrap();
-        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let mut pipeline = Pipeline::new(PipelineConfig::default()).unwrap();
         for k in 0..4 {
             let m = pipeline.process(blank.view(), f64::from(k) * 0.1).unwrap();
             assert!(m.divergence_per_s.is_none());
-            assert!(m.divergence_filtered_per_s.is_none());
             if k > 0 {
                 assert_eq!(m.quality, Quality::Textureless, "{}", m.quality.reason());
                 assert_eq!(m.quality.reason(), "textureless image");
@@ -406,7 +415,7 @@ mod tests {
 
     #[test]
     fn tiny_frames_do_not_panic() {
-        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let mut pipeline = Pipeline::new(PipelineConfig::default()).unwrap();
         for (k, (w, h)) in [(1usize, 1usize), (3, 2), (9, 9)].iter().enumerate() {
             pipeline.reset();
             let frame = GrayBuffer::new(*w, *h).unwrap();
@@ -419,49 +428,228 @@ mod tests {
     #[test]
     fn vanishing_dt_gives_no_infinite_divergence() {
         let texture = Texture::new(9);
-        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let mut pipeline = Pipeline::new(PipelineConfig::default()).unwrap();
         let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
         let b = render(&texture, W, H, 1.05, [0.0, 0.0]);
         pipeline.process(a.view(), 0.0).unwrap();
         let m = pipeline.process(b.view(), 1e-310).unwrap();
         assert!(m.divergence_per_s.is_none_or(f64::is_finite), "{m:?}");
-        assert!(m.divergence_filtered_per_s.is_none_or(f64::is_finite));
     }
 
     #[test]
-    fn extreme_settings_do_not_panic() {
+    fn out_of_range_settings_are_refused_not_rewritten() {
+        let refused = |config: PipelineConfig| match Pipeline::new(config) {
+            Err(VisionError::InvalidConfig { parameter, .. }) => Some(parameter),
+            _ => None,
+        };
+        let base = PipelineConfig::default();
+        let lk = |lk: LkConfig| PipelineConfig { lk, ..base };
+        let fast = |fast: FastConfig| PipelineConfig { fast, ..base };
+        let cases = [
+            (
+                lk(LkConfig {
+                    window_size: 10,
+                    ..base.lk
+                }),
+                "LkConfig.window_size",
+            ),
+            (
+                lk(LkConfig {
+                    window_size: 65,
+                    ..base.lk
+                }),
+                "LkConfig.window_size",
+            ),
+            (
+                lk(LkConfig {
+                    levels: 0,
+                    ..base.lk
+                }),
+                "LkConfig.levels",
+            ),
+            (
+                lk(LkConfig {
+                    levels: 1000,
+                    ..base.lk
+                }),
+                "LkConfig.levels",
+            ),
+            (
+                lk(LkConfig {
+                    max_iterations: 0,
+                    ..base.lk
+                }),
+                "LkConfig.max_iterations",
+            ),
+            (
+                lk(LkConfig {
+                    epsilon_px: f32::NAN,
+                    ..base.lk
+                }),
+                "LkConfig.epsilon_px",
+            ),
+            (
+                lk(LkConfig {
+                    min_eigenvalue: -1.0,
+                    ..base.lk
+                }),
+                "LkConfig.min_eigenvalue",
+            ),
+            (
+                lk(LkConfig {
+                    forward_backward_threshold_px: Some(f32::NAN),
+                    ..base.lk
+                }),
+                "LkConfig.forward_backward_threshold_px",
+            ),
+            (
+                lk(LkConfig {
+                    min_correlation: Some(1.5),
+                    ..base.lk
+                }),
+                "LkConfig.min_correlation",
+            ),
+            (
+                fast(FastConfig {
+                    threshold: 0,
+                    ..base.fast
+                }),
+                "FastConfig.threshold",
+            ),
+            (
+                fast(FastConfig {
+                    threshold: 61,
+                    ..base.fast
+                }),
+                "FastConfig.threshold",
+            ),
+            (
+                fast(FastConfig {
+                    border_px: 2,
+                    ..base.fast
+                }),
+                "FastConfig.border_px",
+            ),
+            (
+                fast(FastConfig {
+                    min_distance_px: f32::NAN,
+                    ..base.fast
+                }),
+                "FastConfig.min_distance_px",
+            ),
+            (
+                fast(FastConfig {
+                    max_corners: 0,
+                    ..base.fast
+                }),
+                "FastConfig.max_corners",
+            ),
+            (
+                fast(FastConfig {
+                    grid_cols: 65,
+                    ..base.fast
+                }),
+                "FastConfig.grid_cols",
+            ),
+            (
+                fast(FastConfig {
+                    grid_rows: 0,
+                    ..base.fast
+                }),
+                "FastConfig.grid_rows",
+            ),
+            (
+                fast(FastConfig {
+                    adaptive: Some(AdaptiveThreshold {
+                        min_threshold: 0,
+                        ..AdaptiveThreshold::default()
+                    }),
+                    ..base.fast
+                }),
+                "AdaptiveThreshold.min_threshold",
+            ),
+            (
+                PipelineConfig {
+                    divergence: DivergenceMethod::Robust(crate::RobustConfig {
+                        max_pairs: 0,
+                        ..crate::RobustConfig::default()
+                    }),
+                    ..base
+                },
+                "RobustConfig.max_pairs",
+            ),
+            (
+                PipelineConfig {
+                    divergence: DivergenceMethod::FlowFit(crate::FlowFitConfig {
+                        min_inliers: 2,
+                        ..crate::FlowFitConfig::default()
+                    }),
+                    ..base
+                },
+                "FlowFitConfig.min_inliers",
+            ),
+            (
+                PipelineConfig {
+                    min_corners: 0,
+                    ..base
+                },
+                "PipelineConfig.min_corners",
+            ),
+            (
+                PipelineConfig {
+                    min_tracks: 0,
+                    ..base
+                },
+                "PipelineConfig.min_tracks",
+            ),
+        ];
+        for (config, parameter) in cases {
+            assert_eq!(refused(config), Some(parameter));
+        }
+        let message = Pipeline::new(lk(LkConfig {
+            window_size: 10,
+            ..base.lk
+        }))
+        .unwrap_err()
+        .to_string();
+        assert_eq!(
+            message,
+            "invalid setting LkConfig.window_size = 10 (expected odd, 3..=63)"
+        );
+    }
+
+    #[test]
+    fn extreme_valid_settings_do_not_panic() {
         let config = PipelineConfig {
             fast: FastConfig {
-                threshold: 0,
                 border_px: 1000,
-                min_distance_px: f32::NAN,
+                min_distance_px: 0.0,
                 max_corners: usize::MAX,
-                grid_cols: usize::MAX,
-                grid_rows: 0,
+                grid_cols: MAX_GRID_CELLS_PER_SIDE,
+                grid_rows: 1,
                 ..FastConfig::default()
             },
             lk: LkConfig {
-                window_size: 10_000,
-                levels: 1000,
-                max_iterations: 0,
-                epsilon_px: f32::NAN,
-                coarse_epsilon_px: f32::NAN,
-                min_eigenvalue: -1.0,
-                min_eigenvalue_isotropic: -1.0,
-                forward_backward_threshold_px: Some(f32::NAN),
+                window_size: crate::lk::MAX_WINDOW_SIZE,
+                levels: crate::pyramid::MAX_LEVELS,
+                max_iterations: 1,
+                epsilon_px: 0.0,
+                coarse_epsilon_px: 0.0,
+                min_eigenvalue: 0.0,
+                min_eigenvalue_isotropic: 0.0,
+                forward_backward_threshold_px: Some(0.0),
                 backward_from_start: false,
-                min_correlation: Some(f32::NAN),
+                min_correlation: Some(-1.0),
             },
-            low_pass_time_constant_s: f64::NAN,
-            min_corners: 0,
-            min_tracks: 0,
+            min_corners: 1,
+            min_tracks: 1,
             ..PipelineConfig::default()
         };
         let texture = Texture::new(8);
         for border in [1000, 3] {
             let mut config = config;
             config.fast.border_px = border;
-            let mut pipeline = Pipeline::new(config);
+            let mut pipeline = Pipeline::new(config).unwrap();
             for k in 0..3 {
                 let frame = render(&texture, 64, 48, 1.0 + 0.01 * f64::from(k), [0.0, 0.0]);
                 pipeline.process(frame.view(), f64::from(k)).unwrap();
@@ -477,7 +665,8 @@ mod tests {
             let mut pipeline = Pipeline::new(PipelineConfig {
                 fast,
                 ..PipelineConfig::default()
-            });
+            })
+            .unwrap();
             let mut last = None;
             for k in 0..12 {
                 let t = f64::from(k) / 30.0;
@@ -504,8 +693,8 @@ mod tests {
     /// noise, but the tracks do not pass the forward–backward check.
     #[test]
     fn pure_noise_gives_no_divergence() {
-        let mut rng = looming_core::rng::SplitMix64::new(17);
-        let mut pipeline = Pipeline::new(PipelineConfig::default());
+        let mut rng = crate::rng::SeededRng::new(17);
+        let mut pipeline = Pipeline::new(PipelineConfig::default()).unwrap();
         let mut frame = GrayBuffer::new(W, H).unwrap();
         let mut most_tracked = 0;
         let mut most_corners = 0;
@@ -524,24 +713,46 @@ mod tests {
         assert!(most_tracked <= 5, "{most_tracked}");
     }
 
+    #[cfg(feature = "serde")]
     #[test]
-    fn low_pass_uses_time_since_last_measurement() {
-        let texture = Texture::new(4);
-        let mut pipeline = Pipeline::new(PipelineConfig {
-            low_pass_time_constant_s: 1.0,
+    fn configs_deserialize_from_partial_documents() {
+        let config: PipelineConfig = serde_json::from_str(
+            r#"{"min_tracks": 12,
+                "lk": {"window_size": 9},
+                "fast": {"adaptive": null},
+                "divergence": {"method": "robust", "statistic": {"trimmed_mean": {"trim_fraction": 0.25}}}}"#,
+        )
+        .unwrap();
+        let expected = PipelineConfig {
+            min_tracks: 12,
+            lk: LkConfig {
+                window_size: 9,
+                ..LkConfig::default()
+            },
+            fast: FastConfig {
+                adaptive: None,
+                ..FastConfig::default()
+            },
+            divergence: DivergenceMethod::Robust(crate::RobustConfig {
+                statistic: crate::RobustStatistic::TrimmedMean {
+                    trim_fraction: 0.25,
+                },
+                ..crate::RobustConfig::default()
+            }),
             ..PipelineConfig::default()
-        });
-        let mut scale = 1.0;
-        let mut values = Vec::new();
-        for k in 0..4 {
-            let frame = render(&texture, W, H, scale, [0.0, 0.0]);
-            scale *= 1.01;
-            values.push(pipeline.process(frame.view(), f64::from(k) * 0.1).unwrap());
-        }
-        // Constant expansion: raw ≈ filtered once initialised.
-        let raw = values[3].divergence_per_s.unwrap();
-        let filtered = values[3].divergence_filtered_per_s.unwrap();
-        assert!((raw - filtered).abs() < 0.02, "{raw} {filtered}");
-        assert!(raw < 0.0);
+        };
+        assert_eq!(config, expected);
+        let round_trip: PipelineConfig =
+            serde_json::from_str(&serde_json::to_string(&expected).unwrap()).unwrap();
+        assert_eq!(round_trip, expected);
+        let typo = serde_json::from_str::<PipelineConfig>(r#"{"lk": {"window": 9}}"#);
+        assert!(
+            typo.unwrap_err()
+                .to_string()
+                .contains("unknown field `window`")
+        );
+        // Deserializing does not validate: the constructor does.
+        let bad: PipelineConfig = serde_json::from_str(r#"{"lk": {"levels": 0}}"#).unwrap();
+        assert!(Pipeline::new(bad).is_err());
     }
 }

@@ -4,7 +4,7 @@
 //! default estimator.
 #![allow(clippy::unwrap_used)]
 
-use looming_core::rng::SplitMix64;
+use looming_vision::rng::SeededRng;
 use looming_vision::synthetic::{Texture, render_into, render_similarity_into};
 use looming_vision::{
     DivergenceMethod, FlowFitConfig, GrayBuffer, PairSampling, PairsConfig, Pipeline,
@@ -72,7 +72,7 @@ fn sequence(
         texture = texture.with_contrast(128.0, conditions.contrast);
     }
     let object_texture = Texture::new(seed + 1000);
-    let mut rng = SplitMix64::new(seed);
+    let mut rng = SeededRng::new(seed);
     let (z0, _) = trajectory.state(0.0);
     let mut out = Sequence {
         name: name.to_string(),
@@ -138,7 +138,8 @@ fn evaluate(sequence: &Sequence, method: DivergenceMethod) -> (f64, f64, f64) {
     let mut pipeline = Pipeline::new(PipelineConfig {
         divergence: method,
         ..PipelineConfig::default()
-    });
+    })
+    .unwrap();
     let (mut sum_sq, mut max, mut measured) = (0.0, 0.0f64, 0usize);
     for ((frame, &t), &truth) in sequence
         .frames

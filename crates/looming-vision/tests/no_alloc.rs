@@ -90,7 +90,8 @@ fn process_does_not_allocate_once_warm() {
         let mut pipeline = Pipeline::new(PipelineConfig {
             divergence: method,
             ..PipelineConfig::default()
-        });
+        })
+        .unwrap();
         let mut good = 0;
         for (k, frame) in frames.iter().enumerate().take(5) {
             pipeline.process(frame.view(), k as f64 / 30.0).unwrap();

@@ -4,11 +4,13 @@
 //! Each sample renders the downward pinhole camera's view from the true
 //! height (the only use of the truth: it is what the camera sees), hands
 //! the frame and its timestamp to [`looming_vision::Pipeline`], and
-//! delivers its divergence (1/s, < 0 approaching; the low-passed one by
-//! default, as in the paper) — or no measurement when the pipeline found
-//! too little texture or too few tracks. The frame buffer is reused: no
-//! allocation per frame.
+//! delivers its divergence (1/s, < 0 approaching; by default low-passed
+//! here, as in the paper, by a [`LowPass`] whose α comes from the time
+//! since the last measured frame) — or no measurement when the pipeline
+//! found too little texture or too few tracks. The frame buffer is reused:
+//! no allocation per frame.
 
+use looming_core::filter::LowPass;
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 
 use super::Reading;
@@ -27,6 +29,10 @@ pub struct CameraSensor {
     renderer: Renderer,
     texture: Texture,
     pipeline: Pipeline,
+    /// Low-pass on the raw divergence, fed only with measured frames.
+    filter: LowPass,
+    /// Time of the last frame the filter was fed (s).
+    last_filtered_t_s: Option<f64>,
     frame: Vec<u8>,
     frame_index: u64,
     width_px: usize,
@@ -61,14 +67,17 @@ impl CameraSensor {
             config.texture_seed,
         )?;
         let pipeline_config = PipelineConfig {
-            low_pass_time_constant_s: config.low_pass_time_constant_s,
             min_tracks: config.min_tracks,
             ..PipelineConfig::default()
         };
+        let pipeline = Pipeline::new(pipeline_config)
+            .map_err(|source| SimError::Vision { t_s: 0.0, source })?;
         Ok(Self {
             renderer,
             texture,
-            pipeline: Pipeline::new(pipeline_config),
+            pipeline,
+            filter: LowPass::new(config.low_pass_time_constant_s),
+            last_filtered_t_s: None,
             frame: vec![0; config.width_px * config.height_px],
             frame_index: 0,
             width_px: config.width_px,
@@ -101,14 +110,20 @@ impl CameraSensor {
             .pipeline
             .process(image, t_s)
             .map_err(|source| SimError::Vision { t_s, source })?;
-        let divergence_per_s = if self.use_filtered {
-            measurement.divergence_filtered_per_s
-        } else {
-            measurement.divergence_per_s
-        };
-        // The filtered value persists through frames without a raw
-        // estimate; deliver a measurement only when this frame had one.
-        let divergence_per_s = measurement.divergence_per_s.and(divergence_per_s);
+        // Only a frame with a raw estimate feeds the filter and delivers a
+        // measurement; α comes from the time since the last such frame.
+        let divergence_per_s = measurement.divergence_per_s.and_then(|raw| {
+            let since_s = self
+                .last_filtered_t_s
+                .map_or(measurement.dt_s, |last| t_s - last);
+            self.last_filtered_t_s = Some(t_s);
+            let filtered = self.filter.update(raw, since_s);
+            if self.use_filtered {
+                filtered.is_finite().then_some(filtered)
+            } else {
+                Some(raw)
+            }
+        });
         Ok(Reading {
             divergence_per_s,
             corners: Some(measurement.corners),

@@ -122,12 +122,12 @@ mod tests {
     use super::*;
     use crate::divergence::test_tracks::scaled_tracks;
     use crate::divergence::{PairSampling, for_each_pair, pair_square_ratio};
-    use looming_core::rng::SplitMix64;
+    use crate::rng::SeededRng;
 
     /// The scalar reference: the generic pair walk with the scalar ratio.
     fn reference(tracks: &[Track], baseline: f64) -> Vec<f64> {
         let mut values = Vec::new();
-        let mut rng = SplitMix64::new(1);
+        let mut rng = SeededRng::new(1);
         let ratio = |a: &Track, b: &Track| pair_square_ratio(a, b, baseline);
         for_each_pair(tracks, PairSampling::All, &mut rng, ratio, |q| {
             values.push(q)

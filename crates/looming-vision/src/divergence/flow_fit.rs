@@ -28,18 +28,21 @@
 //! the inliers (pixels).
 //!
 //! **Fit.** RANSAC over minimal samples of 3 points (seeded
-//! [`SplitMix64`]), inliers within `inlier_threshold_px` of the model flow,
+//! [`SeededRng`](crate::rng::SeededRng)), inliers within `inlier_threshold_px` of the model flow,
 //! then a least-squares refit on the best inlier set, the inliers
 //! recomputed with the refit model, and a last refit.
 
 use alloc::vec::Vec;
 
-use looming_core::rng::SplitMix64;
+use crate::rng::SeededRng;
 
-use crate::Track;
+use crate::error::require;
+use crate::{Track, VisionError};
 
 /// Settings of [`FlowFit`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct FlowFitConfig {
     /// RANSAC hypotheses (0: plain least squares on all points).
     pub ransac_iterations: usize,
@@ -50,6 +53,25 @@ pub struct FlowFitConfig {
     pub min_inliers: usize,
     /// Seed of the sample generator.
     pub seed: u64,
+}
+
+impl FlowFitConfig {
+    /// Checks the settings: a finite positive inlier threshold and at least
+    /// 3 inliers (an affine flow has 6 unknowns, 2 per point).
+    pub fn validate(&self) -> Result<(), VisionError> {
+        require(
+            self.inlier_threshold_px.is_finite() && self.inlier_threshold_px > 0.0,
+            "FlowFitConfig.inlier_threshold_px",
+            self.inlier_threshold_px,
+            "finite, > 0",
+        )?;
+        require(
+            self.min_inliers >= 3,
+            "FlowFitConfig.min_inliers",
+            self.min_inliers as f64,
+            "at least 3",
+        )
+    }
 }
 
 impl Default for FlowFitConfig {
@@ -100,7 +122,8 @@ pub struct FlowField {
 ///         tracks.push(Track { from: [x, y], to, status: TrackStatus::Converged, residual: 0.0 });
 ///     }
 /// }
-/// let flow = FlowFit::new(FlowFitConfig::default()).estimate(&tracks, [50.0, 50.0], 0.05);
+/// let fit = FlowFit::new(FlowFitConfig::default());
+/// let flow = fit.map_err(|_| "bad config")?.estimate(&tracks, [50.0, 50.0], 0.05);
 /// let flow = flow.ok_or("no fit")?;
 /// assert!((flow.divergence_per_s - (1.0 - 1.02) / 0.05).abs() < 1e-3); // −0.4 /s
 /// assert!((flow.ventral_flow_px_per_s[0] - 20.0).abs() < 1e-2);
@@ -112,7 +135,7 @@ pub struct FlowField {
 #[derive(Debug, Clone)]
 pub struct FlowFit {
     config: FlowFitConfig,
-    rng: SplitMix64,
+    rng: SeededRng,
     /// `[x, y, u, v]` relative to the centre.
     points: Vec<[f64; 4]>,
     inliers: Vec<bool>,
@@ -123,20 +146,22 @@ pub struct FlowFit {
 type Model = ([f64; 3], [f64; 3]);
 
 impl FlowFit {
-    /// A fitter with `config`.
-    pub fn new(config: FlowFitConfig) -> Self {
-        Self {
+    /// A fitter with `config`, or [`VisionError::InvalidConfig`] (see
+    /// [`FlowFitConfig::validate`]).
+    pub fn new(config: FlowFitConfig) -> Result<Self, VisionError> {
+        config.validate()?;
+        Ok(Self {
             config,
-            rng: SplitMix64::new(config.seed),
+            rng: SeededRng::new(config.seed),
             points: Vec::new(),
             inliers: Vec::new(),
             best_inliers: Vec::new(),
-        }
+        })
     }
 
     /// Restarts the generator from the seed.
     pub fn reset(&mut self) {
-        self.rng = SplitMix64::new(self.config.seed);
+        self.rng = SeededRng::new(self.config.seed);
     }
 
     /// Fits the flow of `tracks` (all used; filter untracked ones first),
@@ -148,7 +173,7 @@ impl FlowFit {
         image_centre_px: [f32; 2],
         dt_s: f64,
     ) -> Option<FlowField> {
-        let min_inliers = self.config.min_inliers.max(3);
+        let min_inliers = self.config.min_inliers;
         if !(dt_s.is_finite() && dt_s > 0.0) || tracks.len() < min_inliers {
             return None;
         }
@@ -344,6 +369,7 @@ mod tests {
     fn exact_on_scaling_with_translation() {
         let tracks = scaled_tracks(1, 40, 1.01, [2.0, -1.5], 0.0, 0);
         let flow = FlowFit::new(FlowFitConfig::default())
+            .unwrap()
             .estimate(&tracks, CENTRE, DT)
             .unwrap();
         assert!(
@@ -381,6 +407,7 @@ mod tests {
             ];
         }
         let flow = FlowFit::new(FlowFitConfig::default())
+            .unwrap()
             .estimate(&tracks, CENTRE, DT)
             .unwrap();
         // Exactly Eq. 14's (1 − s)/dt; the half-trace would give
@@ -396,6 +423,7 @@ mod tests {
         let truth = (1.0 - 1.01) / DT;
         let tracks = scaled_tracks(2, 50, 1.01, [0.0, 0.0], 0.03, 8);
         let flow = FlowFit::new(FlowFitConfig::default())
+            .unwrap()
             .estimate(&tracks, CENTRE, DT)
             .unwrap();
         assert!((flow.divergence_per_s - truth).abs() < 0.01, "{flow:?}");
@@ -404,6 +432,7 @@ mod tests {
             ransac_iterations: 0,
             ..FlowFitConfig::default()
         })
+        .unwrap()
         .estimate(&tracks, CENTRE, DT)
         .unwrap();
         assert!((plain.divergence_per_s - truth).abs() > (flow.divergence_per_s - truth).abs());
@@ -411,7 +440,7 @@ mod tests {
 
     #[test]
     fn degenerate_input_gives_none() {
-        let mut fit = FlowFit::new(FlowFitConfig::default());
+        let mut fit = FlowFit::new(FlowFitConfig::default()).unwrap();
         let tracks = scaled_tracks(3, 5, 1.01, [0.0, 0.0], 0.0, 0);
         assert!(fit.estimate(&tracks, CENTRE, DT).is_none()); // < 6 points
         let mut collinear = scaled_tracks(4, 10, 1.01, [0.0, 0.0], 0.0, 0);

@@ -43,15 +43,17 @@ pub mod robust;
 
 use alloc::vec::Vec;
 
-use looming_core::rng::SplitMix64;
+use crate::rng::SeededRng;
 
-use crate::Track;
+use crate::{Track, VisionError};
 pub use flow_fit::{FlowField, FlowFit, FlowFitConfig};
 pub use pairs::{PairSampling, PairsConfig, PairsMean};
 pub use robust::{RobustConfig, RobustPairs, RobustStatistic};
 
 /// Which estimator turns tracks into a divergence.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(tag = "method", rename_all = "snake_case"))]
 pub enum DivergenceMethod {
     /// The paper's Eq. 14: plain mean over pairs.
     PairsMean(PairsConfig),
@@ -59,6 +61,17 @@ pub enum DivergenceMethod {
     Robust(RobustConfig),
     /// RANSAC affine flow-field fit.
     FlowFit(FlowFitConfig),
+}
+
+impl DivergenceMethod {
+    /// Checks the chosen estimator's settings.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        match self {
+            Self::PairsMean(config) => config.validate(),
+            Self::Robust(config) => config.validate(),
+            Self::FlowFit(config) => config.validate(),
+        }
+    }
 }
 
 impl Default for DivergenceMethod {
@@ -98,10 +111,11 @@ pub struct DivergenceEstimate {
 ///         residual: 0.0,
 ///     })
 ///     .collect();
-/// let mut estimator = DivergenceEstimator::new(DivergenceMethod::default());
+/// let mut estimator = DivergenceEstimator::new(DivergenceMethod::default())?;
 /// let estimate = estimator.estimate(&tracks, [50.0, 50.0], 1.0 / 30.0);
 /// let d = estimate.map(|e| e.divergence_per_s);
 /// assert!(d.is_some_and(|d| (d + 0.3).abs() < 1e-4));
+/// # Ok::<(), looming_vision::VisionError>(())
 /// ```
 #[derive(Debug, Clone)]
 pub struct DivergenceEstimator {
@@ -113,32 +127,26 @@ pub struct DivergenceEstimator {
 }
 
 impl DivergenceEstimator {
-    /// An estimator running `method`.
-    pub fn new(method: DivergenceMethod) -> Self {
-        let (pairs, robust, flow_fit) = match method {
-            DivergenceMethod::PairsMean(c) => (
-                PairsMean::new(c),
-                RobustPairs::new(RobustConfig::default()),
-                FlowFit::new(FlowFitConfig::default()),
-            ),
-            DivergenceMethod::Robust(c) => (
-                PairsMean::new(PairsConfig::default()),
-                RobustPairs::new(c),
-                FlowFit::new(FlowFitConfig::default()),
-            ),
-            DivergenceMethod::FlowFit(c) => (
-                PairsMean::new(PairsConfig::default()),
-                RobustPairs::new(RobustConfig::default()),
-                FlowFit::new(c),
-            ),
-        };
-        Self {
+    /// An estimator running `method`, or [`VisionError::InvalidConfig`]
+    /// when its settings are out of range.
+    pub fn new(method: DivergenceMethod) -> Result<Self, VisionError> {
+        let (mut pairs, mut robust, mut flow_fit) = (
+            PairsConfig::default(),
+            RobustConfig::default(),
+            FlowFitConfig::default(),
+        );
+        match method {
+            DivergenceMethod::PairsMean(config) => pairs = config,
+            DivergenceMethod::Robust(config) => robust = config,
+            DivergenceMethod::FlowFit(config) => flow_fit = config,
+        }
+        Ok(Self {
             method,
             tracked: Vec::new(),
-            pairs,
-            robust,
-            flow_fit,
-        }
+            pairs: PairsMean::new(pairs)?,
+            robust: RobustPairs::new(robust)?,
+            flow_fit: FlowFit::new(flow_fit)?,
+        })
     }
 
     /// The method in use.
@@ -192,7 +200,7 @@ impl DivergenceEstimator {
 pub(crate) fn for_each_pair<T>(
     tracks: &[Track],
     sampling: PairSampling,
-    rng: &mut SplitMix64,
+    rng: &mut SeededRng,
     measure: impl Fn(&Track, &Track) -> Option<T>,
     mut f: impl FnMut(T),
 ) {
@@ -275,8 +283,8 @@ pub fn ratio_from_square_ratio(q: f64) -> f64 {
 #[cfg(test)]
 pub(crate) mod test_tracks {
     //! Synthetic tracks of known motion for the estimator tests.
+    use crate::rng::SeededRng;
     use crate::{Track, TrackStatus};
-    use looming_core::rng::SplitMix64;
 
     /// Image centre of the synthetic 320×240 frames.
     pub const CENTRE: [f32; 2] = [159.5, 119.5];
@@ -292,7 +300,7 @@ pub(crate) mod test_tracks {
         noise_px: f64,
         outliers: usize,
     ) -> Vec<Track> {
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = SeededRng::new(seed);
         (0..count)
             .map(|index| {
                 let x = 10.0 + 300.0 * rng.next_f64();

@@ -4,17 +4,20 @@
 //! `D = (1/N) Σ (d_prev,i − d_curr,i) / d_prev,i / dt` (1/s). Approaching
 //! the surface makes distances grow (`d_curr > d_prev`), so `D < 0`,
 //! matching `D = Vz / Z`. Pairs are either all `n (n − 1) / 2` pairs of
-//! tracked points, or a fixed number drawn with a seeded [`SplitMix64`]
+//! tracked points, or a fixed number drawn with a seeded [`SeededRng`](crate::rng::SeededRng)
 //! (Paparazzi draws 100). A plain mean: one bad track moves it, and short
 //! baselines amplify position noise (`σ_ratio ≈ √2 σ_px / d_prev`).
 
-use looming_core::rng::SplitMix64;
+use crate::rng::SeededRng;
 
 use super::{DivergenceEstimate, for_each_pair, pair_ratio};
-use crate::Track;
+use crate::error::require;
+use crate::{Track, VisionError};
 
 /// How pairs are chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum PairSampling {
     /// Every pair of tracked points.
     All,
@@ -27,6 +30,8 @@ pub enum PairSampling {
 
 /// Settings of [`PairsMean`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PairsConfig {
     /// Pair selection.
     pub sampling: PairSampling,
@@ -34,6 +39,36 @@ pub struct PairsConfig {
     pub min_baseline_px: f64,
     /// Seed of the random pair generator.
     pub seed: u64,
+}
+
+/// Checks a minimum baseline: finite and non-negative (pixels).
+pub(crate) fn validate_baseline(
+    parameter: &'static str,
+    baseline_px: f64,
+) -> Result<(), VisionError> {
+    require(
+        baseline_px.is_finite() && baseline_px >= 0.0,
+        parameter,
+        baseline_px,
+        "finite, ≥ 0",
+    )
+}
+
+impl PairsConfig {
+    /// Checks the settings: a finite non-negative baseline and, for random
+    /// sampling, at least one pair.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        validate_baseline("PairsConfig.min_baseline_px", self.min_baseline_px)?;
+        if let PairSampling::Random { pairs } = self.sampling {
+            require(
+                pairs >= 1,
+                "PairsConfig.sampling.pairs",
+                pairs as f64,
+                "at least 1",
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for PairsConfig {
@@ -58,27 +93,30 @@ impl Default for PairsConfig {
 /// let track = |from: [f32; 2], to: [f32; 2]| Track { from, to, status: TrackStatus::Converged, residual: 0.0 };
 /// // Distance 10 px grows to 10.1 px in 0.1 s: D = −0.01 / 0.1 = −0.1 /s.
 /// let tracks = [track([0.0, 0.0], [0.0, 0.0]), track([10.0, 0.0], [10.1, 0.0])];
-/// let d = PairsMean::new(PairsConfig::default()).estimate(&tracks, 0.1);
+/// let d = PairsMean::new(PairsConfig::default())?.estimate(&tracks, 0.1);
 /// assert!(d.is_some_and(|e| (e.divergence_per_s + 0.1).abs() < 1e-5));
+/// # Ok::<(), looming_vision::VisionError>(())
 /// ```
 #[derive(Debug, Clone)]
 pub struct PairsMean {
     config: PairsConfig,
-    rng: SplitMix64,
+    rng: SeededRng,
 }
 
 impl PairsMean {
-    /// An estimator with `config`.
-    pub fn new(config: PairsConfig) -> Self {
-        Self {
+    /// An estimator with `config`, or [`VisionError::InvalidConfig`] (see
+    /// [`PairsConfig::validate`]).
+    pub fn new(config: PairsConfig) -> Result<Self, VisionError> {
+        config.validate()?;
+        Ok(Self {
             config,
-            rng: SplitMix64::new(config.seed),
-        }
+            rng: SeededRng::new(config.seed),
+        })
     }
 
     /// Restarts the generator from the seed.
     pub fn reset(&mut self) {
-        self.rng = SplitMix64::new(self.config.seed);
+        self.rng = SeededRng::new(self.config.seed);
     }
 
     /// `D` from `tracks` (all used; filter untracked ones first) over
@@ -114,7 +152,7 @@ mod tests {
     fn exact_on_noise_free_scaling_with_the_paper_sign() {
         // Approaching: Z_prev / Z_curr = 1.01 → distances grow → D < 0.
         let tracks = scaled_tracks(1, 40, 1.01, [2.0, -1.0], 0.0, 0);
-        let mut estimator = PairsMean::new(PairsConfig::default());
+        let mut estimator = PairsMean::new(PairsConfig::default()).unwrap();
         let e = estimator.estimate(&tracks, DT).unwrap();
         assert_eq!(e.samples, 40 * 39 / 2);
         let expected = (1.0 - 1.01) / DT; // −0.3 /s
@@ -133,8 +171,8 @@ mod tests {
             min_baseline_px: 20.0,
             ..PairsConfig::default()
         };
-        let mut a = PairsMean::new(config);
-        let mut b = PairsMean::new(config);
+        let mut a = PairsMean::new(config).unwrap();
+        let mut b = PairsMean::new(config).unwrap();
         let ea = a.estimate(&tracks, DT).unwrap();
         assert_eq!(Some(ea), b.estimate(&tracks, DT));
         assert!(ea.samples > 50 && ea.samples <= 100); // short pairs skipped
@@ -146,7 +184,7 @@ mod tests {
     #[test]
     fn uses_the_real_dt_and_rejects_bad_input() {
         let tracks = scaled_tracks(4, 10, 1.01, [0.0, 0.0], 0.0, 0);
-        let mut estimator = PairsMean::new(PairsConfig::default());
+        let mut estimator = PairsMean::new(PairsConfig::default()).unwrap();
         let slow = estimator.estimate(&tracks, 0.1).unwrap().divergence_per_s;
         let fast = estimator.estimate(&tracks, 0.05).unwrap().divergence_per_s;
         assert!((fast - 2.0 * slow).abs() < 1e-9);

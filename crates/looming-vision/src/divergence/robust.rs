@@ -5,26 +5,30 @@
 //! pairs at least `min_baseline_px` apart in the previous frame (short
 //! baselines amplify position noise) and with a statistic that ignores a
 //! minority of bad tracks. With more than `max_pairs` pairs, `max_pairs`
-//! random pairs are drawn with a seeded [`SplitMix64`].
+//! random pairs are drawn with a seeded [`SeededRng`](crate::rng::SeededRng).
 
 use alloc::vec::Vec;
 
-use looming_core::rng::SplitMix64;
+use crate::rng::SeededRng;
 
 use super::all_pairs::AllPairs;
+use super::pairs::validate_baseline;
 use super::{
     DivergenceEstimate, PairSampling, for_each_pair, pair_ratio, pair_square_ratio,
     ratio_from_square_ratio,
 };
-use crate::Track;
+use crate::error::require;
+use crate::{Track, VisionError};
 
 /// Which robust statistic of the ratios.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum RobustStatistic {
     /// The median.
     Median,
     /// The mean after dropping `trim_fraction` of the ratios at each end
-    /// (`0.25` is the interquartile mean; clamped to `[0, 0.49]`).
+    /// (`0.25` is the interquartile mean; `0..=0.49`).
     TrimmedMean {
         /// Fraction dropped at each end.
         trim_fraction: f64,
@@ -33,6 +37,8 @@ pub enum RobustStatistic {
 
 /// Settings of [`RobustPairs`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RobustConfig {
     /// The statistic.
     pub statistic: RobustStatistic,
@@ -42,6 +48,29 @@ pub struct RobustConfig {
     pub max_pairs: usize,
     /// Seed of the random pair generator.
     pub seed: u64,
+}
+
+impl RobustConfig {
+    /// Checks the settings: a finite non-negative baseline, at least one
+    /// pair, a trim fraction in `0..=0.49`.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        validate_baseline("RobustConfig.min_baseline_px", self.min_baseline_px)?;
+        require(
+            self.max_pairs >= 1,
+            "RobustConfig.max_pairs",
+            self.max_pairs as f64,
+            "at least 1",
+        )?;
+        if let RobustStatistic::TrimmedMean { trim_fraction } = self.statistic {
+            require(
+                (0.0..=0.49).contains(&trim_fraction),
+                "RobustConfig.statistic.trim_fraction",
+                trim_fraction,
+                "0..=0.49",
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for RobustConfig {
@@ -72,32 +101,35 @@ impl Default for RobustConfig {
 ///     track([0.0, 100.0], [0.0, 101.0]),
 ///     track([100.0, 100.0], [90.0, 130.0]),
 /// ];
-/// let mut estimator = RobustPairs::new(RobustConfig::default());
+/// let mut estimator = RobustPairs::new(RobustConfig::default())?;
 /// let d = estimator.estimate(&tracks, 0.1).map(|e| e.divergence_per_s);
 /// assert!(d.is_some_and(|d| (d + 0.1).abs() < 0.02));
+/// # Ok::<(), looming_vision::VisionError>(())
 /// ```
 #[derive(Debug, Clone)]
 pub struct RobustPairs {
     config: RobustConfig,
-    rng: SplitMix64,
+    rng: SeededRng,
     values: Vec<f64>,
     all_pairs: AllPairs,
 }
 
 impl RobustPairs {
-    /// An estimator with `config`.
-    pub fn new(config: RobustConfig) -> Self {
-        Self {
+    /// An estimator with `config`, or [`VisionError::InvalidConfig`] (see
+    /// [`RobustConfig::validate`]).
+    pub fn new(config: RobustConfig) -> Result<Self, VisionError> {
+        config.validate()?;
+        Ok(Self {
             config,
-            rng: SplitMix64::new(config.seed),
+            rng: SeededRng::new(config.seed),
             values: Vec::new(),
             all_pairs: AllPairs::default(),
-        }
+        })
     }
 
     /// Restarts the generator from the seed.
     pub fn reset(&mut self) {
-        self.rng = SplitMix64::new(self.config.seed);
+        self.rng = SeededRng::new(self.config.seed);
     }
 
     /// `D` from `tracks` (all used; filter untracked ones first) over
@@ -107,7 +139,7 @@ impl RobustPairs {
             return None;
         }
         let baseline = self.config.min_baseline_px;
-        let max_pairs = self.config.max_pairs.max(1);
+        let max_pairs = self.config.max_pairs;
         let n = tracks.len();
         let all_pairs = n.saturating_mul(n - 1) / 2;
         self.values.clear();
@@ -208,14 +240,19 @@ mod tests {
     /// tracks with outliers and on few tracks (odd and even pair counts).
     #[test]
     fn median_of_square_ratios_is_the_median_of_ratios() {
-        // Baselines of 0 and below ask nothing more than d_prev > 0.
+        // A baseline of 0 asks nothing more than d_prev > 0 (a negative
+        // one is refused by the config; the pair function treats it as 0).
         let cases = [
             (1, 50, 20.0),
             (2, 7, 20.0),
             (3, 4, 20.0),
             (4, 13, 0.0),
-            (5, 30, -5.0),
+            (5, 30, 0.0),
         ];
+        let tracks = scaled_tracks(5, 30, 1.01, [0.5, -2.0], 0.3, 6);
+        for (a, b) in tracks.iter().zip(&tracks[1..]) {
+            assert_eq!(pair_square_ratio(a, b, -5.0), pair_square_ratio(a, b, 0.0));
+        }
         for (seed, count, min_baseline_px) in cases {
             let tracks = scaled_tracks(seed, count, 1.01, [0.5, -2.0], 0.3, count / 5);
             let mut ratios = Vec::new();
@@ -229,7 +266,10 @@ mod tests {
                 min_baseline_px,
                 ..RobustConfig::default()
             };
-            let e = RobustPairs::new(config).estimate(&tracks, DT).unwrap();
+            let e = RobustPairs::new(config)
+                .unwrap()
+                .estimate(&tracks, DT)
+                .unwrap();
             assert_eq!(e.samples, ratios.len(), "seed {seed}");
             assert!(
                 (e.divergence_per_s - expected).abs() <= 1e-12 * expected.abs(),
@@ -260,7 +300,8 @@ mod tests {
             let mut estimator = RobustPairs::new(RobustConfig {
                 statistic,
                 ..RobustConfig::default()
-            });
+            })
+            .unwrap();
             let e = estimator.estimate(&tracks, DT).unwrap();
             assert!((e.divergence_per_s - (1.0 - 1.015) / DT).abs() < 1e-4);
             assert!(e.samples > 500 && e.samples < 50 * 49 / 2);
@@ -272,10 +313,12 @@ mod tests {
         let truth = (1.0 - 1.01) / DT;
         let tracks = scaled_tracks(2, 50, 1.01, [0.0, 0.0], 0.03, 5);
         let robust = RobustPairs::new(RobustConfig::default())
+            .unwrap()
             .estimate(&tracks, DT)
             .unwrap()
             .divergence_per_s;
         let plain = PairsMean::new(PairsConfig::default())
+            .unwrap()
             .estimate(&tracks, DT)
             .unwrap()
             .divergence_per_s;
@@ -306,7 +349,10 @@ mod tests {
             min_baseline_px: 0.0,
             ..RobustConfig::default()
         };
-        let e = RobustPairs::new(config).estimate(&tracks, DT).unwrap();
+        let e = RobustPairs::new(config)
+            .unwrap()
+            .estimate(&tracks, DT)
+            .unwrap();
         assert_eq!(e.samples, 300);
         assert!((e.divergence_per_s - (1.0 - 1.01) / DT).abs() < 1e-4);
     }

@@ -50,7 +50,8 @@ mod segment_test;
 
 use alloc::vec::Vec;
 
-use crate::GrayImage;
+use crate::error::require;
+use crate::{GrayImage, VisionError};
 use segment_test::{LANES, Prefilter, block_scores, full_test, nonzero_lanes, score_from_values};
 use wide::u8x16;
 
@@ -100,6 +101,8 @@ pub struct Corner {
 
 /// Adaptive-threshold controller settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct AdaptiveThreshold {
     /// Lower the threshold when fewer suppression survivors than this.
     pub target_min: usize,
@@ -127,6 +130,8 @@ impl Default for AdaptiveThreshold {
 
 /// FAST detector settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct FastConfig {
     /// Initial (or fixed, without `adaptive`) threshold in gray levels.
     pub threshold: u8,
@@ -144,6 +149,87 @@ pub struct FastConfig {
     pub grid_rows: usize,
     /// Adapt the threshold from frame to frame; `None` keeps it fixed.
     pub adaptive: Option<AdaptiveThreshold>,
+}
+
+impl AdaptiveThreshold {
+    /// Checks the band and bounds: `1 ≤ min_threshold ≤ max_threshold` and
+    /// `target_min ≤ target_max`.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        require(
+            self.min_threshold >= 1,
+            "AdaptiveThreshold.min_threshold",
+            f64::from(self.min_threshold),
+            "at least 1",
+        )?;
+        require(
+            self.max_threshold >= self.min_threshold,
+            "AdaptiveThreshold.max_threshold",
+            f64::from(self.max_threshold),
+            "at least min_threshold",
+        )?;
+        require(
+            self.target_max >= self.target_min,
+            "AdaptiveThreshold.target_max",
+            self.target_max as f64,
+            "at least target_min",
+        )
+    }
+}
+
+impl FastConfig {
+    /// Checks every setting: a threshold of at least 1 (within the adaptive
+    /// bounds, if any), a border of at least [`CIRCLE_RADIUS`], a finite
+    /// non-negative minimum distance, at least one corner, a grid of
+    /// `1..=MAX_GRID_CELLS_PER_SIDE` cells per side.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        require(
+            self.threshold >= 1,
+            "FastConfig.threshold",
+            f64::from(self.threshold),
+            "at least 1",
+        )?;
+        require(
+            self.border_px >= CIRCLE_RADIUS,
+            "FastConfig.border_px",
+            self.border_px as f64,
+            "at least 3",
+        )?;
+        require(
+            self.min_distance_px.is_finite() && self.min_distance_px >= 0.0,
+            "FastConfig.min_distance_px",
+            f64::from(self.min_distance_px),
+            "finite, ≥ 0",
+        )?;
+        require(
+            self.max_corners >= 1,
+            "FastConfig.max_corners",
+            self.max_corners as f64,
+            "at least 1",
+        )?;
+        let cells = 1..=MAX_GRID_CELLS_PER_SIDE;
+        require(
+            cells.contains(&self.grid_cols),
+            "FastConfig.grid_cols",
+            self.grid_cols as f64,
+            "1..=64",
+        )?;
+        require(
+            cells.contains(&self.grid_rows),
+            "FastConfig.grid_rows",
+            self.grid_rows as f64,
+            "1..=64",
+        )?;
+        if let Some(adaptive) = self.adaptive {
+            adaptive.validate()?;
+            require(
+                (adaptive.min_threshold..=adaptive.max_threshold).contains(&self.threshold),
+                "FastConfig.threshold",
+                f64::from(self.threshold),
+                "within the adaptive bounds",
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for FastConfig {
@@ -224,7 +310,7 @@ fn is_local_max(above: &[u8], row: &[u8], below: &[u8], x: usize, score: u8) -> 
 /// for y in 10..30 {
 ///     frame.row_mut(y)[10..30].fill(200);
 /// }
-/// let mut detector = FastDetector::new(FastConfig::default());
+/// let mut detector = FastDetector::new(FastConfig::default())?;
 /// let corners = detector.detect(frame.view());
 /// assert_eq!(corners.len(), 4);
 /// # Ok::<(), looming_vision::VisionError>(())
@@ -250,7 +336,10 @@ pub struct FastDetector {
 
 impl FastDetector {
     /// A detector with `config`; the threshold starts at `config.threshold`.
-    pub fn new(config: FastConfig) -> Self {
+    /// [`VisionError::InvalidConfig`] when a setting is out of range (see
+    /// [`FastConfig::validate`]).
+    pub fn new(config: FastConfig) -> Result<Self, VisionError> {
+        config.validate()?;
         let mut detector = Self {
             config,
             threshold: 1,
@@ -265,7 +354,7 @@ impl FastDetector {
             cell_counts: Vec::new(),
         };
         detector.reset();
-        detector
+        Ok(detector)
     }
 
     /// The settings.
@@ -287,18 +376,14 @@ impl FastDetector {
     /// minimum): few corners then mean little texture.
     pub fn at_min_threshold(&self) -> bool {
         match self.config.adaptive {
-            Some(adaptive) => self.last_threshold <= adaptive.min_threshold.max(1),
+            Some(adaptive) => self.last_threshold <= adaptive.min_threshold,
             None => true,
         }
     }
 
     /// Restores the initial threshold.
     pub fn reset(&mut self) {
-        let initial = self.config.threshold.max(1);
-        self.threshold = match self.config.adaptive {
-            Some(a) => initial.clamp(a.min_threshold.max(1), a.max_threshold.max(1)),
-            None => initial,
-        };
+        self.threshold = self.config.threshold;
         self.last_threshold = self.threshold;
     }
 
@@ -324,7 +409,7 @@ impl FastDetector {
         // of ground): retry this frame at a lower threshold rather than lose
         // several frames while the controller walks down.
         if let Some(adaptive) = self.config.adaptive {
-            let low = adaptive.min_threshold.max(1);
+            let low = adaptive.min_threshold;
             let mut retries = 0;
             while self.candidates.len() < adaptive.target_min / 2
                 && threshold > low
@@ -340,8 +425,7 @@ impl FastDetector {
         let count = self.candidates.len();
         self.select(image.width(), image.height());
         if let Some(adaptive) = self.config.adaptive {
-            let low = adaptive.min_threshold.max(1);
-            let high = adaptive.max_threshold.max(low);
+            let (low, high) = (adaptive.min_threshold, adaptive.max_threshold);
             let t = self.threshold;
             let next = if count < adaptive.target_min {
                 t.saturating_sub((t / 4).max(1))
@@ -383,7 +467,7 @@ impl FastDetector {
             self.clear_slot(slot);
         }
         self.candidates.clear();
-        let border = self.config.border_px.max(CIRCLE_RADIUS);
+        let border = self.config.border_px;
         if width < 2 * border + 1 || height < 2 * border + 1 {
             return &self.candidates;
         }
@@ -407,17 +491,20 @@ impl FastDetector {
     /// Zeroes the scores of ring slot `slot` and forgets its corners.
     fn clear_slot(&mut self, slot: usize) {
         let width = self.width;
+        debug_assert!(
+            slot < 3 && self.ring.len() == 3 * width,
+            "ring sized for the frame"
+        );
         let Some(scores) = self.ring.get_mut(slot * width..(slot + 1) * width) else {
             return;
         };
-        if let Some(columns) = self.ring_columns.get_mut(slot) {
-            for &x in columns.iter() {
-                if let Some(score) = scores.get_mut(x as usize) {
-                    *score = 0;
-                }
+        let columns = &mut self.ring_columns[slot % 3];
+        for &x in columns.iter() {
+            if let Some(score) = scores.get_mut(x as usize) {
+                *score = 0;
             }
-            columns.clear();
         }
+        columns.clear();
     }
 
     /// Segment test of row `y` (at least `border` from every edge) into
@@ -427,10 +514,9 @@ impl FastDetector {
         let width = self.width;
         let slot = y % 3;
         let nms = self.config.nonmax_suppression;
-        let (Some(scores), Some(columns)) = (
-            self.ring.get_mut(slot * width..(slot + 1) * width),
-            self.ring_columns.get_mut(slot),
-        ) else {
+        let columns = &mut self.ring_columns[slot];
+        let Some(scores) = self.ring.get_mut(slot * width..(slot + 1) * width) else {
+            debug_assert!(false, "the score ring holds three rows of the frame");
             return;
         };
         let candidates = &mut self.candidates;
@@ -457,12 +543,14 @@ impl FastDetector {
             .checked_mul(stride)
             .and_then(|top| image.data().get(top..)?.get(..6 * stride + width))
         else {
+            debug_assert!(false, "row {y} is at least 3 rows from the edges");
             return;
         };
         let row = |dy: usize| rows.get(dy * stride..)?.get(..width);
         let (Some(r0), Some(r1), Some(r2), Some(r3), Some(r4), Some(r5), Some(r6)) =
             (row(0), row(1), row(2), row(3), row(4), row(5), row(6))
         else {
+            debug_assert!(false, "the band holds seven rows of the frame");
             return;
         };
         let band = [r0, r1, r2, r3, r4, r5, r6];
@@ -477,6 +565,7 @@ impl FastDetector {
             return;
         }
         let Some(prefilter) = Prefilter::new(&band, border, n, threshold) else {
+            debug_assert!(false, "the prefilter spans the band's rows");
             return;
         };
         // Block `b` starts at pixel `b · LANES`, except the last one, which
@@ -540,11 +629,10 @@ impl FastDetector {
             self.ring.get(slot(y)),
             self.ring.get(slot(y + 1)),
         ) else {
+            debug_assert!(false, "the score ring holds three rows of the frame");
             return;
         };
-        let Some(columns) = self.ring_columns.get(y % 3) else {
-            return;
-        };
+        let columns = &self.ring_columns[y % 3];
         for &x in columns {
             let x = x as usize;
             let score = row.get(x).copied().unwrap_or(0);
@@ -603,13 +691,12 @@ impl FastDetector {
             self.selected.reserve(wanted);
         }
         self.sort_candidates();
-        let cols = self.config.grid_cols.clamp(1, MAX_GRID_CELLS_PER_SIDE);
-        let rows = self.config.grid_rows.clamp(1, MAX_GRID_CELLS_PER_SIDE);
+        let (cols, rows) = (self.config.grid_cols, self.config.grid_rows);
         let cells = cols * rows;
         self.cell_counts.clear();
         self.cell_counts.resize(cells, 0);
         let quota = max.div_ceil(cells);
-        let min_distance = self.config.min_distance_px.max(0.0);
+        let min_distance = self.config.min_distance_px;
         let min_distance_sq = min_distance * min_distance;
         let far_enough = |selected: &[Corner], c: &Corner| {
             min_distance_sq <= 0.0

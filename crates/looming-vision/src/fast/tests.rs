@@ -114,7 +114,7 @@ fn arc_of_eight_is_not_a_corner_but_nine_is() {
 #[test]
 fn textured_frame_matches_reference() {
     let frame = render(&Texture::new(3), 64, 48, 1.0, [0.0, 0.0]);
-    let mut detector = FastDetector::new(FastConfig::default());
+    let mut detector = FastDetector::new(FastConfig::default()).unwrap();
     for nms in [false, true] {
         detector.config.nonmax_suppression = nms;
         let fast = detector.detect_candidates(frame.view(), 10).to_vec();
@@ -132,7 +132,7 @@ fn selection_respects_cap_distance_and_order() {
         threshold: 8,
         ..FastConfig::default()
     };
-    let mut detector = FastDetector::new(config);
+    let mut detector = FastDetector::new(config).unwrap();
     let corners = detector.detect(frame.view()).to_vec();
     assert_eq!(corners.len(), config.max_corners);
     for (i, a) in corners.iter().enumerate() {
@@ -159,7 +159,8 @@ fn adaptive_threshold_moves_towards_band() {
     let mut detector = FastDetector::new(FastConfig {
         threshold: 60,
         ..FastConfig::default()
-    });
+    })
+    .unwrap();
     for _ in 0..30 {
         detector.detect(frame.view());
     }
@@ -174,7 +175,7 @@ fn adaptive_threshold_moves_towards_band() {
 
 #[test]
 fn tiny_and_blank_images_give_nothing() {
-    let mut detector = FastDetector::new(FastConfig::default());
+    let mut detector = FastDetector::new(FastConfig::default()).unwrap();
     let blank = GrayBuffer::new(5, 5).unwrap();
     assert!(detector.detect(blank.view()).is_empty());
     let blank = GrayBuffer::new(50, 40).unwrap();
@@ -183,7 +184,7 @@ fn tiny_and_blank_images_give_nothing() {
 
 /// Random image with few gray levels (ties and corners are common).
 fn random_image(seed: u64, width: usize, height: usize, levels: u32) -> Vec<u8> {
-    let mut rng = looming_core::rng::SplitMix64::new(seed);
+    let mut rng = crate::rng::SeededRng::new(seed);
     let step = 255 / (levels - 1);
     (0..width * height)
         .map(|_| (rng.next_below(levels) * step) as u8)
@@ -270,7 +271,7 @@ proptest! {
         seed in any::<u64>(),
         texture in 1u64..6,
         threshold in 1u8..40,
-        max_corners in 0usize..80,
+        max_corners in 1usize..80,
         min_distance_px in 0.0f32..12.0,
         grid_cols in 1usize..6,
         grid_rows in 1usize..5,
@@ -288,7 +289,7 @@ proptest! {
             adaptive: None,
             ..FastConfig::default()
         };
-        let mut detector = FastDetector::new(config);
+        let mut detector = FastDetector::new(config).unwrap();
         let raw = detector.detect_candidates(frame.view(), threshold).to_vec();
         let (sorted, kept) = reference_select(&config, raw, 96, 72);
         let corners = detector.detect(frame.view()).to_vec();
@@ -301,7 +302,7 @@ proptest! {
 fn reused_detector_matches_reference_across_frames_and_sizes() {
     // The score ring is cleared lazily: frames of several sizes and
     // thresholds through one detector must each match the reference.
-    let mut detector = FastDetector::new(FastConfig::default());
+    let mut detector = FastDetector::new(FastConfig::default()).unwrap();
     let frames = [
         (render(&Texture::new(2), 80, 60, 1.0, [0.0, 0.0]), 12),
         (render(&Texture::new(4), 80, 60, 1.3, [2.5, 1.0]), 6),
@@ -342,7 +343,7 @@ proptest! {
             nonmax_suppression: nms,
             border_px: border,
             ..FastConfig::default()
-        });
+        }).unwrap();
         // Twice through the same detector: buffers from the first call
         // must not leak into the second.
         for t in [threshold, threshold / 2] {
@@ -365,7 +366,7 @@ proptest! {
         levels in 2u32..6,
     ) {
         // Random images with few gray levels make ties and corners common.
-        let mut rng = looming_core::rng::SplitMix64::new(seed);
+        let mut rng = crate::rng::SeededRng::new(seed);
         let step = 255 / (levels - 1);
         let data: Vec<u8> = (0..width * height)
             .map(|_| (rng.next_below(levels) * step) as u8)
@@ -375,7 +376,7 @@ proptest! {
             nonmax_suppression: nms,
             border_px: 3,
             ..FastConfig::default()
-        });
+        }).unwrap();
         let fast = detector.detect_candidates(image, threshold).to_vec();
         let reference = reference_candidates(image, threshold, 3, nms);
         prop_assert_eq!(fast, reference);
@@ -388,7 +389,7 @@ fn every_row_length_matches_reference() {
     // over three: the pixel-by-pixel path, whole blocks only (multiples of
     // 16) and whole blocks plus an overlapping last block; high thresholds
     // saturate `c + t`.
-    let mut detector = FastDetector::new(FastConfig::default());
+    let mut detector = FastDetector::new(FastConfig::default()).unwrap();
     for border in [3usize, 4, 6] {
         for n in 1usize..=50 {
             let (width, height) = (n + 2 * border, 2 * border + 5);
@@ -417,7 +418,8 @@ fn rows_longer_than_one_bitmap_word_match_reference() {
     let mut detector = FastDetector::new(FastConfig {
         border_px: 3,
         ..FastConfig::default()
-    });
+    })
+    .unwrap();
     for n in [1023usize, 1024, 1025, 1040, 2048, 2061] {
         let (width, height) = (n + 6, 12);
         let data = random_image(n as u64, width, height, 3);

@@ -64,7 +64,8 @@ mod window;
 
 use alloc::vec::Vec;
 
-use crate::Pyramid;
+use crate::error::require;
+use crate::{Pyramid, VisionError};
 pub use sampling::sample_patch;
 use sampling::{grid, sample_fixed, staging_len};
 use sums::{gradient_moments, mismatch};
@@ -94,11 +95,13 @@ const GRADIENT_SCALE: f64 = 2.0 * VALUE_SCALE;
 /// window counts as isotropic (see [`LkConfig::min_eigenvalue_isotropic`]).
 pub const MIN_EIGENVALUE_RATIO: f32 = 0.1;
 
-/// Largest window side accepted (pixels); larger values are clamped.
+/// Largest window side accepted (pixels).
 pub const MAX_WINDOW_SIZE: usize = 63;
 
 /// Lucas–Kanade settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct LkConfig {
     /// Side of the square window (pixels, odd, `3..=MAX_WINDOW_SIZE`).
     pub window_size: usize,
@@ -134,6 +137,70 @@ pub struct LkConfig {
     /// `None` disables the check. Rejects matches of noise to noise, which
     /// the level-0 backward track alone can let through.
     pub min_correlation: Option<f32>,
+}
+
+impl LkConfig {
+    /// Checks every setting: an odd window of `3..=MAX_WINDOW_SIZE`,
+    /// `1..=pyramid::MAX_LEVELS` levels, at least one iteration (the
+    /// residual and the correlation check are computed on the last
+    /// iterate's window), finite non-negative tolerances and eigenvalue
+    /// bounds, a finite non-negative forward–backward threshold and a
+    /// correlation bound in `[−1, 1]`.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        let window = self.window_size;
+        require(
+            (3..=MAX_WINDOW_SIZE).contains(&window) && window % 2 == 1,
+            "LkConfig.window_size",
+            window as f64,
+            "odd, 3..=63",
+        )?;
+        require(
+            (1..=crate::pyramid::MAX_LEVELS).contains(&self.levels),
+            "LkConfig.levels",
+            self.levels as f64,
+            "1..=16",
+        )?;
+        require(
+            self.max_iterations >= 1,
+            "LkConfig.max_iterations",
+            self.max_iterations as f64,
+            "at least 1",
+        )?;
+        let non_negative = |value: f32| value.is_finite() && value >= 0.0;
+        for (parameter, value) in [
+            ("LkConfig.epsilon_px", self.epsilon_px),
+            ("LkConfig.coarse_epsilon_px", self.coarse_epsilon_px),
+            ("LkConfig.min_eigenvalue", self.min_eigenvalue),
+            (
+                "LkConfig.min_eigenvalue_isotropic",
+                self.min_eigenvalue_isotropic,
+            ),
+        ] {
+            require(
+                non_negative(value),
+                parameter,
+                f64::from(value),
+                "finite, ≥ 0",
+            )?;
+        }
+        if let Some(threshold) = self.forward_backward_threshold_px {
+            require(
+                non_negative(threshold),
+                "LkConfig.forward_backward_threshold_px",
+                f64::from(threshold),
+                "finite, ≥ 0",
+            )?;
+        }
+        if let Some(correlation) = self.min_correlation {
+            require(
+                (-1.0..=1.0).contains(&correlation),
+                "LkConfig.min_correlation",
+                f64::from(correlation),
+                "-1..=1",
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for LkConfig {
@@ -237,12 +304,13 @@ impl Track {
 /// let (mut p0, mut p1) = (Pyramid::new(), Pyramid::new());
 /// p0.build(previous.view(), 3);
 /// p1.build(current.view(), 3);
-/// let mut tracker = LkTracker::new(LkConfig::default());
+/// let mut tracker = LkTracker::new(LkConfig::default())?;
 /// let mut tracks = Vec::new();
 /// tracker.track(&p0, &p1, [[40.0, 30.0]], &mut tracks);
 /// assert!(tracks[0].is_tracked());
 /// assert!((tracks[0].to[0] - 41.25).abs() < 0.05);
 /// assert!((tracks[0].to[1] - 29.5).abs() < 0.05);
+/// # Ok::<(), looming_vision::VisionError>(())
 /// ```
 #[derive(Debug, Clone)]
 pub struct LkTracker {
@@ -279,21 +347,15 @@ struct Solution {
 }
 
 impl LkTracker {
-    /// A tracker with `config` (window size forced odd and within
-    /// `3..=MAX_WINDOW_SIZE`, levels within `1..=pyramid::MAX_LEVELS`, at
-    /// least one iteration).
-    pub fn new(config: LkConfig) -> Self {
-        let mut config = config;
-        config.window_size = (config.window_size.clamp(3, MAX_WINDOW_SIZE)) | 1;
-        config.levels = config.levels.clamp(1, crate::pyramid::MAX_LEVELS);
-        // At least one iteration: the residual and the correlation check
-        // are computed on the last iterate's window.
-        config.max_iterations = config.max_iterations.max(1);
+    /// A tracker with `config`, or [`VisionError::InvalidConfig`] when a
+    /// setting is out of range (see [`LkConfig::validate`]).
+    pub fn new(config: LkConfig) -> Result<Self, VisionError> {
+        config.validate()?;
         let n = config.window_size;
         let stride = n + 3;
         let window_len = window_len(n, stride);
         let mask = window_mask(n, stride);
-        Self {
+        Ok(Self {
             config,
             stride,
             mask,
@@ -312,7 +374,7 @@ impl LkTracker {
             row_mask: RowMask::new(n),
             // Clamped source rows of the template (n + 2 rows).
             source: alloc::vec![0; staging_len(stride, n + 2)],
-        }
+        })
     }
 
     /// The settings in use.
@@ -430,15 +492,13 @@ impl LkTracker {
         // Window slices of a length the compiler knows for a fixed STRIDE.
         let len = window_len(n, stride);
         let config = self.config;
-        let (Some(mask), Some(template), Some(grad_x), Some(grad_y), Some(patch)) = (
-            self.mask.get(..len),
-            self.template.get_mut(..len + 2 * stride + 2 + ROW_SLACK),
-            self.grad_x.get_mut(..len + ROW_SLACK),
-            self.grad_y.get_mut(..len + ROW_SLACK),
-            self.patch.get_mut(..len + BLOCK),
-        ) else {
-            return solution;
-        };
+        // `new` sized every buffer for this window (n, stride): these
+        // slices always exist.
+        let mask = &self.mask[..len];
+        let template = &mut self.template[..len + 2 * stride + 2 + ROW_SLACK];
+        let grad_x = &mut self.grad_x[..len + ROW_SLACK];
+        let grad_y = &mut self.grad_y[..len + ROW_SLACK];
+        let patch = &mut self.patch[..len + BLOCK];
         let source = &mut self.source[..];
         // Rows of at most MAX_BLOCKS vector blocks are sampled and summed in
         // one pass; wider windows sample, then sum.
@@ -456,6 +516,7 @@ impl LkTracker {
         for level in (0..levels).rev() {
             let (Some(image_i), Some(image_j)) = (previous.level(level), current.level(level))
             else {
+                debug_assert!(false, "level {level} is below both pyramids' depth");
                 return solution;
             };
             let scale = 1.0 / (1u32 << level) as f32;
@@ -472,10 +533,7 @@ impl LkTracker {
             let (grad_x, grad_y) = (&*grad_x, &*grad_y);
             // The template's interior in window layout: cell k of the
             // window is template cell k + stride + 1.
-            let Some(template_inner) = template.get(stride + 1..stride + 1 + len + ROW_SLACK)
-            else {
-                return solution;
-            };
+            let template_inner = &template[stride + 1..stride + 1 + len + ROW_SLACK];
             let determinant = gxx * gyy - gxy * gxy;
             let min_eigenvalue = 0.5 * (gxx + gyy)
                 - libm::sqrt((0.25 * (gxx - gyy) * (gxx - gyy) + gxy * gxy).max(0.0));

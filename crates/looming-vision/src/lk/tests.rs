@@ -26,6 +26,7 @@ fn pyramids(a: GrayImage<'_>, b: GrayImage<'_>) -> (Pyramid, Pyramid) {
 /// The corners `config` finds in `frame`, as track start points.
 fn corners(frame: GrayImage<'_>, config: FastConfig) -> Vec<[f32; 2]> {
     FastDetector::new(config)
+        .unwrap()
         .detect(frame)
         .iter()
         .map(|c| [c.x as f32, c.y as f32])
@@ -47,7 +48,7 @@ fn track_errors(seed: u64, scale: f64, translation: [f64; 2]) -> (Vec<f32>, usiz
             ..FastConfig::default()
         },
     );
-    let mut tracker = LkTracker::new(LkConfig::default());
+    let mut tracker = LkTracker::new(LkConfig::default()).unwrap();
     let mut tracks = Vec::new();
     tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
     let errors = tracked_errors(&tracks, (W, H), (scale, translation));
@@ -132,7 +133,7 @@ fn tracks_windows_that_leave_the_image() {
     let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
     let b = render(&texture, W, H, 1.0, t);
     let (pa, pb) = pyramids(a.view(), b.view());
-    let mut tracker = LkTracker::new(LkConfig::default());
+    let mut tracker = LkTracker::new(LkConfig::default()).unwrap();
     let mut tracks = Vec::new();
     // Points 2–4 px from the edges: their 11×11 windows stick out.
     let points = [[3.0, 60.0], [80.0, 2.0], [156.0, 40.0], [100.0, 116.0]];
@@ -161,7 +162,7 @@ fn forward_backward_rejects_occluded_points() {
     }
     let (pa, pb) = pyramids(a.view(), b.view());
     let points = corners(a.view(), FastConfig::default());
-    let mut tracker = LkTracker::new(LkConfig::default());
+    let mut tracker = LkTracker::new(LkConfig::default()).unwrap();
     let mut tracks = Vec::new();
     tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
     let mut rejected = 0;
@@ -183,7 +184,8 @@ fn forward_backward_rejects_occluded_points() {
     let mut full = LkTracker::new(LkConfig {
         backward_from_start: false,
         ..LkConfig::default()
-    });
+    })
+    .unwrap();
     let mut full_tracks = Vec::new();
     full.track(&pa, &pb, points.iter().copied(), &mut full_tracks);
     let occluded_rejected = |ts: &[Track]| {
@@ -196,7 +198,8 @@ fn forward_backward_rejects_occluded_points() {
     let mut loose = LkTracker::new(LkConfig {
         forward_backward_threshold_px: None,
         ..LkConfig::default()
-    });
+    })
+    .unwrap();
     let mut loose_tracks = Vec::new();
     loose.track(&pa, &pb, points.iter().copied(), &mut loose_tracks);
     let accepted = |ts: &[Track]| ts.iter().filter(|t| t.is_tracked()).count();
@@ -212,7 +215,7 @@ fn forward_backward_rejects_occluded_points() {
 fn flat_window_is_lost_and_far_points_leave_the_image() {
     let flat = crate::GrayBuffer::new(64, 48).unwrap();
     let (pa, pb) = pyramids(flat.view(), flat.view());
-    let mut tracker = LkTracker::new(LkConfig::default());
+    let mut tracker = LkTracker::new(LkConfig::default()).unwrap();
     let mut tracks = Vec::new();
     tracker.track(&pa, &pb, [[30.0, 20.0], [f32::NAN, 1.0]], &mut tracks);
     assert_eq!(tracks[0].status, TrackStatus::Lost);
@@ -281,11 +284,12 @@ fn track_digest(offset: [f32; 2], extra: &[[f32; 2]]) -> (usize, u64) {
     let frames = crate::synthetic::approach_sequence(&Texture::new(2), 160, 120, 4);
     let (mut digest, mut count) = (0xcbf2_9ce4_8422_2325_u64, 0usize);
     for window_size in [7, 11, 25, 31, 63] {
-        let mut detector = FastDetector::new(FastConfig::default());
+        let mut detector = FastDetector::new(FastConfig::default()).unwrap();
         let mut tracker = LkTracker::new(LkConfig {
             window_size,
             ..LkConfig::default()
-        });
+        })
+        .unwrap();
         let mut tracks = Vec::new();
         for pair in frames.windows(2) {
             let (a, b) = pyramids(pair[0].view(), pair[1].view());
@@ -325,7 +329,8 @@ fn specialised_strides_match_the_run_time_stride() {
         let mut tracker = LkTracker::new(LkConfig {
             window_size,
             ..LkConfig::default()
-        });
+        })
+        .unwrap();
         let (mut specialised, mut run_time) = (Vec::new(), Vec::new());
         tracker.track(&pa, &pb, points.iter().copied(), &mut specialised);
         tracker.track_points::<0, _>(&pa, &pb, points.iter().copied(), &mut run_time);
@@ -486,7 +491,7 @@ fn vector_sampling_matches_the_portable_sampling() {
     for stride in [4, 10, 14, 17, 18, 24, 33, 40] {
         let cells = 7 * stride;
         let mut out = vec![0i16; cells + BLOCK];
-        let mut rng = looming_core::rng::SplitMix64::new(stride as u64);
+        let mut rng = crate::rng::SeededRng::new(stride as u64);
         let mut coordinate =
             |low: f32, high: f32| low + (high - low) * (rng.next_u64() % 10_000) as f32 / 10_000.0;
         for step in 0..600 {
@@ -609,7 +614,7 @@ proptest! {
         extreme in any::<bool>(),
         seed in any::<u64>(),
     ) {
-        let mut rng = looming_core::rng::SplitMix64::new(seed);
+        let mut rng = crate::rng::SeededRng::new(seed);
         let mut draw = |low: i16, high: i16| -> Vec<i16> {
             (0..len)
                 .map(|_| {
@@ -692,7 +697,7 @@ proptest! {
 #[test]
 fn narrow_kernel_on_pixels_matches_the_slow_sums() {
     let frame = render(&Texture::new(9), 64, 52, 1.0, [0.0, 0.0]);
-    let mut rng = looming_core::rng::SplitMix64::new(11);
+    let mut rng = crate::rng::SeededRng::new(11);
     for n in super::narrow::SIDES.filter(|n| n % 2 == 1) {
         let stride = n + 3;
         let len = window_len(n, stride);
@@ -800,7 +805,7 @@ fn reference_template_gradient(
 
 #[test]
 fn gradient_and_moments_in_one_pass_match_the_reference() {
-    let mut rng = looming_core::rng::SplitMix64::new(11);
+    let mut rng = crate::rng::SeededRng::new(11);
     for n in [3usize, 7, 11, 15, 21, 31, 63] {
         let stride = n + 3;
         let len = window_len(n, stride);
@@ -866,7 +871,8 @@ fn large_windows_track_a_known_translation() {
             window_size,
             levels: 2,
             ..LkConfig::default()
-        });
+        })
+        .unwrap();
         let points: Vec<[f32; 2]> = (0..12)
             .map(|k| [60.0 + (k % 4) as f32 * 27.5, 55.0 + (k / 4) as f32 * 25.0])
             .collect();

@@ -1,9 +1,11 @@
 //! `looming divergence`: flow divergence of every frame pair of a sequence.
 //!
 //! Reads a sequence directory (see [`crate::io::sequence`]), runs the
-//! vision [`Pipeline`] (FAST corners, pyramidal Lucas–Kanade, divergence,
-//! low-pass) frame by frame with the sequence's own time stamps, and writes
-//! one CSV row per frame from the second frame on:
+//! vision [`Pipeline`] (FAST corners, pyramidal Lucas–Kanade, divergence)
+//! frame by frame with the sequence's own time stamps, low-passes the raw
+//! divergence ([`LowPass`], τ = [`LOW_PASS_TIME_CONSTANT_S`], α from the time
+//! since the last measured frame), and writes one CSV row per frame from the
+//! second frame on:
 //!
 //! | column | meaning |
 //! | --- | --- |
@@ -27,12 +29,16 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::Args;
+use looming_core::filter::LowPass;
 use looming_sim::trajectory::mean_divergence_per_s;
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::sequence::{FrameEntry, FrameLoader, read_sequence_index};
+
+/// Time constant of the `divergence_filtered` column's low-pass (s).
+pub const LOW_PASS_TIME_CONSTANT_S: f64 = 0.1;
 
 /// Arguments of `looming divergence`.
 #[derive(Debug, Args)]
@@ -74,7 +80,10 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
     });
 
     let mut loader = FrameLoader::default();
-    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut pipeline =
+        Pipeline::new(PipelineConfig::default()).context("vision pipeline settings")?;
+    let mut filter = LowPass::new(LOW_PASS_TIME_CONSTANT_S);
+    let mut last_filtered_t_s: Option<f64> = None;
     let mut vision_times = Vec::with_capacity(frames.len());
     let mut previous: Option<&FrameEntry> = None;
     for entry in frames {
@@ -89,13 +98,20 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         let Some(previous_entry) = previous.replace(entry) else {
             continue;
         };
+        // Only measured frames feed the filter (α from the time since the
+        // last one); the column is empty where the frame was not measured.
+        let filtered = measurement.divergence_per_s.and_then(|raw| {
+            let since_s = last_filtered_t_s.map_or(measurement.dt_s, |last| entry.t_s - last);
+            last_filtered_t_s = Some(entry.t_s);
+            Some(filter.update(raw, since_s)).filter(|value| value.is_finite())
+        });
         // Writing to a String cannot fail.
         let _ = write!(
             csv,
             "{},{},{},{},{},{},{}",
             entry.t_s,
             optional_cell(measurement.divergence_per_s),
-            optional_cell(measurement.divergence_filtered_per_s),
+            optional_cell(filtered),
             measurement.corners,
             measurement.tracked,
             measurement.quality.reason(),
