@@ -44,7 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut renderer = Renderer::new(camera, RenderOptions::default())?;
     let texture = Texture::procedural(TextureKind::Fine, 1024, 4.0, 1)?;
     let mut frame = vec![0u8; width_px * height_px];
-    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut pipeline = Pipeline::new(PipelineConfig::default())?;
 
     let estimator = Estimator::new(&EstimatorConfig {
         height_m: 1.5 * MEAN_HEIGHT_M,

@@ -63,10 +63,12 @@ impl CameraSensor {
             min_tracks: config.min_tracks,
             ..PipelineConfig::default()
         };
+        let pipeline = Pipeline::new(pipeline_config)
+            .map_err(|source| SimError::Vision { t_s: 0.0, source })?;
         Ok(Self {
             renderer,
             texture,
-            pipeline: Pipeline::new(pipeline_config),
+            pipeline,
             frame: vec![0; config.width_px * config.height_px],
             frame_index: 0,
             width_px: config.width_px,
