@@ -10,15 +10,22 @@
 //! divergence 1/s (< 0 approaching), accelerations m/s² (> 0 up, gravity
 //! compensated), times s from the start of a run.
 //!
-//! - [`camera`] — downward pinhole camera, tiled ground textures with
+//! - [`attitude`] — roll, pitch, yaw, their rotation and body rates (the
+//!   axes of the `imu.csv` contract).
+//! - [`camera`] — downward pinhole camera, level or tilted, tiled ground textures with
 //!   mip-mapping, and an allocation-free per-frame renderer with seeded
 //!   sensor noise.
 //! - [`trajectory`] — prescribed height profiles (constant divergence,
-//!   constant velocity, oscillation) with their exact Z, Vz and D.
+//!   constant velocity, oscillation) with their exact Z, Vz and D, and
+//!   whole flights: attitude wobble and sideways drift on top of them.
+//! - [`imu`] — a simulated IMU: gyro, attitude and vertical acceleration
+//!   with noise and bias, at its own rate.
 #![deny(missing_docs)]
 
+pub mod attitude;
 pub mod camera;
 mod error;
+pub mod imu;
 pub mod metrics;
 pub mod run;
 pub mod scenario;

@@ -11,8 +11,16 @@
 //!
 //! Over a frame interval the mean divergence is exactly
 //! `ln(Z(t1) / Z(t0)) / (t1 − t0)`, see [`mean_divergence_per_s`].
+//!
+//! A [`Flight`] adds what a hovering multirotor does on top of a height
+//! profile: sideways [`Drift`] and attitude [`Wobble`], with the exact
+//! attitude rates and body rates a simulated gyro measures.
 
 use thiserror::Error;
+
+mod flight;
+
+pub use flight::{Drift, Flight, FlightState, Wobble};
 
 /// Why a trajectory or a time on it was refused.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -52,6 +60,8 @@ pub struct TrajectoryState {
     pub velocity_mps: f64,
     /// Divergence D = Vz / Z, 1/s (< 0 approaching).
     pub divergence_per_s: f64,
+    /// Vertical acceleration d²Z/dt², m/s² (> 0 up).
+    pub acceleration_mps2: f64,
 }
 
 /// A prescribed height profile.
@@ -154,27 +164,33 @@ impl Trajectory {
         if !t_s.is_finite() {
             return Err(TrajectoryError::InvalidTime { t_s });
         }
-        let (height_m, velocity_mps) = match *self {
+        let (height_m, velocity_mps, acceleration_mps2) = match *self {
             Self::ConstantDivergence {
                 height0_m,
                 divergence_per_s,
             } => {
                 let height_m = height0_m * (divergence_per_s * t_s).exp();
-                (height_m, divergence_per_s * height_m)
+                (
+                    height_m,
+                    divergence_per_s * height_m,
+                    divergence_per_s * divergence_per_s * height_m,
+                )
             }
             Self::ConstantVelocity {
                 height0_m,
                 velocity_mps,
-            } => (height0_m + velocity_mps * t_s, velocity_mps),
+            } => (height0_m + velocity_mps * t_s, velocity_mps, 0.0),
             Self::Oscillation {
                 mean_height_m,
                 amplitude_m,
                 period_s,
             } => {
                 let phase = core::f64::consts::TAU * t_s / period_s;
+                let angular_frequency = core::f64::consts::TAU / period_s;
                 (
                     mean_height_m + amplitude_m * phase.sin(),
                     core::f64::consts::TAU * amplitude_m / period_s * phase.cos(),
+                    -angular_frequency * angular_frequency * amplitude_m * phase.sin(),
                 )
             }
         };
@@ -185,6 +201,7 @@ impl Trajectory {
             height_m,
             velocity_mps,
             divergence_per_s: velocity_mps / height_m,
+            acceleration_mps2,
         })
     }
 }
@@ -202,7 +219,8 @@ pub fn mean_divergence_per_s(height_prev_m: f64, height_curr_m: f64, dt_s: f64) 
 mod tests {
     use super::*;
 
-    /// Velocity is the derivative of height, divergence their ratio.
+    /// Velocity is the derivative of height, acceleration that of
+    /// velocity, divergence their ratio.
     #[test]
     fn velocity_is_the_derivative_of_height() {
         let trajectories = [
@@ -229,6 +247,13 @@ mod tests {
                 let derivative = (up - down) / (2.0 * h);
                 assert!(
                     (derivative - state.velocity_mps).abs() < 1e-6,
+                    "{trajectory:?} at {t_s}"
+                );
+                let up = trajectory.state_at(t_s + h).unwrap().velocity_mps;
+                let down = trajectory.state_at(t_s - h).unwrap().velocity_mps;
+                let derivative = (up - down) / (2.0 * h);
+                assert!(
+                    (derivative - state.acceleration_mps2).abs() < 1e-6,
                     "{trajectory:?} at {t_s}"
                 );
                 assert!(

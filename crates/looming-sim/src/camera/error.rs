@@ -54,7 +54,7 @@ pub enum RenderError {
     },
     /// The camera pose is not finite or the height is not above the ground.
     #[error(
-        "camera pose (x {x_m} m, y {y_m} m, height {height_m} m) is not finite with height > 0"
+        "camera pose (x {x_m} m, y {y_m} m, height {height_m} m, roll {roll_rad} rad, pitch {pitch_rad} rad, yaw {yaw_rad} rad) is not finite with height > 0"
     )]
     InvalidPose {
         /// Horizontal position x, m.
@@ -63,6 +63,12 @@ pub enum RenderError {
         y_m: f64,
         /// Height above the ground plane, m.
         height_m: f64,
+        /// Roll, rad.
+        roll_rad: f64,
+        /// Pitch, rad.
+        pitch_rad: f64,
+        /// Yaw, rad.
+        yaw_rad: f64,
     },
     /// The time stamp of a frame is not finite.
     #[error("frame time {t_s} s is not finite")]

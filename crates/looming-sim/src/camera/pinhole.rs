@@ -1,21 +1,28 @@
-//! Ideal pinhole camera looking straight down at a flat ground plane.
+//! Ideal pinhole camera over a flat ground plane, level or tilted.
 //!
 //! Model: pixel (u, v) — u to the right, v down, the centre of pixel
-//! `(i, j)` at `(u, v) = (i, j)` — sees the ground point
+//! `(i, j)` at `(u, v) = (i, j)` — looks along the camera-axes ray
+//! `r = ((u − cx) / f, (v − cy) / f, 1)` (x right, y down, z along the
+//! optical axis), with `cx = (width − 1) / 2`, `cy = (height − 1) / 2` and
+//! the focal length `f = (width / 2) / tan(fov / 2)` in pixels, from the
+//! horizontal field of view. The pose's rotation `R` (see
+//! [`crate::attitude`]) turns it into the world ray `w = R · r` (z down),
+//! which meets the ground, `Z` metres below the camera, at
 //!
 //! ```text
-//! (x, y) = (x_cam, y_cam) + Z · ((u − cx) / f, (v − cy) / f)
+//! (x, y) = (x_cam, y_cam) + Z · (w_x, w_y) / w_z        (only if w_z > 0)
 //! ```
 //!
-//! with `cx = (width − 1) / 2`, `cy = (height − 1) / 2` and the focal
-//! length `f = (width / 2) / tan(fov / 2)` in pixels, from the horizontal
-//! field of view. Z is the height in metres (> 0). The image of a ground
-//! segment therefore scales exactly as `1 / Z`: from `Z_prev` to `Z_curr`,
-//! pixel distances grow by `Z_prev / Z_curr` — the looming that flow
-//! divergence `D = Vz / Z` measures. No lens distortion, square pixels.
+//! Level (`R = I`) this is `(x_cam, y_cam) + Z · ((u − cx) / f, (v − cy) / f)`:
+//! the image of a ground segment scales exactly as `1 / Z`, so from
+//! `Z_prev` to `Z_curr` pixel distances grow by `Z_prev / Z_curr` — the
+//! looming that flow divergence `D = Vz / Z` measures. Tilted, the ground
+//! is seen through the homography of the plane. No lens distortion, square
+//! pixels.
 
 use super::error::RenderError;
 use super::pose::CameraPose;
+use crate::attitude::{apply, transpose};
 
 /// Default image width: a small drone's bottom camera (e.g. the Parrot
 /// AR.Drone 2's, whose frames the paper used, are downscaled to 320×240).
@@ -38,8 +45,8 @@ pub const DEFAULT_HORIZONTAL_FOV_RAD: f64 = core::f64::consts::FRAC_PI_3;
 ///
 /// let camera = PinholeCamera::default();
 /// let pose = CameraPose::at_height(2.0);
-/// let (x_m, y_m) = camera.pixel_to_ground(&pose, 0.0, 0.0);
-/// let (u, v) = camera.ground_to_pixel(&pose, x_m, y_m);
+/// let (x_m, y_m) = camera.pixel_to_ground(&pose, 0.0, 0.0).unwrap();
+/// let (u, v) = camera.ground_to_pixel(&pose, x_m, y_m).unwrap();
 /// assert!(u.abs() < 1e-9 && v.abs() < 1e-9);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -123,24 +130,44 @@ impl PinholeCamera {
         height_m / self.focal_length_px()
     }
 
-    /// Ground point `(x, y)` in metres seen by pixel `(u, v)`.
-    pub fn pixel_to_ground(&self, pose: &CameraPose, u_px: f64, v_px: f64) -> (f64, f64) {
+    /// The ray of pixel `(u, v)` in camera axes, `((u − cx) / f, (v − cy) / f, 1)`.
+    pub fn pixel_ray(&self, u_px: f64, v_px: f64) -> [f64; 3] {
         let f = self.focal_length_px();
         let (cx, cy) = self.principal_point_px();
-        (
-            pose.x_m + pose.height_m * (u_px - cx) / f,
-            pose.y_m + pose.height_m * (v_px - cy) / f,
-        )
+        [(u_px - cx) / f, (v_px - cy) / f, 1.0]
     }
 
-    /// Pixel `(u, v)` where the ground point `(x, y)` (metres) appears.
-    pub fn ground_to_pixel(&self, pose: &CameraPose, x_m: f64, y_m: f64) -> (f64, f64) {
+    /// Ground point `(x, y)` in metres seen by pixel `(u, v)`; `None` when
+    /// its ray does not go down to the ground (at or above the horizon).
+    pub fn pixel_to_ground(&self, pose: &CameraPose, u_px: f64, v_px: f64) -> Option<(f64, f64)> {
+        let ray = self.pixel_ray(u_px, v_px);
+        if pose.attitude.is_level() {
+            return Some((
+                pose.x_m + pose.height_m * ray[0],
+                pose.y_m + pose.height_m * ray[1],
+            ));
+        }
+        let [x, y, z] = apply(&pose.camera_to_world(), ray);
+        (z > 0.0).then(|| {
+            (
+                pose.x_m + pose.height_m * x / z,
+                pose.y_m + pose.height_m * y / z,
+            )
+        })
+    }
+
+    /// Pixel `(u, v)` where the ground point `(x, y)` (metres) appears;
+    /// `None` when the point is behind the camera (or in its focal plane).
+    pub fn ground_to_pixel(&self, pose: &CameraPose, x_m: f64, y_m: f64) -> Option<(f64, f64)> {
         let f = self.focal_length_px();
         let (cx, cy) = self.principal_point_px();
-        (
-            cx + f * (x_m - pose.x_m) / pose.height_m,
-            cy + f * (y_m - pose.y_m) / pose.height_m,
-        )
+        let world = [x_m - pose.x_m, y_m - pose.y_m, pose.height_m];
+        let [x, y, z] = if pose.attitude.is_level() {
+            world
+        } else {
+            apply(&transpose(&pose.camera_to_world()), world)
+        };
+        (z > 0.0).then(|| (cx + f * x / z, cy + f * y / z))
     }
 }
 
@@ -148,6 +175,7 @@ impl PinholeCamera {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::attitude::Attitude;
 
     #[test]
     fn default_is_320_by_240_at_60_degrees() {
@@ -166,14 +194,61 @@ mod tests {
             let pose = CameraPose {
                 x_m: 0.02,
                 y_m: -0.01,
-                height_m: z,
+                ..CameraPose::at_height(z)
             };
-            let a = camera.ground_to_pixel(&pose, points[0].0, points[0].1);
-            let b = camera.ground_to_pixel(&pose, points[1].0, points[1].1);
+            let a = camera
+                .ground_to_pixel(&pose, points[0].0, points[0].1)
+                .unwrap();
+            let b = camera
+                .ground_to_pixel(&pose, points[1].0, points[1].1)
+                .unwrap();
             ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
         };
         let ratio = distance(z_curr) / distance(z_prev);
         assert!((ratio - z_prev / z_curr).abs() < 1e-12, "ratio {ratio}");
+    }
+
+    /// Tilted: pixel → ground → pixel is the identity, the principal ray
+    /// meets the ground at `Z · tan(tilt)` along the lean, and a level
+    /// pose goes through the same formula as `R = I`.
+    #[test]
+    fn tilted_projection_round_trips() {
+        let camera = PinholeCamera::default();
+        let tilted = CameraPose {
+            x_m: 0.3,
+            y_m: -0.2,
+            height_m: 1.7,
+            attitude: Attitude {
+                roll_rad: 0.08,
+                pitch_rad: -0.11,
+                yaw_rad: 0.4,
+            },
+        };
+        for (u, v) in [(0.0, 0.0), (319.0, 0.0), (100.5, 200.25), (159.5, 119.5)] {
+            let (x_m, y_m) = camera.pixel_to_ground(&tilted, u, v).unwrap();
+            let (u2, v2) = camera.ground_to_pixel(&tilted, x_m, y_m).unwrap();
+            assert!((u2 - u).abs() < 1e-9 && (v2 - v).abs() < 1e-9, "{u2}, {v2}");
+        }
+        let pitched = CameraPose {
+            attitude: Attitude {
+                pitch_rad: 0.2,
+                ..Attitude::LEVEL
+            },
+            ..CameraPose::at_height(2.0)
+        };
+        let (cx, cy) = camera.principal_point_px();
+        let (x_m, y_m) = camera.pixel_to_ground(&pitched, cx, cy).unwrap();
+        assert!((x_m - 2.0 * 0.2f64.tan()).abs() < 1e-12 && y_m.abs() < 1e-12);
+        // Looking up: no ground.
+        let up = CameraPose {
+            attitude: Attitude {
+                roll_rad: 3.0,
+                ..Attitude::LEVEL
+            },
+            ..CameraPose::at_height(2.0)
+        };
+        assert_eq!(camera.pixel_to_ground(&up, cx, cy), None);
+        assert_eq!(camera.ground_to_pixel(&up, 0.0, 0.0), None);
     }
 
     #[test]

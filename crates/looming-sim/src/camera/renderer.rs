@@ -4,9 +4,24 @@
 //! [`Renderer::new`]; [`Renderer::render`] writes into a caller-provided
 //! `&mut [u8]` of `width_px · height_px` bytes (row-major, stride =
 //! width) and allocates nothing, so a closed-loop simulator can call it
-//! every frame. Geometry: [`PinholeCamera`]; anti-aliasing: the texture's
-//! mip-map level is chosen from the ground footprint of one (sub)pixel,
-//! `Z / (f · supersampling)` metres; sensor effects: [`RenderOptions`].
+//! every frame. Geometry: [`PinholeCamera`] at a [`CameraPose`];
+//! anti-aliasing: the texture's mip-map level is chosen from the ground
+//! footprint of one (sub)pixel, `Z / (f · supersampling)` metres level;
+//! sensor effects: [`RenderOptions`].
+//!
+//! Two paths draw the same model. A level camera (all attitude angles
+//! exactly zero) sees the ground through a scale and a shift, separable in
+//! u and v: the ground coordinate of every column and row is computed once
+//! per frame. A tilted camera intersects the ray of every (sub)pixel with
+//! the ground plane (the plane's homography, exact to rounding): ray
+//! `w = R · ((u − cx) / f, (v − cy) / f, 1)` in world axes (z down), ground
+//! point `(x, y) + Z · (w_x, w_y) / w_z`. Its mip level is chosen once per
+//! frame from the footprint along the optical axis, `Z / (f · s · cos^1.5 t)`
+//! for a tilt `t` (the square root of the ground area a pixel covers there,
+//! `Z² / (f² w_z³)` with `|r| = 1`); at the few degrees of a hovering
+//! vehicle the footprint varies by a few per cent across the image, a small
+//! fraction of a mip level. Rays at or above the horizon (`w_z ≤ 0`) see
+//! the texture's mean gray.
 
 use looming_core::rng::SplitMix64;
 
@@ -15,6 +30,7 @@ use super::options::RenderOptions;
 use super::pinhole::PinholeCamera;
 use super::pose::CameraPose;
 use super::texture::{MipLevel, Tap, Texture};
+use crate::attitude::Matrix3;
 
 /// Blur kernels are cut at this many standard deviations.
 const BLUR_RADIUS_SIGMAS: f64 = 3.0;
@@ -110,12 +126,19 @@ impl Renderer {
                 x_m: pose.x_m,
                 y_m: pose.y_m,
                 height_m: pose.height_m,
+                roll_rad: pose.attitude.roll_rad,
+                pitch_rad: pose.attitude.pitch_rad,
+                yaw_rad: pose.attitude.yaw_rad,
             });
         }
         if !t_s.is_finite() {
             return Err(RenderError::InvalidTime { t_s });
         }
-        self.sample_texture(texture, &pose);
+        if pose.attitude.is_level() {
+            self.sample_texture(texture, &pose);
+        } else {
+            self.sample_texture_tilted(texture, &pose);
+        }
         if !self.blur_kernel.is_empty() {
             self.blur();
         }
@@ -123,7 +146,40 @@ impl Renderer {
         Ok(())
     }
 
-    /// Integrates the texture over each pixel into `self.image`.
+    /// Integrates the texture over each pixel of a tilted camera into
+    /// `self.image`: ray–plane intersection per subpixel.
+    fn sample_texture_tilted(&mut self, texture: &Texture, pose: &CameraPose) {
+        let samples = self.options.supersampling;
+        let rotation = pose.camera_to_world();
+        // World z of the optical axis, cos(tilt); ≤ 0 looks at the sky.
+        let axis_down = rotation[2][2];
+        let footprint_m = if axis_down > 0.0 {
+            self.camera.pixel_footprint_m(pose.height_m)
+                / (samples as f64 * axis_down * axis_down.sqrt())
+        } else {
+            f64::INFINITY
+        };
+        let blend = texture.level_blend(footprint_m);
+        let levels = [texture.level(blend.fine), texture.level(blend.coarse)];
+        let level_count = if blend.coarse_weight > 0.0 { 2 } else { 1 };
+        let geometry = TiltedView {
+            rotation,
+            x_m: pose.x_m,
+            y_m: pose.y_m,
+            height_m: pose.height_m,
+            focal_px: self.camera.focal_length_px(),
+            principal_point_px: self.camera.principal_point_px(),
+            samples,
+            horizon_gray: texture.mean_gray() as f32,
+        };
+        for (pass, level) in levels.iter().enumerate().take(level_count) {
+            let mix = (pass > 0).then_some(blend.coarse_weight);
+            geometry.sample_level(level, &mut self.row_sum, &mut self.image, mix);
+        }
+    }
+
+    /// Integrates the texture over each pixel of a level camera into
+    /// `self.image`: separable column and row taps.
     fn sample_texture(&mut self, texture: &Texture, pose: &CameraPose) {
         let samples = self.options.supersampling;
         let footprint_m = self.camera.pixel_footprint_m(pose.height_m) / samples as f64;
@@ -289,17 +345,92 @@ fn sample_level(
                 }
             }
         }
-        match mix {
-            None => {
-                for (value, sum) in image_row.iter_mut().zip(row_sum.iter()) {
-                    *value = sum * normalization;
+        store_row(image_row, row_sum, normalization, mix);
+    }
+}
+
+/// Writes one row's subpixel sums, normalized, into `image_row`, or
+/// blends them in with weight `mix`.
+#[inline]
+fn store_row(image_row: &mut [f32], row_sum: &[f32], normalization: f32, mix: Option<f32>) {
+    match mix {
+        None => {
+            for (value, sum) in image_row.iter_mut().zip(row_sum) {
+                *value = sum * normalization;
+            }
+        }
+        Some(weight) => {
+            for (value, sum) in image_row.iter_mut().zip(row_sum) {
+                *value += (sum * normalization - *value) * weight;
+            }
+        }
+    }
+}
+
+/// The ray geometry of a tilted camera for one frame.
+struct TiltedView {
+    /// Camera axes into world axes (z down).
+    rotation: Matrix3,
+    x_m: f64,
+    y_m: f64,
+    height_m: f64,
+    focal_px: f64,
+    principal_point_px: (f64, f64),
+    samples: usize,
+    /// Gray value of rays that miss the ground.
+    horizon_gray: f32,
+}
+
+impl TiltedView {
+    /// Integrates one mip level over every pixel into `image`, or blends it
+    /// in with weight `mix` (the coarser level of a trilinear pair).
+    fn sample_level(
+        &self,
+        level: &MipLevel,
+        row_sum: &mut [f32],
+        image: &mut [f32],
+        mix: Option<f32>,
+    ) {
+        let samples = self.samples;
+        let width = row_sum.len();
+        let normalization = 1.0 / (samples * samples) as f32;
+        let (cx, cy) = self.principal_point_px;
+        let inverse_focal = 1.0 / self.focal_px;
+        let column = |axis: usize| {
+            [
+                self.rotation[0][axis],
+                self.rotation[1][axis],
+                self.rotation[2][axis],
+            ]
+        };
+        let (along_u, along_v, optical_axis) = (column(0), column(1), column(2));
+        let subpixel = |index: usize| {
+            (index / samples) as f64 + ((index % samples) as f64 + 0.5) / samples as f64 - 0.5
+        };
+        for (row_index, image_row) in image.chunks_exact_mut(width).enumerate() {
+            row_sum.fill(0.0);
+            for sub_row in 0..samples {
+                let b = (subpixel(row_index * samples + sub_row) - cy) * inverse_focal;
+                // World ray of u = cx on this subpixel row; u adds `along_u`.
+                let base = [0, 1, 2].map(|axis| optical_axis[axis] + b * along_v[axis]);
+                for (pixel_index, sum) in row_sum.iter_mut().enumerate() {
+                    for sub_column in 0..samples {
+                        let a = (subpixel(pixel_index * samples + sub_column) - cx) * inverse_focal;
+                        let down = base[2] + a * along_u[2];
+                        if down <= 0.0 {
+                            *sum += self.horizon_gray;
+                            continue;
+                        }
+                        let scale = self.height_m / down;
+                        let x_m = self.x_m + scale * (base[0] + a * along_u[0]);
+                        let y_m = self.y_m + scale * (base[1] + a * along_u[1]);
+                        let column_tap = MipLevel::tap(x_m, level.texel_w_m, level.width);
+                        let row_tap = MipLevel::tap(y_m, level.texel_h_m, level.height);
+                        *sum += level.bilinear(column_tap, row_tap);
+                    }
                 }
             }
-            Some(weight) => {
-                for (value, sum) in image_row.iter_mut().zip(row_sum.iter()) {
-                    *value += (sum * normalization - *value) * weight;
-                }
-            }
+            store_row(image_row, row_sum, normalization, mix);
         }
     }
 }
@@ -332,6 +463,7 @@ mod tests {
     use super::super::options::BrightnessChange;
     use super::super::procedural::TextureKind;
     use super::*;
+    use crate::attitude::Attitude;
 
     fn stats(frame: &[u8]) -> (f64, f64) {
         let n = frame.len() as f64;
@@ -392,13 +524,13 @@ mod tests {
             let pose = CameraPose {
                 x_m: 2.0,
                 y_m: 2.0,
-                height_m,
+                ..CameraPose::at_height(height_m)
             };
             renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
             let found: Vec<(f64, f64)> = centres
                 .iter()
                 .map(|&(x, y)| {
-                    let predicted = camera.ground_to_pixel(&pose, x, y);
+                    let predicted = camera.ground_to_pixel(&pose, x, y).unwrap();
                     let measured = centroid(&frame, camera.width_px, predicted, 20.0);
                     // The spot is where the pinhole model puts it.
                     assert!(
@@ -446,7 +578,8 @@ mod tests {
     /// `rendered − truth` by `gain·(truth − 128)`, `scale_error·(∇I·(p − c))`
     /// and an offset, over the whole frame, leaves no scale error (a
     /// relative 1e-5 would be a divergence error of 3e-4 1/s at 30 fps).
-    /// Checked with magnified texels, across mip levels, supersampled.
+    /// Checked with magnified texels, across mip levels, supersampled,
+    /// level and tilted.
     #[test]
     fn rendered_scale_matches_the_pinhole_model() {
         let (size, tile_m, periods) = (2048usize, 1.0, 64.0);
@@ -463,7 +596,20 @@ mod tests {
             .collect();
         let texture = Texture::from_values(data, size, size, tile_m).unwrap();
         let camera = PinholeCamera::default();
-        for (height_m, supersampling) in [(0.1, 1), (0.1, 2), (0.6, 1), (1.5, 1), (1.5, 3)] {
+        let tilt = Attitude {
+            roll_rad: 4f64.to_radians(),
+            pitch_rad: -5f64.to_radians(),
+            yaw_rad: 0.3,
+        };
+        for (height_m, supersampling, attitude) in [
+            (0.1, 1, Attitude::LEVEL),
+            (0.1, 2, Attitude::LEVEL),
+            (0.6, 1, Attitude::LEVEL),
+            (1.5, 1, Attitude::LEVEL),
+            (1.5, 3, Attitude::LEVEL),
+            (0.1, 1, tilt),
+            (0.6, 2, tilt),
+        ] {
             let options = RenderOptions {
                 supersampling,
                 ..RenderOptions::default()
@@ -474,6 +620,7 @@ mod tests {
                 x_m: 0.37,
                 y_m: 0.61,
                 height_m,
+                attitude,
             };
             renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
             let (cx, cy) = camera.principal_point_px();
@@ -484,7 +631,7 @@ mod tests {
                     (index / camera.width_px) as f64,
                 );
                 let truth = |du: f64, dv: f64| {
-                    let (x_m, y_m) = camera.pixel_to_ground(&pose, u + du, v + dv);
+                    let (x_m, y_m) = camera.pixel_to_ground(&pose, u + du, v + dv).unwrap();
                     wave(x_m, y_m)
                 };
                 let (gradient_u, gradient_v) = (
@@ -536,16 +683,175 @@ mod tests {
             let camera = PinholeCamera::new(40, 30, 1.0).unwrap();
             let mut renderer = Renderer::new(camera, RenderOptions::default()).unwrap();
             let mut frame = vec![0u8; camera.pixel_count()];
-            let pose = CameraPose { x_m, y_m, height_m };
+            let pose = CameraPose { x_m, y_m, ..CameraPose::at_height(height_m) };
             renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
             let footprint_m = camera.pixel_footprint_m(height_m);
             for (index, &value) in frame.iter().enumerate() {
                 let (u, v) = ((index % 40) as f64, (index / 40) as f64);
-                let (gx, gy) = camera.pixel_to_ground(&pose, u, v);
+                let (gx, gy) = camera.pixel_to_ground(&pose, u, v).unwrap();
                 let reference = texture.sample(gx, gy, footprint_m);
                 proptest::prop_assert!((f64::from(value) - reference).abs() <= 0.51, "pixel ({u}, {v}): {value} vs {reference}");
             }
         }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// The tilted path against the same slow reference: every pixel is
+        /// the texture at its ray's ground point, with the frame's footprint.
+        #[test]
+        fn tilted_path_matches_the_reference(
+            height_m in 0.02f64..40.0,
+            x_m in -50.0f64..50.0,
+            y_m in -50.0f64..50.0,
+            roll_rad in -0.5f64..0.5,
+            pitch_rad in -0.5f64..0.5,
+            yaw_rad in -3.2f64..3.2,
+        ) {
+            let texture = Texture::procedural(TextureKind::Coarse, 128, 0.7, 2).unwrap();
+            let camera = PinholeCamera::new(40, 30, 1.0).unwrap();
+            let mut renderer = Renderer::new(camera, RenderOptions::default()).unwrap();
+            let mut frame = vec![0u8; camera.pixel_count()];
+            let attitude = Attitude { roll_rad, pitch_rad, yaw_rad };
+            let pose = CameraPose { x_m, y_m, height_m, attitude };
+            renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
+            let axis_down = pose.camera_to_world()[2][2];
+            let footprint_m = camera.pixel_footprint_m(height_m) / axis_down.powf(1.5);
+            for (index, &value) in frame.iter().enumerate() {
+                let (u, v) = ((index % 40) as f64, (index / 40) as f64);
+                let (gx, gy) = camera.pixel_to_ground(&pose, u, v).unwrap();
+                let reference = texture.sample(gx, gy, footprint_m);
+                proptest::prop_assert!((f64::from(value) - reference).abs() <= 0.51, "pixel ({u}, {v}): {value} vs {reference}");
+            }
+        }
+    }
+
+    /// Bright spots at known ground points appear where the tilted pinhole
+    /// model projects them (intensity centroids within 0.05 px), for roll,
+    /// pitch and yaw together, seen from a drifted position.
+    #[test]
+    fn tilted_render_puts_ground_points_at_their_projection() {
+        let camera = PinholeCamera::default();
+        let centres = [(1.85, 2.0), (2.17, 2.08), (2.05, 1.78), (1.9, 2.25)];
+        let texture = spots(&centres, 4.0, 1024, 0.015);
+        let mut renderer = Renderer::new(camera, RenderOptions::default()).unwrap();
+        let mut frame = vec![0u8; camera.pixel_count()];
+        for attitude in [
+            Attitude {
+                roll_rad: 5f64.to_radians(),
+                pitch_rad: -4f64.to_radians(),
+                yaw_rad: 0.0,
+            },
+            Attitude {
+                roll_rad: -3f64.to_radians(),
+                pitch_rad: 6f64.to_radians(),
+                yaw_rad: 0.6,
+            },
+        ] {
+            let pose = CameraPose {
+                x_m: 2.03,
+                y_m: 2.01,
+                height_m: 1.0,
+                attitude,
+            };
+            renderer.render(&texture, pose, 0.0, 0, &mut frame).unwrap();
+            for &(x, y) in &centres {
+                let predicted = camera.ground_to_pixel(&pose, x, y).unwrap();
+                let measured = centroid(&frame, camera.width_px, predicted, 20.0);
+                assert!(
+                    (measured.0 - predicted.0).abs() < 0.05
+                        && (measured.1 - predicted.1).abs() < 0.05,
+                    "{attitude:?}: {measured:?} vs {predicted:?}"
+                );
+                // And far from where the level camera would have put it.
+                let level = camera
+                    .ground_to_pixel(
+                        &CameraPose {
+                            attitude: Attitude::LEVEL,
+                            ..pose
+                        },
+                        x,
+                        y,
+                    )
+                    .unwrap();
+                assert!((level.0 - predicted.0).abs() + (level.1 - predicted.1).abs() > 10.0);
+            }
+        }
+    }
+
+    /// The tilted path at an attitude that rounds to level (1e-12 rad)
+    /// draws what the level path draws, to within one gray level.
+    #[test]
+    fn tilted_path_agrees_with_the_level_path() {
+        let texture = Texture::procedural(TextureKind::Fine, 512, 2.0, 3).unwrap();
+        for supersampling in [1, 3] {
+            let options = RenderOptions {
+                supersampling,
+                ..RenderOptions::default()
+            };
+            let mut renderer = Renderer::new(PinholeCamera::default(), options).unwrap();
+            let pixels = renderer.camera().pixel_count();
+            let (mut level, mut tilted) = (vec![0u8; pixels], vec![0u8; pixels]);
+            for height_m in [0.4, 3.0, 30.0] {
+                let pose = CameraPose {
+                    x_m: 0.3,
+                    y_m: -0.7,
+                    ..CameraPose::at_height(height_m)
+                };
+                renderer.render(&texture, pose, 0.0, 0, &mut level).unwrap();
+                let nearly = CameraPose {
+                    attitude: Attitude {
+                        roll_rad: 1e-12,
+                        ..Attitude::LEVEL
+                    },
+                    ..pose
+                };
+                renderer
+                    .render(&texture, nearly, 0.0, 0, &mut tilted)
+                    .unwrap();
+                let worst = level
+                    .iter()
+                    .zip(&tilted)
+                    .map(|(a, b)| a.abs_diff(*b))
+                    .max()
+                    .unwrap();
+                assert!(worst <= 1, "Z {height_m} m, ss {supersampling}: {worst}");
+            }
+        }
+    }
+
+    #[test]
+    fn looking_at_the_sky_sees_the_mean_gray() {
+        let texture = Texture::procedural(TextureKind::Checker, 64, 1.0, 0).unwrap();
+        let mut renderer =
+            Renderer::new(PinholeCamera::default(), RenderOptions::default()).unwrap();
+        let mut frame = vec![0u8; renderer.camera().pixel_count()];
+        let up = CameraPose {
+            attitude: Attitude {
+                roll_rad: core::f64::consts::PI,
+                ..Attitude::LEVEL
+            },
+            ..CameraPose::at_height(1.0)
+        };
+        renderer.render(&texture, up, 0.0, 0, &mut frame).unwrap();
+        let mean = texture.mean_gray();
+        assert!(
+            frame
+                .iter()
+                .all(|&value| (f64::from(value) - mean).abs() <= 0.5),
+            "mean {mean}"
+        );
+        let bad = CameraPose {
+            attitude: Attitude {
+                pitch_rad: f64::NAN,
+                ..Attitude::LEVEL
+            },
+            ..CameraPose::at_height(1.0)
+        };
+        assert!(matches!(
+            renderer.render(&texture, bad, 0.0, 0, &mut frame),
+            Err(RenderError::InvalidPose { .. })
+        ));
     }
 
     #[test]
@@ -563,7 +869,7 @@ mod tests {
             let pose = CameraPose {
                 x_m: -1e5,
                 y_m: 3.3,
-                height_m,
+                ..CameraPose::at_height(height_m)
             };
             renderer
                 .render(&texture, pose, 10.0, 7, &mut frame)

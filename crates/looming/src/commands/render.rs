@@ -194,7 +194,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         let pose = CameraPose {
             x_m: row.x_m,
             y_m: row.y_m,
-            height_m: row.height_m,
+            ..CameraPose::at_height(row.height_m)
         };
         renderer
             .render(&texture, pose, row.t_s, index as u64, &mut frame)
