@@ -1,11 +1,14 @@
 //! Renderer speed: one 320×240 frame of the default camera over the fine
 //! texture, low (magnified texels) and high (mip-mapped, two levels
-//! blended), with and without 2×2 supersampling, blur and noise. Baseline
-//! in the same run: filling the frame buffer with `fill`, i.e. the cost of
-//! touching every output byte once.
+//! blended), with and without 2×2 supersampling, blur and noise; and tilted
+//! (roll 5°, pitch −4°: a ray–plane intersection per pixel) against the
+//! level view from the same height. Baseline in the same run: filling the
+//! frame buffer with `fill`, i.e. the cost of touching every output byte
+//! once.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
+use looming_sim::attitude::Attitude;
 use looming_sim::camera::{
     CameraPose, PinholeCamera, RenderOptions, Renderer, Texture, TextureKind,
 };
@@ -74,6 +77,26 @@ fn bench_render(c: &mut Criterion) {
                         frame_index,
                         &mut frame,
                     )
+                    .unwrap();
+                black_box(&frame);
+            });
+        });
+    }
+    let mut renderer = Renderer::new(camera, RenderOptions::default()).unwrap();
+    let tilt = Attitude {
+        roll_rad: 5f64.to_radians(),
+        pitch_rad: -4f64.to_radians(),
+        yaw_rad: 0.0,
+    };
+    for (name, attitude) in [("level_2m", Attitude::LEVEL), ("tilted_2m", tilt)] {
+        let pose = CameraPose {
+            attitude,
+            ..CameraPose::at_height(2.0)
+        };
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                renderer
+                    .render(&texture, black_box(pose), 0.0, 0, &mut frame)
                     .unwrap();
                 black_box(&frame);
             });
