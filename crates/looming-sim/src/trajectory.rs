@@ -20,7 +20,9 @@ use thiserror::Error;
 
 mod flight;
 
-pub use flight::{Drift, Flight, FlightState, Wobble};
+pub use flight::{
+    DEFAULT_PITCH_FREQUENCY_HZ, DEFAULT_ROLL_FREQUENCY_HZ, Drift, Flight, FlightState, Wobble,
+};
 
 /// Why a trajectory or a time on it was refused.
 #[derive(Debug, Clone, PartialEq, Error)]

@@ -30,7 +30,7 @@ enum Command {
     /// Estimate height and velocity from a measurements log (t,divergence,accel).
     Estimate(commands::estimate::EstimateArgs),
     /// Render a synthetic downward-camera sequence with ground truth.
-    Render(commands::render::RenderArgs),
+    Render(Box<commands::render::RenderArgs>),
     /// Flow divergence of every frame pair of a sequence directory.
     Divergence(commands::divergence::DivergenceArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.

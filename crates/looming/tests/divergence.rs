@@ -313,23 +313,23 @@ fn bad_sequences_fail_with_the_file_and_row() {
     let cases: [(usize, &str, &[&str]); 5] = [
         (
             3,
-            "frame_00001.png,abc,1,1,1,0,0",
+            "frame_00001.png,abc,1,1,1,0,0,0,0,0",
             &["frames.csv line 3", "`t`", "\"abc\""],
         ),
         (
             4,
-            "frame_00002.png,0.01,1,1,1,0,0",
+            "frame_00002.png,0.01,1,1,1,0,0,0,0,0",
             &["frames.csv line 4", "does not increase"],
         ),
         (
             4,
-            "missing.png,0.1,1,1,1,0,0",
+            "missing.png,0.1,1,1,1,0,0,0,0,0",
             &["frames.csv line 4", "missing.png"],
         ),
         (1, "file,time", &["frames.csv", "missing column `t`"]),
         (
             3,
-            ",0.05,1,1,1,0,0",
+            ",0.05,1,1,1,0,0,0,0,0",
             &["frames.csv line 3", "`file` is empty"],
         ),
     ];

@@ -6,7 +6,8 @@
 //! time order, with columns `file` (image path, relative to the folder)
 //! and `t` (s, strictly increasing). Extra columns are allowed; `height`
 //! (m) and `divergence` (1/s), when present, are read as ground truth.
-//! `looming render` writes `file,t,height,velocity,divergence,x,y`.
+//! `looming render` writes `file,t,height,velocity,divergence,x,y,roll,pitch,yaw`
+//! (and `imu.csv` beside it for a tilted flight or with `--imu`).
 //!
 //! Without `frames.csv`, a frame rate takes every `.png`, `.jpg` and
 //! `.jpeg` file of the folder in file-name (byte) order — zero-pad the
@@ -202,6 +203,12 @@ pub struct TruthRow {
     pub x_m: f64,
     /// Horizontal camera position (m).
     pub y_m: f64,
+    /// Camera roll (rad, see `looming_sim::attitude`).
+    pub roll_rad: f64,
+    /// Camera pitch (rad).
+    pub pitch_rad: f64,
+    /// Camera yaw (rad).
+    pub yaw_rad: f64,
 }
 
 /// Writes a sequence directory whole or not at all.
@@ -247,7 +254,7 @@ impl SequenceWriter {
             destination: destination.to_path_buf(),
             replace,
             staging,
-            csv: String::from("file,t,height,velocity,divergence,x,y\n"),
+            csv: String::from("file,t,height,velocity,divergence,x,y,roll,pitch,yaw\n"),
         })
     }
 
@@ -267,15 +274,23 @@ impl SequenceWriter {
             .with_context(|| format!("cannot encode {file_name}"))?;
         write_atomically(&self.staging.path().join(file_name), &png)?;
         self.csv.push_str(&format!(
-            "{file_name},{},{},{},{},{},{}\n",
+            "{file_name},{},{},{},{},{},{},{},{},{}\n",
             truth.t_s,
             truth.height_m,
             truth.velocity_mps,
             truth.divergence_per_s,
             truth.x_m,
-            truth.y_m
+            truth.y_m,
+            truth.roll_rad,
+            truth.pitch_rad,
+            truth.yaw_rad
         ));
         Ok(())
+    }
+
+    /// Writes another file of the sequence (e.g. `imu.csv`) into the folder.
+    pub fn write_file(&mut self, file_name: &str, contents: &[u8]) -> Result<()> {
+        write_atomically(&self.staging.path().join(file_name), contents)
     }
 
     /// Writes `frames.csv` and moves the finished folder into place.
@@ -445,6 +460,9 @@ mod tests {
             divergence_per_s: -0.1,
             x_m: 0.0,
             y_m: 0.0,
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+            yaw_rad: 0.0,
         };
         {
             let mut writer = SequenceWriter::create(&destination, false).unwrap();
@@ -459,7 +477,12 @@ mod tests {
         writer
             .write_frame("frame_00000.png", &[7; 12], 4, 3, &truth)
             .unwrap();
+        writer.write_file("imu.csv", b"t\n0\n").unwrap();
         writer.finish().unwrap();
+        assert_eq!(
+            std::fs::read(destination.join("imu.csv")).unwrap(),
+            b"t\n0\n"
+        );
         let index = read_sequence_index(&destination, None).unwrap();
         assert_eq!(index.frames[0].divergence_per_s, Some(-0.1));
         let error = error_of(SequenceWriter::create(&destination, false));
