@@ -62,6 +62,8 @@ pub struct Renderer {
     image: Vec<f32>,
     /// Sum over the subpixel rows of one image row.
     row_sum: Vec<f32>,
+    /// Tilted views: `(u − cx) / f` of every subpixel column.
+    column_rays: Vec<f64>,
     blur_scratch: Vec<f32>,
     /// Normalized Gaussian kernel, taps −radius..=radius (empty: no blur).
     blur_kernel: Vec<f32>,
@@ -88,6 +90,13 @@ impl Renderer {
             row_taps: [vec![Tap::default(); rows], vec![Tap::default(); rows]],
             image: vec![0.0; pixels],
             row_sum: vec![0.0; camera.width_px],
+            column_rays: (0..columns)
+                .map(|index| {
+                    let (cx, _) = camera.principal_point_px();
+                    (subpixel_position(index, options.supersampling) - cx)
+                        / camera.focal_length_px()
+                })
+                .collect(),
             blur_scratch,
             blur_kernel,
         })
@@ -174,7 +183,13 @@ impl Renderer {
         };
         for (pass, level) in levels.iter().enumerate().take(level_count) {
             let mix = (pass > 0).then_some(blend.coarse_weight);
-            geometry.sample_level(level, &mut self.row_sum, &mut self.image, mix);
+            geometry.sample_level(
+                level,
+                &self.column_rays,
+                &mut self.row_sum,
+                &mut self.image,
+                mix,
+            );
         }
     }
 
@@ -188,10 +203,7 @@ impl Renderer {
         let level_count = if blend.coarse_weight > 0.0 { 2 } else { 1 };
         let f = self.camera.focal_length_px();
         let (cx, cy) = self.camera.principal_point_px();
-        // Subpixel k of pixel i sits at u = i + (k + 0.5) / samples − 0.5.
-        let subpixel = |index: usize| {
-            (index / samples) as f64 + ((index % samples) as f64 + 0.5) / samples as f64 - 0.5
-        };
+        let subpixel = |index: usize| subpixel_position(index, samples);
         for (level, (columns, rows)) in levels
             .iter()
             .zip(self.column_taps.iter_mut().zip(self.row_taps.iter_mut()))
@@ -349,6 +361,13 @@ fn sample_level(
     }
 }
 
+/// Position of subpixel `index` along an axis, pixels: subpixel k of pixel
+/// i sits at `i + (k + 0.5) / samples − 0.5`.
+#[inline]
+fn subpixel_position(index: usize, samples: usize) -> f64 {
+    (index / samples) as f64 + ((index % samples) as f64 + 0.5) / samples as f64 - 0.5
+}
+
 /// Writes one row's subpixel sums, normalized, into `image_row`, or
 /// blends them in with weight `mix`.
 #[inline]
@@ -387,6 +406,7 @@ impl TiltedView {
     fn sample_level(
         &self,
         level: &MipLevel,
+        column_rays: &[f64],
         row_sum: &mut [f32],
         image: &mut [f32],
         mix: Option<f32>,
@@ -394,8 +414,9 @@ impl TiltedView {
         let samples = self.samples;
         let width = row_sum.len();
         let normalization = 1.0 / (samples * samples) as f32;
-        let (cx, cy) = self.principal_point_px;
+        let (_, cy) = self.principal_point_px;
         let inverse_focal = 1.0 / self.focal_px;
+        let (per_texel_w, per_texel_h) = (1.0 / level.texel_w_m, 1.0 / level.texel_h_m);
         let column = |axis: usize| {
             [
                 self.rotation[0][axis],
@@ -404,18 +425,15 @@ impl TiltedView {
             ]
         };
         let (along_u, along_v, optical_axis) = (column(0), column(1), column(2));
-        let subpixel = |index: usize| {
-            (index / samples) as f64 + ((index % samples) as f64 + 0.5) / samples as f64 - 0.5
-        };
         for (row_index, image_row) in image.chunks_exact_mut(width).enumerate() {
             row_sum.fill(0.0);
             for sub_row in 0..samples {
-                let b = (subpixel(row_index * samples + sub_row) - cy) * inverse_focal;
+                let b = (subpixel_position(row_index * samples + sub_row, samples) - cy)
+                    * inverse_focal;
                 // World ray of u = cx on this subpixel row; u adds `along_u`.
                 let base = [0, 1, 2].map(|axis| optical_axis[axis] + b * along_v[axis]);
-                for (pixel_index, sum) in row_sum.iter_mut().enumerate() {
-                    for sub_column in 0..samples {
-                        let a = (subpixel(pixel_index * samples + sub_column) - cx) * inverse_focal;
+                for (sum, pixel_rays) in row_sum.iter_mut().zip(column_rays.chunks_exact(samples)) {
+                    for &a in pixel_rays {
                         let down = base[2] + a * along_u[2];
                         if down <= 0.0 {
                             *sum += self.horizon_gray;
@@ -424,8 +442,8 @@ impl TiltedView {
                         let scale = self.height_m / down;
                         let x_m = self.x_m + scale * (base[0] + a * along_u[0]);
                         let y_m = self.y_m + scale * (base[1] + a * along_u[1]);
-                        let column_tap = MipLevel::tap(x_m, level.texel_w_m, level.width);
-                        let row_tap = MipLevel::tap(y_m, level.texel_h_m, level.height);
+                        let column_tap = MipLevel::tap_texels(x_m * per_texel_w - 0.5, level.width);
+                        let row_tap = MipLevel::tap_texels(y_m * per_texel_h - 0.5, level.height);
                         *sum += level.bilinear(column_tap, row_tap);
                     }
                 }

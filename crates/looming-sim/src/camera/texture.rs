@@ -59,6 +59,33 @@ impl MipLevel {
         }
     }
 
+    /// Wrapped bilinear tap at `position` in texels of this axis (texel
+    /// centres at integers), as [`Self::tap`] gives for `coordinate_m /
+    /// texel_m − 0.5`, but without a floating-point remainder, `floor` (library
+    /// calls on baseline x86-64) or an integer division: the per-pixel path
+    /// of tilted views calls it twice per sample. Non-finite or huge
+    /// positions give some texel with weight 0.
+    #[inline]
+    pub(crate) fn tap_texels(position: f64, count: usize) -> Tap {
+        let count_f = count as f64;
+        // Wrap into [0, count) with a multiply and truncations.
+        let wrapped = position - floor_of(position * (1.0 / count_f)) as f64 * count_f;
+        let floor = floor_of(wrapped);
+        let weight = (wrapped - floor as f64) as f32;
+        // Rounding can leave `wrapped` a hair outside [0, count).
+        let i0 = floor.clamp(0, count as i64 - 1) as usize;
+        let i1 = if i0 + 1 == count { 0 } else { i0 + 1 };
+        Tap {
+            i0,
+            i1,
+            weight: if (0.0..=1.0).contains(&weight) {
+                weight
+            } else {
+                0.0
+            },
+        }
+    }
+
     /// Bilinear value at the given column and row taps.
     #[inline]
     pub(crate) fn bilinear(&self, column: Tap, row: Tap) -> f32 {
@@ -93,6 +120,14 @@ impl MipLevel {
             data,
         }
     }
+}
+
+/// `floor(value)` as an integer by truncation (`as` saturates, NaN → 0),
+/// without a library call.
+#[inline]
+fn floor_of(value: f64) -> i64 {
+    let truncated = value as i64;
+    truncated.wrapping_sub(i64::from((truncated as f64) > value))
 }
 
 /// Trilinear level selection: the two levels to blend and the weight of
@@ -290,6 +325,41 @@ impl Texture {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// The per-pixel tap reads the same bilinear value as the reference
+        /// tap, anywhere on the plane (both wrap the tile).
+        #[test]
+        fn texel_tap_matches_the_reference_tap(
+            x_m in -1e4f64..1e4,
+            y_m in -1e4f64..1e4,
+            tile_m in 0.1f64..10.0,
+        ) {
+            let texture = Texture::procedural(super::super::procedural::TextureKind::Coarse, 64, tile_m, 4).unwrap();
+            let level = texture.level(0);
+            let reference = level.bilinear(
+                MipLevel::tap(x_m, level.texel_w_m, level.width),
+                MipLevel::tap(y_m, level.texel_h_m, level.height),
+            );
+            let fast = level.bilinear(
+                MipLevel::tap_texels(x_m * (1.0 / level.texel_w_m) - 0.5, level.width),
+                MipLevel::tap_texels(y_m * (1.0 / level.texel_h_m) - 0.5, level.height),
+            );
+            proptest::prop_assert!((reference - fast).abs() < 0.01, "{reference} vs {fast}");
+        }
+    }
+
+    #[test]
+    fn texel_tap_wraps_and_survives_bad_positions() {
+        let tap = MipLevel::tap_texels(-0.25, 8);
+        assert_eq!((tap.i0, tap.i1, tap.weight), (7, 0, 0.75));
+        let tap = MipLevel::tap_texels(15.5, 8);
+        assert_eq!((tap.i0, tap.i1, tap.weight), (7, 0, 0.5));
+        for position in [f64::NAN, f64::INFINITY, -1e300] {
+            let tap = MipLevel::tap_texels(position, 8);
+            assert!(tap.i0 < 8 && tap.i1 < 8 && tap.weight == 0.0, "{position}");
+        }
+    }
 
     #[test]
     fn rejects_bad_buffers_and_sizes() {
