@@ -8,14 +8,14 @@
 //! bottom, z down).
 //!
 //! ```text
-//!        camera (image)                 side view, pitch θ > 0
-//!      ┌──────────────▶ x               (about y; y points into the page)
-//!      │                                       │ optical axis z
-//!      │    image                          ╲θ  │
-//!      │                                    ╲  │
-//!      ▼ y                                   ╲ ▼ world z (down)
-//!  z: into the image, along the optical axis    ╲
-//!                                               ground
+//!  the image (camera axes)                 side view, y out of the page
+//!  ┌───────────────▶ x                     camera ●───────▶ x (world, level)
+//!  │                                              │╲
+//!  │       ⊙ principal point                      │θ╲  optical axis R·(0, 0, 1):
+//!  │         z: the optical axis,                 │  ╲ pitch θ > 0 leans it
+//!  ▼ y       into the scene                       ▼   ╲ towards +x
+//!                                         world z (down)╲
+//!                                       ═════════════════●═══ ground
 //! ```
 //!
 //! The rotation `R` takes camera axes into the world frame:

@@ -1,8 +1,10 @@
 //! The downward camera: pinhole model, ground texture, renderer.
 //!
-//! A camera at height Z (m, > 0) looks straight down at a flat, textured,
-//! infinitely tiled ground plane. [`PinholeCamera`] maps pixels to ground
-//! points, [`Texture`] holds the ground's gray values in metres with a
+//! A camera at height Z (m, > 0) looks down at a flat, textured,
+//! infinitely tiled ground plane, straight down or tilted by the attitude
+//! of its [`CameraPose`] (roll, pitch, yaw; axes and signs in
+//! [`crate::attitude`]). [`PinholeCamera`] maps pixels to ground points
+//! and back, [`Texture`] holds the ground's gray values in metres with a
 //! mip-map against aliasing ([`TextureKind`] for built-in procedural
 //! ones), and [`Renderer`] draws frames into a caller's buffer with the
 //! sensor effects of [`RenderOptions`].

@@ -170,7 +170,6 @@ impl Renderer {
         };
         let blend = texture.level_blend(footprint_m);
         let levels = [texture.level(blend.fine), texture.level(blend.coarse)];
-        let level_count = if blend.coarse_weight > 0.0 { 2 } else { 1 };
         let geometry = TiltedView {
             rotation,
             x_m: pose.x_m,
@@ -181,16 +180,14 @@ impl Renderer {
             samples,
             horizon_gray: texture.mean_gray() as f32,
         };
-        for (pass, level) in levels.iter().enumerate().take(level_count) {
-            let mix = (pass > 0).then_some(blend.coarse_weight);
-            geometry.sample_level(
-                level,
-                &self.column_rays,
-                &mut self.row_sum,
-                &mut self.image,
-                mix,
-            );
-        }
+        let coarse = (blend.coarse_weight > 0.0).then(|| (levels[1], blend.coarse_weight));
+        geometry.sample(
+            levels[0],
+            coarse,
+            &self.column_rays,
+            &mut self.row_sum,
+            &mut self.image,
+        );
     }
 
     /// Integrates the texture over each pixel of a level camera into
@@ -401,22 +398,31 @@ struct TiltedView {
 }
 
 impl TiltedView {
-    /// Integrates one mip level over every pixel into `image`, or blends it
-    /// in with weight `mix` (the coarser level of a trilinear pair).
-    fn sample_level(
+    /// Integrates the texture over every pixel into `image`: the `fine`
+    /// mip level, blended per sample with weight `w` towards the `coarse`
+    /// one when given as `(coarse, w)`; the ray geometry once per sample.
+    fn sample<'a>(
         &self,
-        level: &MipLevel,
+        fine: &'a MipLevel,
+        coarse: Option<(&'a MipLevel, f32)>,
         column_rays: &[f64],
         row_sum: &mut [f32],
         image: &mut [f32],
-        mix: Option<f32>,
     ) {
         let samples = self.samples;
         let width = row_sum.len();
         let normalization = 1.0 / (samples * samples) as f32;
         let (_, cy) = self.principal_point_px;
         let inverse_focal = 1.0 / self.focal_px;
-        let (per_texel_w, per_texel_h) = (1.0 / level.texel_w_m, 1.0 / level.texel_h_m);
+        // A level with its texels per metre, and its value at a ground point.
+        let per_metre = |level: &'a MipLevel| (level, 1.0 / level.texel_w_m, 1.0 / level.texel_h_m);
+        let fine = per_metre(fine);
+        let coarse = coarse.map(|(level, weight)| (per_metre(level), weight));
+        let lookup = |(level, per_w, per_h): &(&MipLevel, f64, f64), x_m: f64, y_m: f64| {
+            let column = MipLevel::tap_texels(x_m * per_w - 0.5, level.width);
+            let row = MipLevel::tap_texels(y_m * per_h - 0.5, level.height);
+            level.bilinear(column, row)
+        };
         let column = |axis: usize| {
             [
                 self.rotation[0][axis],
@@ -442,13 +448,17 @@ impl TiltedView {
                         let scale = self.height_m / down;
                         let x_m = self.x_m + scale * (base[0] + a * along_u[0]);
                         let y_m = self.y_m + scale * (base[1] + a * along_u[1]);
-                        let column_tap = MipLevel::tap_texels(x_m * per_texel_w - 0.5, level.width);
-                        let row_tap = MipLevel::tap_texels(y_m * per_texel_h - 0.5, level.height);
-                        *sum += level.bilinear(column_tap, row_tap);
+                        let value = lookup(&fine, x_m, y_m);
+                        *sum += match &coarse {
+                            None => value,
+                            Some((level, weight)) => {
+                                value + (lookup(level, x_m, y_m) - value) * weight
+                            }
+                        };
                     }
                 }
             }
-            store_row(image_row, row_sum, normalization, mix);
+            store_row(image_row, row_sum, normalization, None);
         }
     }
 }
