@@ -1,8 +1,9 @@
 //! `looming divergence`: flow divergence of every frame pair of a sequence.
 //!
-//! Reads a sequence directory (see [`crate::io::sequence`]), runs the
+//! Reads a sequence directory (see [`crate::io::sequence`]) or a video file
+//! (see [`crate::io::video`]) through [`crate::io::frames`], runs the
 //! vision [`Pipeline`] (FAST corners, pyramidal Lucas–Kanade, divergence,
-//! low-pass) frame by frame with the sequence's own time stamps, and writes
+//! low-pass) frame by frame with the input's own time stamps, and writes
 //! one CSV row per frame from the second frame on:
 //!
 //! | column | meaning |
@@ -32,7 +33,7 @@ use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
-use crate::io::sequence::{FrameEntry, FrameLoader, read_sequence_index};
+use crate::io::frames::{self, FrameTruth};
 
 /// Arguments of `looming divergence`.
 #[derive(Debug, Args)]
@@ -43,13 +44,17 @@ use crate::io::sequence::{FrameEntry, FrameLoader, read_sequence_index};
                   Example: looming render seq --duration 2 && looming divergence seq -o div.csv --timing"
 )]
 pub struct DivergenceArgs {
-    /// Sequence directory: images and frames.csv (columns file,t).
-    sequence_dir: PathBuf,
+    /// Sequence directory (images and frames.csv with columns file,t) or a
+    /// video file (MP4, MKV, AVI, …; decoded by FFmpeg, frame times from
+    /// the container).
+    #[arg(value_name = "SEQUENCE_DIR_OR_VIDEO")]
+    input: PathBuf,
     /// Output CSV; `-` or absent writes to standard output.
     #[arg(short = 'o', long = "output", default_value = "-")]
     output: PathBuf,
     /// Without frames.csv: take the folder's images in file-name order at
-    /// this frame rate (frames per second). Ignored when frames.csv exists.
+    /// this frame rate (frames per second). Ignored when frames.csv exists;
+    /// refused for a video.
     #[arg(long, allow_negative_numbers = true)]
     fps: Option<f64>,
     /// Print the vision time per frame (median, mean, max; decoding
@@ -60,12 +65,10 @@ pub struct DivergenceArgs {
 
 /// Runs `looming divergence`.
 pub fn run(args: &DivergenceArgs) -> Result<()> {
-    let index = read_sequence_index(&args.sequence_dir, args.fps)?;
-    let frames = &index.frames;
-    let has_truth = frames
-        .iter()
-        .any(|frame| frame.height_m.is_some() || frame.divergence_per_s.is_some());
-    let mut csv = String::with_capacity(frames.len() * 80);
+    let mut source = frames::open(&args.input, args.fps)?;
+    let has_truth = source.has_truth();
+    let frame_count = source.frame_count_hint().unwrap_or(0);
+    let mut csv = String::with_capacity(frame_count * 80);
     csv.push_str("t,divergence,divergence_filtered,corners,tracked,quality,dt");
     csv.push_str(if has_truth {
         ",divergence_true\n"
@@ -73,40 +76,42 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         "\n"
     });
 
-    let mut loader = FrameLoader::default();
     let mut pipeline = Pipeline::new(PipelineConfig::default());
-    let mut vision_times = Vec::with_capacity(frames.len());
-    let mut previous: Option<&FrameEntry> = None;
-    for entry in frames {
-        let frame = loader.load(entry)?;
-        let image = GrayImage::new(&frame.data, frame.width, frame.height, frame.width)
-            .with_context(|| format!("{}: image", entry.origin))?;
+    let mut vision_times = Vec::with_capacity(frame_count);
+    let mut previous: Option<(f64, FrameTruth)> = None;
+    while let Some(frame) = source.next_frame()? {
+        let image = GrayImage::new(
+            frame.pixels,
+            frame.width_px,
+            frame.height_px,
+            frame.width_px,
+        )
+        .with_context(|| format!("{}: image", frame.origin))?;
         let start = Instant::now();
         let measurement = pipeline
-            .process(image, entry.t_s)
-            .with_context(|| format!("{}: vision", entry.origin))?;
+            .process(image, frame.t_s)
+            .with_context(|| format!("{}: vision", frame.origin))?;
         vision_times.push(start.elapsed());
-        let Some(previous_entry) = previous.replace(entry) else {
+        let Some((previous_t_s, previous_truth)) = previous.replace((frame.t_s, frame.truth))
+        else {
             continue;
         };
         // Writing to a String cannot fail.
         let _ = write!(
             csv,
             "{},{},{},{},{},{},{}",
-            entry.t_s,
+            frame.t_s,
             optional_cell(measurement.divergence_per_s),
             optional_cell(measurement.divergence_filtered_per_s),
             measurement.corners,
             measurement.tracked,
             measurement.quality.reason(),
-            entry.t_s - previous_entry.t_s,
+            frame.t_s - previous_t_s,
         );
         if has_truth {
-            let _ = write!(
-                csv,
-                ",{}",
-                optional_cell(true_divergence(previous_entry, entry))
-            );
+            let dt_s = frame.t_s - previous_t_s;
+            let truth = true_divergence(&previous_truth, &frame.truth, dt_s);
+            let _ = write!(csv, ",{}", optional_cell(truth));
         }
         csv.push('\n');
     }
@@ -117,10 +122,9 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
     Ok(())
 }
 
-/// True mean divergence between two frames (1/s), from their heights when
-/// both have one, else the mean of their divergences.
-fn true_divergence(previous: &FrameEntry, current: &FrameEntry) -> Option<f64> {
-    let dt_s = current.t_s - previous.t_s;
+/// True mean divergence between two frames `dt_s` apart (1/s), from their
+/// heights when both have one, else the mean of their divergences.
+fn true_divergence(previous: &FrameTruth, current: &FrameTruth, dt_s: f64) -> Option<f64> {
     match (previous.height_m, current.height_m) {
         (Some(height_prev_m), Some(height_curr_m)) => {
             mean_divergence_per_s(height_prev_m, height_curr_m, dt_s)

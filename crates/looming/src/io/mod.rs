@@ -2,6 +2,8 @@
 
 pub mod atomic;
 pub mod csv_table;
+pub mod frames;
 pub mod measurements;
 pub mod sequence;
 pub mod trace_csv;
+pub mod video;

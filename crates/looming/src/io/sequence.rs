@@ -23,6 +23,7 @@ use image::ImageEncoder as _;
 
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::CsvTable;
+use crate::io::frames::{Frame, FrameOrigin, FrameSource, FrameTruth};
 
 /// Name of the index file in a sequence directory.
 pub const FRAMES_CSV: &str = "frames.csv";
@@ -184,6 +185,65 @@ impl FrameLoader {
             width,
             height,
         })
+    }
+}
+
+/// A sequence directory as a [`FrameSource`]: its index read up front,
+/// images decoded one at a time.
+#[derive(Debug)]
+pub struct SequenceFrames {
+    frames: Vec<FrameEntry>,
+    loader: FrameLoader,
+    next_index: usize,
+    current: Option<GrayFrame>,
+    has_truth: bool,
+}
+
+impl SequenceFrames {
+    /// Reads the index of the sequence directory `dir` (see
+    /// [`read_sequence_index`]); images are decoded as they are read.
+    pub fn open(dir: &Path, fps: Option<f64>) -> Result<Self> {
+        let index = read_sequence_index(dir, fps)?;
+        let has_truth = index
+            .frames
+            .iter()
+            .any(|frame| frame.height_m.is_some() || frame.divergence_per_s.is_some());
+        Ok(Self {
+            frames: index.frames,
+            loader: FrameLoader::default(),
+            next_index: 0,
+            current: None,
+            has_truth,
+        })
+    }
+}
+
+impl FrameSource for SequenceFrames {
+    fn next_frame(&mut self) -> Result<Option<Frame<'_>>> {
+        let Some(entry) = self.frames.get(self.next_index) else {
+            return Ok(None);
+        };
+        self.next_index += 1;
+        let image = self.current.insert(self.loader.load(entry)?);
+        Ok(Some(Frame {
+            t_s: entry.t_s,
+            pixels: &image.data,
+            width_px: image.width,
+            height_px: image.height,
+            truth: FrameTruth {
+                height_m: entry.height_m,
+                divergence_per_s: entry.divergence_per_s,
+            },
+            origin: FrameOrigin::Entry(&entry.origin),
+        }))
+    }
+
+    fn has_truth(&self) -> bool {
+        self.has_truth
+    }
+
+    fn frame_count_hint(&self) -> Option<usize> {
+        Some(self.frames.len())
     }
 }
 
