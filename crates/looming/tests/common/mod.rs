@@ -2,14 +2,38 @@
 //! it ended.
 #![allow(dead_code, clippy::expect_used)]
 
+use std::path::Path;
 use std::process::{Command, Output};
 
 /// Runs the built `looming` binary with `args`.
 pub fn looming(args: &[&str]) -> Output {
+    looming_with_env(args, &[])
+}
+
+/// Runs the built `looming` binary with `args` and the environment
+/// variables `env` (name, value) set.
+pub fn looming_with_env(args: &[&str], env: &[(&str, &str)]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_looming"))
         .args(args)
+        .envs(env.iter().copied())
         .output()
         .expect("run looming")
+}
+
+/// A CSV file's header and rows of cells (split on commas).
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).expect("read the CSV");
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .expect("a header row")
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|line| line.split(',').map(str::to_owned).collect())
+        .collect();
+    (header, rows)
 }
 
 /// A successful run (the status and stderr in the message otherwise).
