@@ -20,7 +20,8 @@
 //! Every frame is accounted for: a frame the vision cannot measure gets a
 //! row with empty divergence cells and its reason. The output is written
 //! whole once every frame is processed, or not at all. `--timing` prints
-//! the vision time per frame (decoding excluded) to standard error.
+//! the vision time per frame (decoding excluded) to standard error, and
+//! beside it the time spent waiting for each frame to be read and decoded.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -58,7 +59,8 @@ pub struct DivergenceArgs {
     #[arg(long, allow_negative_numbers = true)]
     fps: Option<f64>,
     /// Print the vision time per frame (median, mean, max; decoding
-    /// excluded) to standard error.
+    /// excluded), and the time to read and decode a frame, to standard
+    /// error.
     #[arg(long)]
     timing: bool,
 }
@@ -78,8 +80,14 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
 
     let mut pipeline = Pipeline::new(PipelineConfig::default());
     let mut vision_times = Vec::with_capacity(frame_count);
+    let mut reading_times = Vec::with_capacity(frame_count);
     let mut previous: Option<(f64, FrameTruth)> = None;
-    while let Some(frame) = source.next_frame()? {
+    loop {
+        let reading_start = Instant::now();
+        let Some(frame) = source.next_frame()? else {
+            break;
+        };
+        reading_times.push(reading_start.elapsed());
         let image = GrayImage::new(
             frame.pixels,
             frame.width_px,
@@ -117,7 +125,19 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
     }
     write_atomically(&args.output, csv.as_bytes())?;
     if args.timing {
-        eprintln!("{}", timing_summary(&mut vision_times));
+        let (vision, reading) = (
+            statistics_ms(&mut vision_times),
+            statistics_ms(&mut reading_times),
+        );
+        eprintln!(
+            "vision time per frame (decoding excluded): median {:.3} ms, mean {:.3} ms, max {:.3} ms over {} frames; reading and decoding: median {:.3} ms, mean {:.3} ms per frame",
+            vision.median,
+            vision.mean,
+            vision.max,
+            vision_times.len(),
+            reading.median,
+            reading.mean
+        );
     }
     Ok(())
 }
@@ -133,8 +153,15 @@ fn true_divergence(previous: &FrameTruth, current: &FrameTruth, dt_s: f64) -> Op
     }
 }
 
-/// `vision time per frame (decoding excluded): median …, mean …, max … ms over N frames`.
-fn timing_summary(times: &mut [Duration]) -> String {
+/// Median, mean and maximum of some durations (ms).
+struct Statistics {
+    median: f64,
+    mean: f64,
+    max: f64,
+}
+
+/// The [`Statistics`] of `times` (sorted in place); zeros when empty.
+fn statistics_ms(times: &mut [Duration]) -> Statistics {
     times.sort_unstable();
     let milliseconds = |duration: Duration| duration.as_secs_f64() * 1e3;
     let count = times.len();
@@ -143,9 +170,9 @@ fn timing_summary(times: &mut [Duration]) -> String {
         _ if count % 2 == 1 => milliseconds(times[count / 2]),
         _ => (milliseconds(times[count / 2 - 1]) + milliseconds(times[count / 2])) / 2.0,
     };
-    let mean = times.iter().map(|&t| milliseconds(t)).sum::<f64>() / count.max(1) as f64;
-    let max = times.last().map_or(0.0, |&t| milliseconds(t));
-    format!(
-        "vision time per frame (decoding excluded): median {median:.3} ms, mean {mean:.3} ms, max {max:.3} ms over {count} frames"
-    )
+    Statistics {
+        median,
+        mean: times.iter().map(|&t| milliseconds(t)).sum::<f64>() / count.max(1) as f64,
+        max: times.last().map_or(0.0, |&t| milliseconds(t)),
+    }
 }
