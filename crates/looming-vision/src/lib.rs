@@ -22,6 +22,10 @@
 //!   windows that leave the image, with a forward–backward check.
 //! - [`divergence`] — Eq. 14 (pair mean), its robust median / trimmed mean
 //!   (the default), and a RANSAC affine flow fit.
+//! - [`CameraModel`] — pinhole intrinsics with radial distortion;
+//!   [`Rotation3`] / [`FrameRotation`] — attitude and inter-frame rotation
+//!   (axes and signs in their docs); [`derotation`] — per-vector
+//!   derotation and tilt correction onto a virtual level camera.
 //! - [`Pipeline`] — the per-frame driver owning every buffer: no heap
 //!   allocation per frame once warm.
 //! - [`synthetic`] — procedural textures and exact synthetic frames for
@@ -57,16 +61,20 @@
 
 extern crate alloc;
 
+mod camera;
+pub mod derotation;
 pub mod divergence;
 mod error;
 pub mod fast;
 mod image;
 pub mod lk;
+mod motion;
 mod pipeline;
 pub mod pyramid;
 pub mod rng;
 pub mod synthetic;
 
+pub use camera::CameraModel;
 pub use divergence::{
     DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FlowField, FlowFit, FlowFitConfig,
     PairSampling, PairsConfig, PairsMean, RobustConfig, RobustPairs, RobustStatistic,
@@ -75,5 +83,6 @@ pub use error::VisionError;
 pub use fast::{AdaptiveThreshold, Corner, FastConfig, FastDetector};
 pub use image::{GrayBuffer, GrayImage};
 pub use lk::{LkConfig, LkTracker, Track, TrackStatus};
+pub use motion::{FrameRotation, Rotation3};
 pub use pipeline::{Measurement, Pipeline, PipelineConfig, Quality};
 pub use pyramid::Pyramid;

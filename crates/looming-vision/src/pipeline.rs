@@ -10,14 +10,25 @@
 //! low-pass or any other smoothing belongs to the caller (the flight loop),
 //! which knows which measurements it accepted.
 //!
+//! [`Pipeline::process_rotated`] also takes what is known of the camera's
+//! rotation ([`FrameRotation`]: the attitude, the rotation since the
+//! previous frame, or both) and, with the [`CameraModel`] of
+//! [`PipelineConfig::camera`], moves every tracked pair onto a virtual
+//! pinhole camera — derotated, and level when the attitude is known —
+//! before the estimator (see [`crate::derotation`]); the estimator's centre
+//! is then the camera's principal point. [`Pipeline::process`] uses the
+//! pixels as they are, centred on the image centre.
+//!
 //! The pipeline owns every buffer (two pyramids, detector, tracker and
 //! estimator scratch) and swaps the pyramids between frames: once warm (a
 //! few frames at a fixed size), `process` does not allocate.
 
+use crate::derotation::{PairRotation, correct_tracks};
 use crate::error::require;
 use crate::{
-    Corner, DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FastConfig, FastDetector,
-    GrayImage, LkConfig, LkTracker, Pyramid, Track, VisionError,
+    CameraModel, Corner, DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FastConfig,
+    FastDetector, FrameRotation, GrayImage, LkConfig, LkTracker, Pyramid, Rotation3, Track,
+    VisionError,
 };
 use alloc::vec::Vec;
 
@@ -36,6 +47,9 @@ pub struct PipelineConfig {
     pub min_corners: usize,
     /// Fewer surviving tracks than this: no estimate.
     pub min_tracks: usize,
+    /// The camera's intrinsics: required by [`Pipeline::process_rotated`],
+    /// unused by [`Pipeline::process`].
+    pub camera: Option<CameraModel>,
 }
 
 impl Default for PipelineConfig {
@@ -49,15 +63,19 @@ impl Default for PipelineConfig {
             divergence: DivergenceMethod::default(),
             min_corners: 8,
             min_tracks: 6,
+            camera: None,
         }
     }
 }
 
 impl PipelineConfig {
     /// Checks the whole chain's settings: FAST, LK and the divergence
-    /// estimator (see their `validate`), and at least one corner and one
-    /// track required.
+    /// estimator and the camera model, if any (see their `validate`), and
+    /// at least one corner and one track required.
     pub fn validate(&self) -> Result<(), VisionError> {
+        if let Some(camera) = &self.camera {
+            camera.validate()?;
+        }
         self.fast.validate()?;
         self.lk.validate()?;
         self.divergence.validate()?;
@@ -161,6 +179,10 @@ pub struct Pipeline {
     tracker: LkTracker,
     estimator: DivergenceEstimator,
     tracks: Vec<Track>,
+    /// The tracks moved onto the virtual camera ([`Pipeline::process_rotated`]).
+    corrected: Vec<Track>,
+    /// The attitude given with the previous frame, if any.
+    previous_attitude: Option<Rotation3>,
     last_estimate: Option<DivergenceEstimate>,
     previous_t_s: Option<f64>,
     frame_size: Option<(usize, usize)>,
@@ -181,6 +203,8 @@ impl Pipeline {
             tracker: LkTracker::new(config.lk)?,
             estimator: DivergenceEstimator::new(config.divergence)?,
             tracks: Vec::new(),
+            corrected: Vec::new(),
+            previous_attitude: None,
             last_estimate: None,
             previous_t_s: None,
             frame_size: None,
@@ -198,6 +222,63 @@ impl Pipeline {
     /// the pipeline state is unchanged). A frame without texture is not an
     /// error: it gives a measurement without divergence.
     pub fn process(&mut self, frame: GrayImage<'_>, t_s: f64) -> Result<Measurement, VisionError> {
+        self.process_frame(frame, t_s, None)
+    }
+
+    /// [`Pipeline::process`] with the camera's `rotation` at this frame
+    /// removed from every tracked pair before the divergence (see the
+    /// module docs and [`crate::derotation`]): with an attitude, the
+    /// divergence is that of a level camera, `Vz / Z` of the vertical
+    /// height, even while tilting and drifting. Needs
+    /// [`PipelineConfig::camera`] ([`VisionError::MissingCameraModel`]
+    /// otherwise) whose principal point lies in the frame
+    /// ([`VisionError::CameraModelMismatch`]); the state is then unchanged.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use looming_vision::synthetic::{Texture, render};
+    /// use looming_vision::{CameraModel, FrameRotation, Pipeline, PipelineConfig, Rotation3};
+    ///
+    /// let camera = CameraModel::from_hfov(160, 120, 60f64.to_radians())?;
+    /// let config = PipelineConfig { camera: Some(camera), ..PipelineConfig::default() };
+    /// let mut pipeline = Pipeline::new(config)?;
+    /// let level = FrameRotation { attitude: Some(Rotation3::identity()), since_previous: None };
+    /// let texture = Texture::new(3);
+    /// let mut last = None;
+    /// for k in 0..3 {
+    ///     let frame = render(&texture, 160, 120, 1.01f64.powi(k), [0.0, 0.0]);
+    ///     last = pipeline.process_rotated(frame.view(), 0.05 * f64::from(k), &level)?.divergence_per_s;
+    /// }
+    /// assert!(last.is_some_and(|d| (d + 0.2).abs() < 0.02)); // (1 − 1.01) / 0.05
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn process_rotated(
+        &mut self,
+        frame: GrayImage<'_>,
+        t_s: f64,
+        rotation: &FrameRotation,
+    ) -> Result<Measurement, VisionError> {
+        let camera = self.config.camera.ok_or(VisionError::MissingCameraModel)?;
+        let [cx, cy] = camera.principal_point_px;
+        let (width, height) = (frame.width() as f64, frame.height() as f64);
+        if !(cx >= 0.0 && cy >= 0.0 && cx <= width - 1.0 && cy <= height - 1.0) {
+            return Err(VisionError::CameraModelMismatch {
+                frame: (frame.width(), frame.height()),
+                principal_point_px: camera.principal_point_px,
+            });
+        }
+        self.process_frame(frame, t_s, Some((&camera, rotation)))
+    }
+
+    /// One frame; with `rotation`, its tracks are corrected before the
+    /// estimate.
+    fn process_frame(
+        &mut self,
+        frame: GrayImage<'_>,
+        t_s: f64,
+        rotation: Option<(&CameraModel, &FrameRotation)>,
+    ) -> Result<Measurement, VisionError> {
         if !t_s.is_finite() {
             return Err(VisionError::NonFiniteTime { t_s });
         }
@@ -250,10 +331,21 @@ impl Pipeline {
                 if tracked < self.config.min_tracks {
                     measurement.quality = Quality::TooFewTracks;
                 } else {
-                    let centre = [(size.0 as f32 - 1.0) * 0.5, (size.1 as f32 - 1.0) * 0.5];
+                    let (tracks, centre) = match rotation {
+                        Some((camera, rotation)) => {
+                            let pair = PairRotation::new(rotation, self.previous_attitude.as_ref());
+                            correct_tracks(camera, &pair, &self.tracks, &mut self.corrected);
+                            let [cx, cy] = camera.principal_point_px;
+                            (&self.corrected, [cx as f32, cy as f32])
+                        }
+                        None => (
+                            &self.tracks,
+                            [(size.0 as f32 - 1.0) * 0.5, (size.1 as f32 - 1.0) * 0.5],
+                        ),
+                    };
                     self.last_estimate = self
                         .estimator
-                        .estimate(&self.tracks, centre, dt_s)
+                        .estimate(tracks, centre, dt_s)
                         .filter(|e| e.divergence_per_s.is_finite());
                     match self.last_estimate {
                         Some(estimate) => {
@@ -275,6 +367,7 @@ impl Pipeline {
         self.previous_textureless = found < self.config.min_corners
             && (self.detector.at_min_threshold() || low_contrast(&self.current, &self.config));
         core::mem::swap(&mut self.previous, &mut self.current);
+        self.previous_attitude = rotation.and_then(|(_, rotation)| rotation.attitude);
         self.previous_t_s = Some(t_s);
         self.frame_size = Some(size);
         Ok(measurement)
@@ -286,15 +379,24 @@ impl Pipeline {
         self.detector.reset();
         self.estimator.reset();
         self.tracks.clear();
+        self.corrected.clear();
+        self.previous_attitude = None;
         self.last_estimate = None;
         self.previous_t_s = None;
         self.frame_size = None;
         self.previous_textureless = false;
     }
 
-    /// The tracks of the last frame pair (empty on a first frame).
+    /// The tracks of the last frame pair, in image pixels (empty on a
+    /// first frame).
     pub fn tracks(&self) -> &[Track] {
         &self.tracks
+    }
+
+    /// The last frame pair's tracks on the virtual camera, as the estimator
+    /// saw them (set by [`Pipeline::process_rotated`] only).
+    pub fn corrected_tracks(&self) -> &[Track] {
+        &self.corrected
     }
 
     /// The corners detected on the last frame (to be tracked into the

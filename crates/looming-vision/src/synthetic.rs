@@ -13,8 +13,14 @@
 //! + t₂`, which gives the exact ground-truth motion of every pixel. For a
 //! camera descending from height `Z_prev` to `Z_curr` over a plane,
 //! `s₂/s₁ = Z_prev / Z_curr`.
+//!
+//! [`render_pose_into`] draws the ground plane seen by a [`CameraModel`] at
+//! an arbitrary [`GroundPose`] (position, height, attitude): each pixel's
+//! ray is intersected with the plane (for a pinhole camera, a homography
+//! between the image and the ground), so tilted, drifting and distorted
+//! views have exact ground truth too.
 
-use crate::GrayBuffer;
+use crate::{CameraModel, GrayBuffer, Rotation3};
 
 /// Periods (texture units) and amplitudes of the value-noise octaves.
 const OCTAVES: [(f64, f64); 5] = [
@@ -162,6 +168,76 @@ pub fn render_similarity_into(
             let u = centre[0] + cos * dx + sin * dy;
             let v = centre[1] - sin * dx + cos * dy;
             *pixel = libm::round(texture.sample(u, v)).clamp(0.0, 255.0) as u8;
+        }
+    }
+}
+
+/// Where a camera looks at the ground from, for [`render_pose_into`].
+///
+/// The level frame (see [`crate::motion`]) has its origin on the ground
+/// plane and its `z` pointing down into it; the camera is `height_m` above
+/// the plane at `position_m` of the level `x, y` axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundPose {
+    /// Horizontal position `(x, y)` in the level frame (m).
+    pub position_m: [f64; 2],
+    /// Height above the plane (m, > 0).
+    pub height_m: f64,
+    /// Attitude: camera axes into the level frame.
+    pub attitude: Rotation3,
+}
+
+/// Renders the ground seen by `camera` at `pose` into `frame` (resized to
+/// `width × height`), rounded to 8 bits. The ground point `g` (m, level
+/// `x, y`) carries the texture point `c + texture_units_per_m · g`, with
+/// `c` the image centre: a level camera at the origin and height `H` with
+/// `texture_units_per_m = focal_px / H` sees what [`render`] draws at
+/// scale 1. Pixels whose ray misses the ground get the mean gray.
+///
+/// # Examples
+///
+/// ```
+/// use looming_vision::synthetic::{GroundPose, Texture, render, render_pose_into};
+/// use looming_vision::{CameraModel, GrayBuffer, Rotation3};
+///
+/// let camera = CameraModel::from_hfov(64, 48, 60f64.to_radians())?;
+/// let pose = GroundPose { position_m: [0.0, 0.0], height_m: 2.0, attitude: Rotation3::identity() };
+/// let mut frame = GrayBuffer::default();
+/// render_pose_into(&Texture::new(1), &camera, 64, 48, &pose, camera.focal_px / 2.0, &mut frame);
+/// assert_eq!(frame.as_slice(), render(&Texture::new(1), 64, 48, 1.0, [0.0, 0.0]).as_slice());
+/// # Ok::<(), looming_vision::VisionError>(())
+/// ```
+pub fn render_pose_into(
+    texture: &Texture,
+    camera: &CameraModel,
+    width: usize,
+    height: usize,
+    pose: &GroundPose,
+    texture_units_per_m: f64,
+    frame: &mut GrayBuffer,
+) {
+    if frame.resize(width.max(1), height.max(1)).is_err() {
+        return;
+    }
+    let (width, height) = (frame.width(), frame.height());
+    let centre = [(width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0];
+    let sky = libm::round(texture.mean_gray).clamp(0.0, 255.0) as u8;
+    for y in 0..height {
+        for (x, pixel) in frame.row_mut(y).iter_mut().enumerate() {
+            let [nx, ny] = camera.undistort([x as f64, y as f64]);
+            let [dx, dy, dz] = pose.attitude.apply([nx, ny, 1.0]);
+            *pixel = if dz > 0.0 {
+                let reach = pose.height_m / dz;
+                let ground = [
+                    pose.position_m[0] + reach * dx,
+                    pose.position_m[1] + reach * dy,
+                ];
+                let u = centre[0] + texture_units_per_m * ground[0];
+                let v = centre[1] + texture_units_per_m * ground[1];
+                libm::round(texture.sample(u, v)).clamp(0.0, 255.0) as u8
+            } else {
+                sky
+            };
         }
     }
 }
