@@ -2,9 +2,11 @@
 //!
 //! Reads a sequence directory (see [`crate::io::sequence`]) or a video file
 //! (see [`crate::io::video`]) through [`crate::io::frames`], runs the
-//! vision [`Pipeline`] (FAST corners, pyramidal Lucas–Kanade, divergence,
-//! low-pass) frame by frame with the input's own time stamps, and writes
-//! one CSV row per frame from the second frame on:
+//! vision [`Pipeline`] (FAST corners, pyramidal Lucas–Kanade, divergence)
+//! frame by frame with the input's own time stamps, low-passes the raw
+//! divergence ([`LowPass`], τ = [`LOW_PASS_TIME_CONSTANT_S`], α from the time
+//! since the last measured frame), and writes one CSV row per frame from the
+//! second frame on:
 //!
 //! | column | meaning |
 //! | --- | --- |
@@ -29,12 +31,16 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::Args;
+use looming_core::filter::LowPass;
 use looming_sim::trajectory::mean_divergence_per_s;
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::frames::{self, FrameTruth};
+
+/// Time constant of the `divergence_filtered` column's low-pass (s).
+pub const LOW_PASS_TIME_CONSTANT_S: f64 = 0.1;
 
 /// Arguments of `looming divergence`.
 #[derive(Debug, Args)]
@@ -78,7 +84,10 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         "\n"
     });
 
-    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut pipeline =
+        Pipeline::new(PipelineConfig::default()).context("vision pipeline settings")?;
+    let mut filter = LowPass::new(LOW_PASS_TIME_CONSTANT_S);
+    let mut last_filtered_t_s: Option<f64> = None;
     let mut vision_times = Vec::with_capacity(frame_count);
     let mut reading_times = Vec::with_capacity(frame_count);
     let mut previous: Option<(f64, FrameTruth)> = None;
@@ -104,13 +113,20 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         else {
             continue;
         };
+        // Only measured frames feed the filter (α from the time since the
+        // last one); the column is empty where the frame was not measured.
+        let filtered = measurement.divergence_per_s.and_then(|raw| {
+            let since_s = last_filtered_t_s.map_or(measurement.dt_s, |last| frame.t_s - last);
+            last_filtered_t_s = Some(frame.t_s);
+            Some(filter.update(raw, since_s)).filter(|value| value.is_finite())
+        });
         // Writing to a String cannot fail.
         let _ = write!(
             csv,
             "{},{},{},{},{},{},{}",
             frame.t_s,
             optional_cell(measurement.divergence_per_s),
-            optional_cell(measurement.divergence_filtered_per_s),
+            optional_cell(filtered),
             measurement.corners,
             measurement.tracked,
             measurement.quality.reason(),
