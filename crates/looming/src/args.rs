@@ -6,6 +6,8 @@
 //! and drops the usage block (`--help` has it). `--help` and `--version`
 //! print as usual and exit with status 0.
 
+pub mod camera;
+
 use std::process::ExitCode;
 
 use clap::Parser;

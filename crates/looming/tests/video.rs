@@ -10,41 +10,10 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-use common::{assert_fails, assert_success, looming, looming_with_env, read_csv};
-
-/// Whether FFmpeg is installed; under CI its absence is a failure.
-fn ffmpeg_ready() -> bool {
-    let installed = ["ffmpeg", "ffprobe"].iter().all(|program| {
-        Command::new(program)
-            .arg("-version")
-            .output()
-            .is_ok_and(|output| output.status.success())
-    });
-    if !installed {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "ffmpeg and ffprobe are needed for the video tests (CI installs them: .ci/run)"
-        );
-        eprintln!("note: ffmpeg/ffprobe not installed, video test skipped");
-    }
-    installed
-}
-
-/// Runs `ffmpeg -v error -y ARGS`.
-fn ffmpeg(args: &[&str]) {
-    let output = Command::new("ffmpeg")
-        .args(["-nostdin", "-v", "error", "-y"])
-        .args(args)
-        .output()
-        .expect("run ffmpeg");
-    assert!(
-        output.status.success(),
-        "ffmpeg {args:?}: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-}
+use common::{
+    assert_fails, assert_success, ffmpeg, ffmpeg_ready, looming, looming_with_env, read_csv,
+};
 
 fn text(path: &Path) -> &str {
     path.to_str().unwrap()

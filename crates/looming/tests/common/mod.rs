@@ -1,6 +1,6 @@
 //! Running the `looming` binary in the end-to-end tests, and checking how
 //! it ended.
-#![allow(dead_code, clippy::expect_used)]
+#![allow(dead_code, clippy::expect_used, clippy::panic)]
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -57,4 +57,36 @@ pub fn assert_fails(output: &Output, expected: &[&str]) {
     for text in expected {
         assert!(stderr.contains(text), "{text:?} not in: {stderr}");
     }
+}
+
+/// Whether FFmpeg is installed; under CI its absence is a failure.
+pub fn ffmpeg_ready() -> bool {
+    let installed = ["ffmpeg", "ffprobe"].iter().all(|program| {
+        Command::new(program)
+            .arg("-version")
+            .output()
+            .is_ok_and(|output| output.status.success())
+    });
+    if !installed {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "ffmpeg and ffprobe are needed for the video tests (CI installs them: .ci/run)"
+        );
+        eprintln!("note: ffmpeg/ffprobe not installed, video test skipped");
+    }
+    installed
+}
+
+/// Runs `ffmpeg -v error -y ARGS`.
+pub fn ffmpeg(args: &[&str]) {
+    let output = Command::new("ffmpeg")
+        .args(["-nostdin", "-v", "error", "-y"])
+        .args(args)
+        .output()
+        .expect("run ffmpeg");
+    assert!(
+        output.status.success(),
+        "ffmpeg {args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
 }

@@ -20,11 +20,11 @@
 //! What the log gives per frame interval is in [`motion`].
 
 pub mod motion;
-pub mod rotation;
 
 use std::path::Path;
 
 use anyhow::{Result, bail};
+use looming_vision::Rotation3;
 
 use crate::io::csv_table::CsvTable;
 
@@ -45,11 +45,8 @@ pub struct Attitude {
 
 impl Attitude {
     /// `R_level_camera = Ry(pitch)·Rx(roll)`.
-    pub fn level_from_camera(&self) -> rotation::Matrix3 {
-        rotation::multiply(
-            &rotation::rotation_y(self.pitch_rad),
-            &rotation::rotation_x(self.roll_rad),
-        )
+    pub fn level_from_camera(&self) -> Rotation3 {
+        Rotation3::from_roll_pitch(self.roll_rad, self.pitch_rad)
     }
 }
 
@@ -264,11 +261,10 @@ mod tests {
             roll_rad: 0.2,
             pitch_rad: -0.1,
         };
-        let matrix = attitude.level_from_camera();
         // The optical axis (camera z) of a rolled camera leans towards the
         // level frame's −y: R·(0, 0, 1) = (cos r sin p, −sin r, cos r cos p).
         let (roll, pitch) = (0.2_f64, -0.1_f64);
-        let axis = [matrix[0][2], matrix[1][2], matrix[2][2]];
+        let axis = attitude.level_from_camera().apply([0.0, 0.0, 1.0]);
         let expected = [
             roll.cos() * pitch.sin(),
             -roll.sin(),

@@ -6,16 +6,16 @@
 //!
 //! - **attitude** at `t_curr`: roll and pitch interpolated (the shorter way
 //!   round for an angle that wraps at ±π);
-//! - **rotation** `R_prev_curr`, which takes vectors in the current frame's
-//!   camera axes into the previous frame's (a fixed direction seen along
-//!   `f_curr` now was seen along `R_prev_curr · f_curr` before). From the
-//!   gyro, `dR/dt = R·[ω]×` is integrated piece by piece over the samples
-//!   inside the interval: a piece of length h from rate `a` to rate `b`
-//!   turns by the rotation vector `h(a + b)/2 + h²/12 (a × b)` — exact when
-//!   the axis is fixed (a constant rate, a one-axis turn), and the
-//!   third-order coning correction otherwise. Without gyro columns it is
-//!   the attitude difference `R(prev)ᵀ·R(curr)` with `R = Ry(pitch)·Rx(roll)`
-//!   (the yaw is taken as unchanged);
+//! - **rotation** `R_prev_curr` from the gyro, which takes vectors in the
+//!   current frame's camera axes into the previous frame's (a fixed
+//!   direction seen along `f_curr` now was seen along `R_prev_curr · f_curr`
+//!   before; [`looming_vision::motion`]): `dR/dt = R·[ω]×` integrated piece
+//!   by piece over the samples inside the interval, a piece of length h
+//!   from rate `a` to rate `b` turning by the rotation vector
+//!   `h(a + b)/2 + h²/12 (a × b)` — exact when the axis is fixed (a constant
+//!   rate, a one-axis turn), with the third-order coning correction
+//!   otherwise. Without gyro columns the vision pipeline takes the rotation
+//!   from the two frames' attitudes (the yaw then taken as unchanged);
 //! - **mean acceleration** `(1/Δt)∫ accel dt` over the interval (m/s², up
 //!   positive): exact for the piecewise-linear signal.
 //!
@@ -23,8 +23,8 @@
 //! row); otherwise the error says which times the log covers.
 
 use anyhow::{Result, bail};
+use looming_vision::{FrameRotation, Rotation3};
 
-use super::rotation::{IDENTITY, Matrix3, cross, exp_rotation, multiply, transpose};
 use super::{Attitude, ImuLog, ImuSample};
 
 /// The IMU's account of one frame interval.
@@ -33,9 +33,9 @@ pub struct FrameMotion {
     /// The camera's attitude at the later frame, when the log has roll and
     /// pitch.
     pub attitude: Option<Attitude>,
-    /// `R_prev_curr` (see the module docs): from the gyro, else from the
-    /// attitude difference; `None` when the log has neither.
-    pub rotation_prev_curr: Option<Matrix3>,
+    /// `R_prev_curr` from the gyro (see the module docs); `None` without
+    /// gyro columns.
+    pub rotation_prev_curr: Option<Rotation3>,
     /// Time-weighted mean vertical acceleration over the interval (m/s², up
     /// positive, gravity removed).
     pub mean_accel_mps2: f64,
@@ -78,7 +78,7 @@ impl ImuLog {
         let inside = self.samples[first_inside..]
             .iter()
             .take_while(|sample| sample.t_s < t_curr_s);
-        let mut rotation = IDENTITY;
+        let mut rotation = Rotation3::IDENTITY;
         let mut accel_integral = 0.0;
         let mut piece_start = start;
         for piece_end in inside.chain(std::iter::once(&end)) {
@@ -86,25 +86,30 @@ impl ImuLog {
             accel_integral += duration_s * (piece_start.accel_mps2 + piece_end.accel_mps2) / 2.0;
             if self.has_gyro {
                 let turn = piece_rotation(piece_start.gyro_radps, piece_end.gyro_radps, duration_s);
-                rotation = multiply(&rotation, &exp_rotation(turn));
+                rotation = rotation.mul(&Rotation3::from_rotation_vector(turn));
             }
             piece_start = *piece_end;
         }
-        let rotation_prev_curr = if self.has_gyro {
-            Some(rotation)
-        } else if self.has_attitude {
-            Some(multiply(
-                &transpose(&start.attitude.level_from_camera()),
-                &end.attitude.level_from_camera(),
-            ))
-        } else {
-            None
-        };
         Ok(FrameMotion {
             attitude: self.has_attitude.then_some(end.attitude),
-            rotation_prev_curr,
+            rotation_prev_curr: self.has_gyro.then_some(rotation),
             mean_accel_mps2: accel_integral / (t_curr_s - t_prev_s),
         })
+    }
+
+    /// What the vision pipeline needs at the frame at `t_s` whose previous
+    /// frame was at `previous_t_s` (`None` for the first frame: its
+    /// attitude only).
+    pub fn frame_rotation(&self, previous_t_s: Option<f64>, t_s: f64) -> Result<FrameRotation> {
+        match previous_t_s {
+            Some(previous_t_s) => Ok(self.frame_motion(previous_t_s, t_s)?.frame_rotation()),
+            None => Ok(FrameRotation {
+                attitude: self
+                    .attitude_at(t_s)?
+                    .map(|attitude| attitude.level_from_camera()),
+                since_previous: None,
+            }),
+        }
     }
 
     /// The log at `t_s` (within it), linearly interpolated between rows.
@@ -126,6 +131,25 @@ impl ImuLog {
             accel_mps2: linear(a.accel_mps2, b.accel_mps2),
         }
     }
+}
+
+impl FrameMotion {
+    /// What the vision pipeline needs of this interval's later frame.
+    pub fn frame_rotation(&self) -> FrameRotation {
+        FrameRotation {
+            attitude: self.attitude.map(|attitude| attitude.level_from_camera()),
+            since_previous: self.rotation_prev_curr,
+        }
+    }
+}
+
+/// `a × b`.
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// The rotation vector of a piece of `duration_s` over which the body rate
@@ -151,7 +175,6 @@ fn wrap_angle(angle_rad: f64) -> f64 {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
-    use super::super::rotation::{angle_rad, rotation_x};
     use super::*;
     use proptest::prelude::*;
 
@@ -191,25 +214,25 @@ mod tests {
         }
     }
 
-    fn max_difference(a: &Matrix3, b: &Matrix3) -> f64 {
-        a.iter()
+    fn max_difference(a: &Rotation3, b: &Rotation3) -> f64 {
+        a.0.iter()
             .flatten()
-            .zip(b.iter().flatten())
+            .zip(b.0.iter().flatten())
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max)
     }
 
     /// Reference: `dR/dt = R·[ω(t)]×` by 20 000 midpoint steps per frame
     /// interval, ω linear between the log's rows.
-    fn reference_rotation(log: &ImuLog, t_prev_s: f64, t_curr_s: f64) -> Matrix3 {
+    fn reference_rotation(log: &ImuLog, t_prev_s: f64, t_curr_s: f64) -> Rotation3 {
         let steps = 20_000;
         let step_s = (t_curr_s - t_prev_s) / steps as f64;
-        let mut rotation = IDENTITY;
+        let mut rotation = Rotation3::IDENTITY;
         for step in 0..steps {
             let rate = log
                 .interpolate(t_prev_s + (step as f64 + 0.5) * step_s)
                 .gyro_radps;
-            rotation = multiply(&rotation, &exp_rotation(rate.map(|r| r * step_s)));
+            rotation = rotation.mul(&Rotation3::from_rotation_vector(rate.map(|r| r * step_s)));
         }
         rotation
     }
@@ -222,12 +245,22 @@ mod tests {
         let (t_prev_s, t_curr_s) = (0.1, 0.1 + 1.0 / 30.0);
         let motion = log.frame_motion(t_prev_s, t_curr_s).unwrap();
         let dt_s = t_curr_s - t_prev_s;
-        let expected = exp_rotation(rate.map(|r| r * dt_s));
+        let expected = Rotation3::from_rotation_vector(rate.map(|r| r * dt_s));
         let rotation = motion.rotation_prev_curr.unwrap();
         assert!(max_difference(&rotation, &expected) < 1e-14);
+        // The angle from the trace: 1 + 2 cos θ.
+        let trace = rotation.0[0][0] + rotation.0[1][1] + rotation.0[2][2];
+        let angle_rad = ((trace - 1.0) / 2.0).acos();
         let speed = rate.iter().map(|r| r * r).sum::<f64>().sqrt();
-        assert!((angle_rad(&rotation) - speed * dt_s).abs() < 1e-12);
+        assert!((angle_rad - speed * dt_s).abs() < 1e-9);
         assert_eq!(motion.attitude, None);
+        assert_eq!(
+            motion.frame_rotation(),
+            FrameRotation {
+                attitude: None,
+                since_previous: Some(rotation)
+            }
+        );
     }
 
     #[test]
@@ -267,7 +300,7 @@ mod tests {
     }
 
     #[test]
-    fn attitude_alone_gives_the_attitude_difference() {
+    fn attitude_alone_gives_the_attitude_and_no_gyro_rotation() {
         // Roll only, at 0.6 rad/s: the camera turns about its x axis.
         let log = log(
             100.0,
@@ -281,11 +314,12 @@ mod tests {
             &|_| 0.0,
         );
         let motion = log.frame_motion(0.2, 0.25).unwrap();
-        let rotation = motion.rotation_prev_curr.unwrap();
-        assert!(max_difference(&rotation, &rotation_x(0.6 * 0.05)) < 1e-14);
+        assert_eq!(motion.rotation_prev_curr, None);
         let attitude = motion.attitude.unwrap();
         assert!((attitude.roll_rad - (0.6 * 0.25 - 0.1)).abs() < 1e-14);
         assert_eq!(log.attitude_at(0.25).unwrap(), Some(attitude));
+        let expected = Rotation3::from_roll_pitch(attitude.roll_rad, 0.0);
+        assert_eq!(motion.frame_rotation().attitude, Some(expected));
     }
 
     #[test]
@@ -351,7 +385,7 @@ mod tests {
             let t_curr_s = (frame_index + 1) as f64 / frame_rate_hz;
             let motion = log.frame_motion(t_prev_s, t_curr_s).unwrap();
             let dt_s = t_curr_s - t_prev_s;
-            let expected = exp_rotation(rate.map(|r| r * dt_s));
+            let expected = Rotation3::from_rotation_vector(rate.map(|r| r * dt_s));
             prop_assert!(max_difference(&motion.rotation_prev_curr.unwrap(), &expected) < 1e-12);
             let mean = accel_of((t_prev_s + t_curr_s) / 2.0);
             prop_assert!((motion.mean_accel_mps2 - mean).abs() < 1e-11);
