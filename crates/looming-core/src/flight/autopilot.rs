@@ -143,6 +143,20 @@ impl<P: Pilot> Autopilot<P> {
         &mut self.pilot
     }
 
+    /// Replaces the acceleration held since the last sample by a measured
+    /// one (m/s²): an accelerometer's mean over the interval that ends at
+    /// the next sample, known only once that interval is over. Call it
+    /// just before [`Self::on_sample`]; the next prediction then
+    /// integrates what the vehicle did rather than what was commanded.
+    pub fn hold_measured_input(&mut self, accel_mps2: f64) -> Result<(), FlightError> {
+        self.estimator
+            .hold_input(accel_mps2)
+            .map_err(|source| FlightError::Estimator {
+                t_s: self.last_t_s.unwrap_or(f64::NAN),
+                source,
+            })
+    }
+
     /// One sample at `t_s` (s) with the raw divergence measured then (1/s),
     /// if any: filter, estimate, command, hold (the module docs give the
     /// rules). On an estimator error nothing changes.

@@ -29,17 +29,18 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use clap::Args;
 use looming_core::filter::LowPass;
 use looming_sim::trajectory::mean_divergence_per_s;
-use looming_vision::{FrameRotation, GrayImage, Pipeline, PipelineConfig};
 
 use crate::args::camera::CameraArgs;
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::frames::{self, FrameTruth};
 use crate::io::imu::ImuLog;
+
+use super::frame_vision::FrameVision;
 
 /// Time constant of the `divergence_filtered` column's low-pass (s).
 pub const LOW_PASS_TIME_CONSTANT_S: f64 = 0.1;
@@ -84,21 +85,8 @@ pub struct DivergenceArgs {
 
 /// Runs `looming divergence`.
 pub fn run(args: &DivergenceArgs) -> Result<()> {
-    if args.imu.is_some() && args.camera.hfov_deg.is_none() && args.camera.focal_px.is_none() {
-        bail!(
-            "--imu needs the camera's focal length: give --hfov-deg A (horizontal field of view, degrees) or --focal-px F (pixels)"
-        );
-    }
     let imu = args.imu.as_deref().map(ImuLog::read).transpose()?;
-    if let Some(log) = &imu
-        && !log.has_gyro()
-        && !log.has_attitude()
-    {
-        bail!(
-            "{}: has neither gyro_x,gyro_y,gyro_z nor roll,pitch: nothing to remove the rotation with",
-            log.name()
-        );
-    }
+    let mut vision = FrameVision::new(args.camera.clone(), imu)?;
     let mut source = frames::open(&args.input, args.fps)?;
     let has_truth = source.has_truth();
     let frame_count = source.frame_count_hint().unwrap_or(0);
@@ -110,8 +98,6 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         "\n"
     });
 
-    // Made at the first frame, whose size the camera model needs.
-    let mut pipeline: Option<Pipeline> = None;
     let mut filter = LowPass::new(LOW_PASS_TIME_CONSTANT_S);
     let mut last_filtered_t_s: Option<f64> = None;
     let mut vision_times = Vec::with_capacity(frame_count);
@@ -123,42 +109,8 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
             break;
         };
         reading_times.push(reading_start.elapsed());
-        let image = GrayImage::new(
-            frame.pixels,
-            frame.width_px,
-            frame.height_px,
-            frame.width_px,
-        )
-        .with_context(|| format!("{}: image", frame.origin))?;
-        let pipeline = match &mut pipeline {
-            Some(pipeline) => pipeline,
-            None => {
-                let camera = args
-                    .camera
-                    .camera_model(frame.width_px, frame.height_px)
-                    .with_context(|| format!("{}", frame.origin))?;
-                let config = PipelineConfig {
-                    camera,
-                    ..PipelineConfig::default()
-                };
-                pipeline.insert(Pipeline::new(config).context("vision pipeline settings")?)
-            }
-        };
-        // With the camera flags, points are undistorted (and, with an IMU
-        // log, derotated and tilt-corrected); without, the plain chain.
-        let rotation = match &imu {
-            Some(log) => Some(
-                log.frame_rotation(previous.map(|(t_s, _)| t_s), frame.t_s)
-                    .with_context(|| format!("{}", frame.origin))?,
-            ),
-            None => args.camera.is_given().then(FrameRotation::default),
-        };
         let start = Instant::now();
-        let measurement = match &rotation {
-            Some(rotation) => pipeline.process_rotated(image, frame.t_s, rotation),
-            None => pipeline.process(image, frame.t_s),
-        }
-        .with_context(|| format!("{}: vision", frame.origin))?;
+        let measurement = vision.process(&frame)?;
         vision_times.push(start.elapsed());
         let Some((previous_t_s, previous_truth)) = previous.replace((frame.t_s, frame.truth))
         else {

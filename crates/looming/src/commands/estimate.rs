@@ -10,11 +10,12 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use looming_core::estimation::{BiasConfig, EkfConfig, Estimator, EstimatorConfig};
 use looming_core::flight::{Autopilot, ExternalInput, FlightError, LoopConfig};
 
+use crate::args::camera::CameraArgs;
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::measurements::read_measurements;
@@ -22,14 +23,29 @@ use crate::io::measurements::read_measurements;
 /// Arguments of `looming estimate`.
 #[derive(Debug, Args)]
 pub struct EstimateArgs {
-    /// Measurements CSV with columns t,divergence,accel.
-    measurements: PathBuf,
+    /// A measurements CSV (columns t,divergence,accel), or a recorded
+    /// flight — a sequence directory or a video file — with --imu.
+    #[arg(value_name = "MEASUREMENTS_CSV|SEQUENCE_DIR_OR_VIDEO")]
+    pub(super) input: PathBuf,
     /// Output CSV; `-` or absent writes to standard output.
     #[arg(short = 'o', long = "output", default_value = "-")]
-    output: PathBuf,
-    /// Estimator.
-    #[arg(long, value_enum, default_value_t = Filter::Ekf)]
-    filter: Filter,
+    pub(super) output: PathBuf,
+    /// IMU log of a recorded flight (t, gyro_x,gyro_y,gyro_z and/or
+    /// roll,pitch, accel; see docs/formats.md): vision and the estimator
+    /// run in one pass, the rotation removed from the divergence and the
+    /// accelerometer's mean over each frame interval as the input. Needs
+    /// --hfov-deg or --focal-px.
+    #[arg(long, value_name = "IMU.csv")]
+    imu: Option<PathBuf>,
+    #[command(flatten)]
+    pub(super) camera: CameraArgs,
+    /// Estimator. Default: `ekf` on a measurements CSV (the paper's
+    /// filter, which trusts the logged input); `ekf-bias` on a flight with
+    /// --imu, whose measured acceleration is biased (on a rendered
+    /// oscillating hover with a 0.05 m/s² accelerometer bias: 1.0 % height
+    /// error against 1.9 % for `ekf`).
+    #[arg(long, value_enum)]
+    filter: Option<Filter>,
     /// Initial height estimate (m, > 0).
     #[arg(long, allow_negative_numbers = true, default_value_t = 2.0)]
     height0: f64,
@@ -72,8 +88,32 @@ enum Filter {
 
 /// Runs `looming estimate`.
 pub fn run(args: &EstimateArgs) -> Result<()> {
-    let rows = read_measurements(&args.measurements)?;
-    let config = EstimatorConfig {
+    let is_log = args.input.is_file()
+        && args
+            .input
+            .extension()
+            .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"));
+    let filter = args
+        .filter
+        .unwrap_or(if is_log { Filter::Ekf } else { Filter::EkfBias });
+    let config = estimator_config(args, filter);
+    match (&args.imu, is_log) {
+        (None, true) => run_log(args, &config),
+        (Some(imu), false) => super::estimate_flight::run(args, imu, &config),
+        (Some(_), true) => bail!(
+            "--imu goes with a recorded flight (a sequence directory or a video), not with the measurements log {}",
+            args.input.display()
+        ),
+        (None, false) => bail!(
+            "{}: not a measurements CSV; a sequence directory or a video needs --imu IMU.csv and --hfov-deg or --focal-px (or run `looming divergence` on it)",
+            args.input.display()
+        ),
+    }
+}
+
+/// The estimator the options describe.
+fn estimator_config(args: &EstimateArgs, filter: Filter) -> EstimatorConfig {
+    EstimatorConfig {
         height_m: args.height0,
         velocity_mps: args.velocity0,
         var_height: args.var_height0,
@@ -81,13 +121,18 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
         accel_noise_var: args.q,
         divergence_noise_var: args.r,
         height_floor_m: args.height_floor,
-        accel_bias: (args.filter == Filter::EkfBias).then_some(BiasConfig {
+        accel_bias: (filter == Filter::EkfBias).then_some(BiasConfig {
             bias0_mps2: 0.0,
             var_bias0: args.var_bias0,
             bias_noise_density: args.bias_noise,
         }),
-    };
-    let estimator = Estimator::new(&config).context("invalid filter settings")?;
+    }
+}
+
+/// The estimator over a measurements log.
+fn run_log(args: &EstimateArgs, config: &EstimatorConfig) -> Result<()> {
+    let rows = read_measurements(&args.input)?;
+    let estimator = Estimator::new(config).context("invalid filter settings")?;
     // The log's acceleration is the input: the loop only estimates, with
     // the divergence as logged (no low-pass).
     let mut flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())
@@ -95,12 +140,12 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
 
     let mut csv = String::with_capacity(rows.len() * 112);
     csv.push_str("t,height,velocity,innovation,var_height,cov_height_velocity,var_velocity");
-    csv.push_str(if args.filter == Filter::EkfBias {
+    csv.push_str(if config.accel_bias.is_some() {
         ",accel_bias\n"
     } else {
         "\n"
     });
-    let name = args.measurements.display();
+    let name = args.input.display();
     for row in &rows {
         // Row k: predicted with accel(k−1) held, updated with D(k); then
         // accel(k) is held until row k+1.

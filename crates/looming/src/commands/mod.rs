@@ -3,5 +3,7 @@
 pub mod demo;
 pub mod divergence;
 pub mod estimate;
+mod estimate_flight;
+mod frame_vision;
 pub mod render;
 pub mod simulate;
