@@ -89,6 +89,7 @@ pub struct BiasEkf {
     p: Matrix3<f64>,
     last_t_s: Option<f64>,
     held_accel_mps2: f64,
+    update_iterations: u32,
 }
 
 impl BiasEkf {
@@ -128,7 +129,21 @@ impl BiasEkf {
             ),
             last_t_s: None,
             held_accel_mps2: 0.0,
+            update_iterations: 1,
         })
+    }
+
+    /// The same filter with an iterated update; see
+    /// [`super::DivergenceEkf::with_update_iterations`].
+    pub fn with_update_iterations(mut self, iterations: u32) -> Result<Self, EkfError> {
+        if !(1..=super::ekf::MAX_UPDATE_ITERATIONS).contains(&iterations) {
+            return Err(EkfError::InvalidConfig {
+                parameter: "update_iterations",
+                value: f64::from(iterations),
+            });
+        }
+        self.update_iterations = iterations;
+        Ok(self)
     }
 
     /// The estimate of [Z, Vz] with its marginal covariance.
@@ -182,14 +197,25 @@ impl BiasEkf {
         let mut innovation_per_s = None;
         let mut innovation_var = None;
         if let Some(divergence_per_s) = divergence_per_s {
-            let (z, v) = (x[0], x[1]);
+            let prior = x;
             let r = self.config.divergence_noise_var;
-            let h = RowVector3::new(-v / (z * z), 1.0 / z, 0.0);
-            let p_ht = p * h.transpose();
-            let s = (h * p_ht)[(0, 0)] + r;
-            let gain = p_ht / s;
-            let innovation = divergence_per_s - v / z;
-            x += gain * innovation;
+            let innovation = divergence_per_s - prior[1] / prior[0];
+            let (mut h, mut gain, mut s) = (RowVector3::zeros(), Vector3::zeros(), r);
+            // Iterated as in `DivergenceEkf::with_update_iterations`; one
+            // iteration is the plain EKF update.
+            for _ in 0..self.update_iterations {
+                let (z, v) = (x[0], x[1]);
+                h = RowVector3::new(-v / (z * z), 1.0 / z, 0.0);
+                let p_ht = p * h.transpose();
+                s = (h * p_ht)[(0, 0)] + r;
+                gain = p_ht / s;
+                let residual = (divergence_per_s - v / z) - (h * (prior - x))[(0, 0)];
+                let next = prior + gain * residual;
+                x = next;
+                if !(next[0] > 0.0 && next[1].is_finite()) {
+                    break;
+                }
+            }
             let a = Matrix3::identity() - gain * h;
             p = a * p * a.transpose() + gain * r * gain.transpose();
             x[0] = self.guard_height(x[0])?;

@@ -51,6 +51,17 @@ pub struct EstimatorConfig {
     /// [`BiasEkf`]; none: the paper's EKF.
     #[cfg_attr(feature = "serde", serde(default))]
     pub accel_bias: Option<BiasConfig>,
+    /// Gauss–Newton iterations of each measurement update (1..=50; 1 is
+    /// the paper's EKF, more an iterated EKF that stays honest when the
+    /// initial guess is far off: see
+    /// [`DivergenceEkf::with_update_iterations`]).
+    #[cfg_attr(feature = "serde", serde(default = "one_iteration"))]
+    pub update_iterations: u32,
+}
+
+#[cfg(feature = "serde")]
+fn one_iteration() -> u32 {
+    1
 }
 
 impl Default for EstimatorConfig {
@@ -67,6 +78,7 @@ impl Default for EstimatorConfig {
             divergence_noise_var: ekf.divergence_noise_var,
             height_floor_m: ekf.height_floor_m,
             accel_bias: None,
+            update_iterations: 1,
         }
     }
 }
@@ -95,8 +107,12 @@ impl Estimator {
     /// The estimator `config` describes; every value is checked.
     pub fn new(config: &EstimatorConfig) -> Result<Self, EkfError> {
         Ok(match config.accel_bias {
-            None => DivergenceEkf::new(config.ekf(), config.initial())?.into(),
-            Some(bias) => BiasEkf::new(config.ekf(), bias, config.initial())?.into(),
+            None => DivergenceEkf::new(config.ekf(), config.initial())?
+                .with_update_iterations(config.update_iterations)?
+                .into(),
+            Some(bias) => BiasEkf::new(config.ekf(), bias, config.initial())?
+                .with_update_iterations(config.update_iterations)?
+                .into(),
         })
     }
 }

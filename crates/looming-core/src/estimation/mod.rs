@@ -13,7 +13,7 @@ mod state;
 
 pub use bias_ekf::{BiasConfig, BiasEkf};
 pub use config::EstimatorConfig;
-pub use ekf::{DivergenceEkf, EkfConfig, StepOutput};
+pub use ekf::{DivergenceEkf, EkfConfig, MAX_UPDATE_ITERATIONS, StepOutput};
 pub use error::EkfError;
 pub use estimator::Estimator;
 pub use state::{Covariance2, StateAndCovariance};

@@ -68,6 +68,12 @@ pub struct EstimateArgs {
     /// stopping with an error when it reaches zero.
     #[arg(long)]
     height_floor: Option<f64>,
+    /// Gauss–Newton iterations of each measurement update (1..=50). 1 is
+    /// the paper's EKF; more, an iterated EKF whose variance stays honest
+    /// when the initial guess is far off. Default: 1 on a measurements
+    /// CSV, ITERATIONS_FLIGHT on a flight with --imu.
+    #[arg(long)]
+    update_iterations: Option<u32>,
     /// `--filter ekf-bias`: initial bias variance (m²/s⁴).
     #[arg(long, default_value_t = BiasConfig::default().var_bias0)]
     var_bias0: f64,
@@ -96,7 +102,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     let filter = args
         .filter
         .unwrap_or(if is_log { Filter::Ekf } else { Filter::EkfBias });
-    let config = estimator_config(args, filter);
+    let config = estimator_config(args, filter, is_log);
     match (&args.imu, is_log) {
         (None, true) => run_log(args, &config),
         (Some(imu), false) => super::estimate_flight::run(args, imu, &config),
@@ -112,7 +118,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
 }
 
 /// The estimator the options describe.
-fn estimator_config(args: &EstimateArgs, filter: Filter) -> EstimatorConfig {
+fn estimator_config(args: &EstimateArgs, filter: Filter, is_log: bool) -> EstimatorConfig {
     EstimatorConfig {
         height_m: args.height0,
         velocity_mps: args.velocity0,
@@ -126,8 +132,16 @@ fn estimator_config(args: &EstimateArgs, filter: Filter) -> EstimatorConfig {
             var_bias0: args.var_bias0,
             bias_noise_density: args.bias_noise,
         }),
+        update_iterations: args.update_iterations.unwrap_or(if is_log {
+            1
+        } else {
+            FLIGHT_UPDATE_ITERATIONS
+        }),
     }
 }
+
+/// Update iterations on a flight with --imu: see `--update-iterations`.
+const FLIGHT_UPDATE_ITERATIONS: u32 = 5;
 
 /// The estimator over a measurements log.
 fn run_log(args: &EstimateArgs, config: &EstimatorConfig) -> Result<()> {

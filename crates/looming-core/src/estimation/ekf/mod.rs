@@ -117,6 +117,9 @@ impl EkfConfig {
     }
 }
 
+/// Most update iterations a filter accepts.
+pub const MAX_UPDATE_ITERATIONS: u32 = 50;
+
 /// What one [`DivergenceEkf::step`] produced.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutput {
@@ -162,6 +165,8 @@ pub struct DivergenceEkf {
     last_t_s: Option<f64>,
     /// Acceleration μ held from the last step until the next (m/s²).
     held_accel_mps2: f64,
+    /// Gauss–Newton iterations of the update (1: the paper's EKF).
+    update_iterations: u32,
 }
 
 impl DivergenceEkf {
@@ -186,7 +191,34 @@ impl DivergenceEkf {
             state: initial,
             last_t_s: None,
             held_accel_mps2: 0.0,
+            update_iterations: 1,
         })
+    }
+
+    /// The same filter with an iterated update (an IEKF): the update is
+    /// relinearised `iterations` times at its own result (Gauss–Newton on
+    /// the posterior), 1 being the paper's EKF. Iterating matters where
+    /// the prior is far off: the paper's update linearises `Vz/Z` at the
+    /// prior, so a first measurement from a hover (Vz ≈ 0) constrains Vz
+    /// alone, the next one a different line, and their crossing makes the
+    /// covariance collapse onto a wrong height (measured on a rendered
+    /// constant-divergence descent started 50 % off: 44 % error with σ/Z
+    /// below 1 %). Relinearised, each update keeps the uncertainty along
+    /// the measured ray `Vz = D·Z`.
+    pub fn with_update_iterations(mut self, iterations: u32) -> Result<Self, EkfError> {
+        if !(1..=MAX_UPDATE_ITERATIONS).contains(&iterations) {
+            return Err(EkfError::InvalidConfig {
+                parameter: "update_iterations",
+                value: f64::from(iterations),
+            });
+        }
+        self.update_iterations = iterations;
+        Ok(self)
+    }
+
+    /// Gauss–Newton iterations of each update (1: the paper's EKF).
+    pub fn update_iterations(&self) -> u32 {
+        self.update_iterations
     }
 
     /// The current estimate.
@@ -297,28 +329,42 @@ impl DivergenceEkf {
         }
     }
 
-    /// Eqs. 10–13: the update of `prior` with the measured divergence.
+    /// Eqs. 10–13: the update of `prior` with the measured divergence —
+    /// iterated when [`Self::update_iterations`] > 1 (see
+    /// [`Self::with_update_iterations`]; one iteration is the paper's).
     fn updated(
         &self,
         prior: &StateAndCovariance,
         divergence_per_s: f64,
     ) -> Result<StepOutput, EkfError> {
-        let (z, v) = (prior.height_m, prior.velocity_mps);
         let p = prior.covariance.to_matrix();
         let r = self.config.divergence_noise_var;
-        // Eq. 11: the Jacobian of h(x) = Vz/Z.
-        let h = [-v / (z * z), 1.0 / z];
-        let p_ht = [
-            p[0][0] * h[0] + p[0][1] * h[1],
-            p[1][0] * h[0] + p[1][1] * h[1],
-        ];
-        let innovation_var = h[0] * p_ht[0] + h[1] * p_ht[1] + r;
-        // Eq. 10: the gain.
-        let k = [p_ht[0] / innovation_var, p_ht[1] / innovation_var];
-        // Eq. 12: the innovation and the corrected state.
-        let innovation_per_s = divergence_per_s - v / z;
-        let height_m = z + k[0] * innovation_per_s;
-        let velocity_mps = v + k[1] * innovation_per_s;
+        let (z0, v0) = (prior.height_m, prior.velocity_mps);
+        // Eq. 12's innovation, at the prior.
+        let innovation_per_s = divergence_per_s - v0 / z0;
+        let (mut z, mut v) = (z0, v0);
+        let (mut h, mut k, mut innovation_var) = ([0.0; 2], [0.0; 2], 0.0);
+        let (mut height_m, mut velocity_mps) = (z0, v0);
+        for _ in 0..self.update_iterations {
+            // Eq. 11: the Jacobian of h(x) = Vz/Z, at the current iterate.
+            h = [-v / (z * z), 1.0 / z];
+            let p_ht = [
+                p[0][0] * h[0] + p[0][1] * h[1],
+                p[1][0] * h[0] + p[1][1] * h[1],
+            ];
+            innovation_var = h[0] * p_ht[0] + h[1] * p_ht[1] + r;
+            // Eq. 10: the gain.
+            k = [p_ht[0] / innovation_var, p_ht[1] / innovation_var];
+            // Eq. 12, relinearised at the iterate (Gauss–Newton): at the
+            // first iterate (the prior) the correction term is zero.
+            let residual = (divergence_per_s - v / z) - (h[0] * (z0 - z) + h[1] * (v0 - v));
+            height_m = z0 + k[0] * residual;
+            velocity_mps = v0 + k[1] * residual;
+            if !(height_m > 0.0 && velocity_mps.is_finite()) {
+                break;
+            }
+            (z, v) = (height_m, velocity_mps);
+        }
         // Eq. 13, Joseph form: P = A P Aᵀ + K r Kᵀ with A = I − K H.
         let a = [
             [1.0 - k[0] * h[0], -k[0] * h[1]],
