@@ -15,8 +15,8 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use looming_vision::divergence::{RobustConfig, RobustPairs};
 use looming_vision::synthetic::{APPROACH_FPS, Texture, approach_sequence};
 use looming_vision::{
-    FastConfig, FastDetector, GrayBuffer, LkConfig, LkTracker, Pipeline, PipelineConfig, Pyramid,
-    Track,
+    CameraModel, FastConfig, FastDetector, FrameRotation, GrayBuffer, LkConfig, LkTracker,
+    Pipeline, PipelineConfig, Pyramid, Rotation3, Track,
 };
 
 const SIZES: [(usize, usize); 2] = [(320, 240), (640, 480)];
@@ -110,26 +110,51 @@ fn benches(c: &mut Criterion) {
             b.iter(|| black_box(estimator.estimate(black_box(&tracks), 1.0 / APPROACH_FPS)));
         });
 
-        c.bench_with_input(BenchmarkId::new("pipeline", &id), &frames, |b, frames| {
-            let mut pipeline = Pipeline::new(PipelineConfig::default()).unwrap();
-            // Ping-pong through the sequence so consecutive frames are
-            // always neighbours.
-            let order: Vec<usize> = (0..FRAMES).chain((1..FRAMES - 1).rev()).collect();
-            let mut step = 0usize;
-            let mut next = move || {
-                let index = order[step % order.len()];
-                step += 1;
-                (index, step as f64 / APPROACH_FPS)
-            };
-            for _ in 0..10 {
-                let (index, t) = next();
-                let _ = pipeline.process(frames[index].view(), t);
-            }
-            b.iter(|| {
-                let (index, t) = next();
-                black_box(pipeline.process(frames[index].view(), t).ok())
+        // The whole pipeline, without rotation and with the per-vector
+        // derotation and tilt correction (attitude and gyro rotation every
+        // frame; pinhole, and with radial distortion, whose undistortion
+        // iterates), in the same run.
+        let camera = CameraModel::from_hfov(width, height, 60f64.to_radians()).unwrap();
+        let lens = CameraModel {
+            distortion: [-0.12, 0.02],
+            ..camera
+        };
+        let variants = [
+            ("pipeline", None),
+            ("pipeline_rotated", Some(camera)),
+            ("pipeline_rotated_distorted", Some(lens)),
+        ];
+        for (name, camera) in variants {
+            c.bench_with_input(BenchmarkId::new(name, &id), &frames, |b, frames| {
+                let config = PipelineConfig {
+                    camera,
+                    ..PipelineConfig::default()
+                };
+                let mut pipeline = Pipeline::new(config).unwrap();
+                // Ping-pong through the sequence so consecutive frames are
+                // always neighbours.
+                let order: Vec<usize> = (0..FRAMES).chain((1..FRAMES - 1).rev()).collect();
+                let mut step = 0usize;
+                let mut process = move |pipeline: &mut Pipeline| {
+                    let index = order[step % order.len()];
+                    step += 1;
+                    let t = step as f64 / APPROACH_FPS;
+                    let frame = frames[index].view();
+                    let rotation = FrameRotation {
+                        attitude: Some(Rotation3::from_roll_pitch(0.05 * t.sin(), 0.04 * t.cos())),
+                        since_previous: Some(Rotation3::from_rotation_vector([2e-3, -1e-3, 5e-4])),
+                    };
+                    match camera {
+                        Some(_) => pipeline.process_rotated(frame, t, &rotation).ok(),
+                        None => pipeline.process(frame, t).ok(),
+                    }
+                };
+                for _ in 0..10 {
+                    let _ = process(&mut pipeline);
+                }
+                b.iter(|| black_box(process(&mut pipeline)));
             });
-        });
+        }
     }
 }
 

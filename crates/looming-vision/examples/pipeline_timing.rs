@@ -9,14 +9,20 @@
 //! its settings, the work that OpenCV's FAST + `calcOpticalFlowPyrLK`
 //! calls do (OpenCV builds its pyramids inside `calcOpticalFlowPyrLK`).
 //!
-//! `cargo run --release -p looming-vision --example pipeline_timing -- [WIDTH HEIGHT [PASSES]]`
+//! An optional fourth argument runs `Pipeline::process_rotated` instead,
+//! with an attitude and a gyro rotation every frame: `pinhole` (a 60°
+//! camera without distortion) or `distorted` (k1 = −0.12, k2 = 0.02, whose
+//! undistortion iterates); `none` (the default) runs `Pipeline::process`.
+//!
+//! `cargo run --release -p looming-vision --example pipeline_timing -- [WIDTH HEIGHT [PASSES [none|pinhole|distorted]]]`
 
 use std::error::Error;
 use std::time::Instant;
 
 use looming_vision::synthetic::{APPROACH_FPS, Texture, approach_sequence};
 use looming_vision::{
-    FastDetector, GrayBuffer, LkTracker, Pipeline, PipelineConfig, Pyramid, VisionError,
+    CameraModel, FastDetector, FrameRotation, GrayBuffer, LkTracker, Pipeline, PipelineConfig,
+    Pyramid, Rotation3, VisionError,
 };
 
 fn percentile(sorted: &[f64], fraction: f64) -> f64 {
@@ -29,18 +35,42 @@ fn main() -> Result<(), Box<dyn Error>> {
     let width: usize = args.next().map_or(Ok(320), |s| s.parse())?;
     let height: usize = args.next().map_or(Ok(240), |s| s.parse())?;
     let passes: usize = args.next().map_or(Ok(10), |s| s.parse())?;
+    let mode = args.next().unwrap_or_else(|| "none".to_owned());
+    let pinhole = CameraModel::from_hfov(width, height, 60f64.to_radians())?;
+    let camera = match mode.as_str() {
+        "none" => None,
+        "pinhole" => Some(pinhole),
+        "distorted" => Some(CameraModel {
+            distortion: [-0.12, 0.02],
+            ..pinhole
+        }),
+        other => return Err(format!("unknown mode {other:?} (none, pinhole, distorted)").into()),
+    };
     let count = 30;
     let frames = approach_sequence(&Texture::new(1), width, height, count);
     let ping_pong: Vec<usize> = (0..count).chain((1..count - 1).rev()).collect();
-    let mut pipeline = Pipeline::new(PipelineConfig::default())?;
+    let mut pipeline = Pipeline::new(PipelineConfig {
+        camera,
+        ..PipelineConfig::default()
+    })?;
     let mut times_us = Vec::new();
     let (mut sum_sq, mut measured) = (0.0, 0usize);
     let mut previous: Option<usize> = None;
     for pass in 0..=passes {
         for (step, &index) in ping_pong.iter().enumerate() {
             let t = (pass * ping_pong.len() + step) as f64 / APPROACH_FPS;
+            // A small wobble: the frames are level, so the estimate is off
+            // by the tilt; only the cost is measured here.
+            let rotation = FrameRotation {
+                attitude: Some(Rotation3::from_roll_pitch(1e-3 * t.sin(), 1e-3 * t.cos())),
+                since_previous: Some(Rotation3::from_rotation_vector([1e-5, -1e-5, 1e-5])),
+            };
+            let frame = frames[index].view();
             let start = Instant::now();
-            let m = pipeline.process(frames[index].view(), t)?;
+            let m = match camera {
+                Some(_) => pipeline.process_rotated(frame, t, &rotation)?,
+                None => pipeline.process(frame, t)?,
+            };
             let elapsed = start.elapsed();
             // Pass 0 warms up.
             if pass > 0 {
@@ -58,7 +88,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let chain_us = chain_times(&frames, &ping_pong, passes)?;
     times_us.sort_by(f64::total_cmp);
     println!(
-        "looming {width}x{height}, {} frames: median {:.1} us/frame (p10 {:.1}, p90 {:.1}); \
+        "looming {width}x{height} (rotation: {mode}), {} frames: median {:.1} us/frame (p10 {:.1}, p90 {:.1}); \
          divergence RMS error {:.4} 1/s over {measured} frame pairs",
         times_us.len(),
         percentile(&times_us, 0.5),

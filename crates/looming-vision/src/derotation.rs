@@ -118,6 +118,15 @@ mod tests {
         CameraModel::from_hfov(320, 240, 60f64.to_radians()).unwrap()
     }
 
+    /// `tracks` through [`correct_tracks`] with the test camera, without a
+    /// previous attitude.
+    fn corrected(rotation: &FrameRotation, tracks: &[Track]) -> Vec<Track> {
+        let mut output = Vec::new();
+        let pair = PairRotation::new(rotation, None);
+        correct_tracks(&camera(), &pair, tracks, &mut output);
+        output
+    }
+
     fn track(from: [f32; 2], to: [f32; 2]) -> Track {
         Track {
             from,
@@ -150,13 +159,7 @@ mod tests {
             attitude: None,
             since_previous: Some(relative),
         };
-        let mut corrected = Vec::new();
-        correct_tracks(
-            &camera,
-            &PairRotation::new(&rotation, None),
-            &tracks,
-            &mut corrected,
-        );
+        let corrected = corrected(&rotation, &tracks);
         for (c, t) in corrected.iter().zip(&tracks) {
             assert!((c.to[0] - t.to[0]).abs() < 1e-3, "{c:?}");
             assert!((c.to[1] - t.to[1]).abs() < 1e-3, "{c:?}");
@@ -170,11 +173,8 @@ mod tests {
     /// Without any rotation and without distortion the points do not move.
     #[test]
     fn no_rotation_leaves_pinhole_points_unchanged() {
-        let camera = camera();
         let tracks = [track([10.25, 200.5], [11.0, 201.75])];
-        let mut corrected = Vec::new();
-        let pair = PairRotation::new(&FrameRotation::default(), None);
-        correct_tracks(&camera, &pair, &tracks, &mut corrected);
+        let corrected = corrected(&FrameRotation::default(), &tracks);
         assert!((corrected[0].from[0] - 10.25).abs() < 1e-4);
         assert!((corrected[0].to[1] - 201.75).abs() < 1e-4);
     }
@@ -203,19 +203,12 @@ mod tests {
 
     #[test]
     fn points_beyond_the_horizon_are_dropped() {
-        let camera = camera();
         let tracks = [track([160.0, 120.0], [160.0, 120.0])];
         let rotation = FrameRotation {
             attitude: Some(Rotation3::from_roll_pitch(1.6, 0.0)),
             since_previous: None,
         };
-        let mut corrected = Vec::new();
-        correct_tracks(
-            &camera,
-            &PairRotation::new(&rotation, None),
-            &tracks,
-            &mut corrected,
-        );
+        let corrected = corrected(&rotation, &tracks);
         assert_eq!(corrected[0].status, TrackStatus::OutOfImage);
     }
 }

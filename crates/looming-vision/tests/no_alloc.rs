@@ -1,4 +1,5 @@
-//! Once warm, `Pipeline::process` does not touch the heap.
+//! Once warm, `Pipeline::process` and `Pipeline::process_rotated` do not
+//! touch the heap.
 //!
 //! A counting global allocator records allocations made on the test's own
 //! thread while counting is switched on.
@@ -10,7 +11,8 @@ use std::cell::Cell;
 
 use looming_vision::synthetic::{Texture, render};
 use looming_vision::{
-    DivergenceMethod, PairSampling, PairsConfig, Pipeline, PipelineConfig, RobustConfig,
+    CameraModel, DivergenceMethod, FrameRotation, PairSampling, PairsConfig, Pipeline,
+    PipelineConfig, RobustConfig, Rotation3,
 };
 
 thread_local! {
@@ -63,20 +65,23 @@ fn allocations_while<F: FnOnce()>(f: F) -> usize {
     ALLOCATIONS.with(|n| n.get())
 }
 
-#[test]
-fn process_does_not_allocate_once_warm() {
-    let texture = Texture::new(7);
-    // An approach with drift, then a blank stretch, then texture again.
-    let frames: Vec<_> = (0..40)
+/// An approach with drift, then a blank stretch, then texture again.
+fn approach_with_a_blank_stretch(texture: &Texture) -> Vec<looming_vision::GrayBuffer> {
+    (0..40)
         .map(|k| {
             let z = 5.0 - 0.03 * f64::from(k);
-            let mut frame = render(&texture, 320, 240, 5.0 / z, [0.4 * f64::from(k), 0.0]);
+            let mut frame = render(texture, 320, 240, 5.0 / z, [0.4 * f64::from(k), 0.0]);
             if (20..24).contains(&k) {
                 frame.as_mut_slice().fill(90);
             }
             frame
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn process_does_not_allocate_once_warm() {
+    let frames = approach_with_a_blank_stretch(&Texture::new(7));
     let methods = [
         DivergenceMethod::default(),
         DivergenceMethod::PairsMean(PairsConfig {
@@ -107,4 +112,43 @@ fn process_does_not_allocate_once_warm() {
         assert_eq!(count, 0, "{method:?} allocated {count} times");
         assert!(good >= 25, "{method:?}: only {good} measurements");
     }
+}
+
+#[test]
+fn process_rotated_does_not_allocate_once_warm() {
+    let frames = approach_with_a_blank_stretch(&Texture::new(7));
+    let camera = CameraModel {
+        distortion: [-0.05, 0.01],
+        ..CameraModel::from_hfov(320, 240, 1.0).unwrap()
+    };
+    let mut pipeline = Pipeline::new(PipelineConfig {
+        camera: Some(camera),
+        ..PipelineConfig::default()
+    })
+    .unwrap();
+    let rotation = |k: usize| {
+        let t = k as f64 / 30.0;
+        FrameRotation {
+            attitude: Some(Rotation3::from_roll_pitch(0.02 * t.sin(), -0.01 * t)),
+            since_previous: Some(Rotation3::from_rotation_vector([1e-3, -2e-3, 5e-4])),
+        }
+    };
+    for (k, frame) in frames.iter().enumerate().take(5) {
+        pipeline
+            .process_rotated(frame.view(), k as f64 / 30.0, &rotation(k))
+            .unwrap();
+    }
+    let mut good = 0;
+    let count = allocations_while(|| {
+        for (k, frame) in frames.iter().enumerate().skip(5) {
+            let m = pipeline
+                .process_rotated(frame.view(), k as f64 / 30.0, &rotation(k))
+                .unwrap();
+            if m.divergence_per_s.is_some() {
+                good += 1;
+            }
+        }
+    });
+    assert_eq!(count, 0, "process_rotated allocated {count} times");
+    assert!(good >= 25, "only {good} measurements");
 }
