@@ -11,8 +11,19 @@
 //!             └──────────▶ LkTracker (forward–backward) ◀─────┘
 //!                               │ tracks
 //!                               ▼
-//!                    DivergenceEstimator ─▶ Measurement (raw D; filtering is the caller's)
+//!          derotation (process_rotated: CameraModel + FrameRotation →
+//!                      virtual level pinhole camera, per track)
+//!                               │
+//!                               ▼
+//!                    DivergenceEstimator ─▶ Measurement (raw D)
 //! ```
+//!
+//! The pipeline returns the raw divergence of each frame pair: low-pass
+//! filtering, outlier gating and the estimator belong to the caller's loop.
+//! Every config type validates on construction (a
+//! [`VisionError::InvalidConfig`] names the setting, nothing is clamped);
+//! with the `serde` feature they all derive `Serialize` / `Deserialize`
+//! (unknown fields refused, missing ones defaulted).
 //!
 //! - [`GrayImage`] / [`GrayBuffer`] — borrowed view and owned buffer.
 //! - [`pyramid`] — Gaussian pyramid (`[1 4 6 4 1]/16`, OpenCV's `pyrDown`).
