@@ -72,14 +72,14 @@
 
 extern crate alloc;
 
-mod camera;
+pub mod camera;
 pub mod derotation;
 pub mod divergence;
 mod error;
 pub mod fast;
 mod image;
 pub mod lk;
-mod motion;
+pub mod motion;
 mod pipeline;
 pub mod pyramid;
 pub mod rng;

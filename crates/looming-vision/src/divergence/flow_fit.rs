@@ -28,7 +28,7 @@
 //! the inliers (pixels).
 //!
 //! **Fit.** RANSAC over minimal samples of 3 points (seeded
-//! [`SeededRng`](crate::rng::SeededRng)), inliers within `inlier_threshold_px` of the model flow,
+//! [`SeededRng`]), inliers within `inlier_threshold_px` of the model flow,
 //! then a least-squares refit on the best inlier set, the inliers
 //! recomputed with the refit model, and a last refit.
 

@@ -4,7 +4,7 @@
 //! `D = (1/N) Σ (d_prev,i − d_curr,i) / d_prev,i / dt` (1/s). Approaching
 //! the surface makes distances grow (`d_curr > d_prev`), so `D < 0`,
 //! matching `D = Vz / Z`. Pairs are either all `n (n − 1) / 2` pairs of
-//! tracked points, or a fixed number drawn with a seeded [`SeededRng`](crate::rng::SeededRng)
+//! tracked points, or a fixed number drawn with a seeded [`SeededRng`]
 //! (Paparazzi draws 100). A plain mean: one bad track moves it, and short
 //! baselines amplify position noise (`σ_ratio ≈ √2 σ_px / d_prev`).
 

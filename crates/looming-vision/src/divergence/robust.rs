@@ -5,7 +5,7 @@
 //! pairs at least `min_baseline_px` apart in the previous frame (short
 //! baselines amplify position noise) and with a statistic that ignores a
 //! minority of bad tracks. With more than `max_pairs` pairs, `max_pairs`
-//! random pairs are drawn with a seeded [`SeededRng`](crate::rng::SeededRng).
+//! random pairs are drawn with a seeded [`SeededRng`].
 
 use alloc::vec::Vec;
 
