@@ -42,9 +42,12 @@ fn true_height(frames: &[(f64, f64)], t_s: f64) -> f64 {
     z0 + (t_s - t0) / (t1 - t0) * (z1 - z0)
 }
 
-/// Rows of the estimate: (t, height, var_height, observable), and the
-/// truth at each.
-fn estimate(dir: &Path, extra: &[&str]) -> (Vec<(f64, f64, f64, bool, f64)>, String) {
+/// One output row with the truth at its time: (t s, height m, var_height
+/// m², height_observable, true height m).
+type Row = (f64, f64, f64, bool, f64);
+
+/// Rows of the estimate, and its standard error.
+fn estimate(dir: &Path, extra: &[&str]) -> (Vec<Row>, String) {
     let (header, rows) = read_csv(&dir.join("frames.csv"));
     let (t_col, z_col) = (
         header.iter().position(|c| c == "t").unwrap(),
@@ -151,7 +154,7 @@ fn a_constant_divergence_descent_from_a_wrong_guess_never_claims_a_wrong_height(
     );
     // Where the output calls the height observable, the truth is within
     // three of its standard deviations.
-    let wrongly_sure = |rows: &[(f64, f64, f64, bool, f64)]| {
+    let wrongly_sure = |rows: &[Row]| {
         rows.iter()
             .filter(|&&(_, z, var, observable, truth)| {
                 observable && (z - truth).abs() > 3.0 * var.sqrt()
