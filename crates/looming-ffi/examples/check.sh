@@ -22,6 +22,12 @@ cc -std=c11 -O2 -Wall -Wextra -Werror -pedantic -I"$root/crates/looming-ffi/incl
     $(pkg-config --libs libpng 2>/dev/null || echo -lpng) -lgcc_s -lpthread -lm -ldl \
     -o "$work/divergence"
 
+# The docs' minimal program, linked with the one command docs/c-api.md gives.
+cc -std=c11 -O2 -Wall -Wextra -Werror -pedantic "$here/minimal.c" -I"$root/crates/looming-ffi/include" \
+    "$release/liblooming_ffi.a" -lgcc_s -lpthread -lm -ldl -o "$work/minimal"
+"$work/minimal" >"$work/minimal.txt"
+echo "minimal.c: $(wc -l <"$work/minimal.txt") frames, last: $(tail -1 "$work/minimal.txt")"
+
 compare() { # name, then `looming render` options
     local name="$1"; shift
     "$release/looming" render "$work/$name" "$@" >/dev/null
