@@ -103,7 +103,7 @@ fn measure(width: usize, height: usize) -> Result<Figures, Box<dyn std::error::E
         })
         .collect();
     let (before, _) = HEAP.mark();
-    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut pipeline = Pipeline::new(PipelineConfig::default())?;
     let (warm, measured) = frames.split_at(WARM_FRAMES);
     for (t_s, frame) in warm {
         pipeline.process(frame.view(), *t_s)?;

@@ -112,8 +112,11 @@ fn vision_status(error: VisionError) -> i32 {
         VisionError::InvalidDimensions { .. }
         | VisionError::InvalidStride { .. }
         | VisionError::BufferTooSmall { .. }
-        | VisionError::FrameSizeChanged { .. } => LOOMING_ERR_BAD_FRAME,
-        VisionError::NonFiniteTime { .. } => LOOMING_ERR_INVALID_ARGUMENT,
+        | VisionError::FrameSizeChanged { .. }
+        | VisionError::CameraModelMismatch { .. } => LOOMING_ERR_BAD_FRAME,
+        VisionError::NonFiniteTime { .. }
+        | VisionError::InvalidConfig { .. }
+        | VisionError::MissingCameraModel => LOOMING_ERR_INVALID_ARGUMENT,
         VisionError::NonIncreasingTime { .. } => LOOMING_ERR_NON_INCREASING_TIME,
     }
 }
@@ -139,7 +142,7 @@ fn frame_span(width: usize, height: usize, stride: usize) -> Option<usize> {
 pub extern "C" fn looming_pipeline_new() -> *mut LoomingPipeline {
     guarded_new(|| {
         Some(Box::new(LoomingPipeline {
-            pipeline: Pipeline::new(PipelineConfig::default()),
+            pipeline: Pipeline::new(PipelineConfig::default()).ok()?,
             poisoned: false,
         }))
     })

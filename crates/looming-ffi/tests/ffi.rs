@@ -59,7 +59,7 @@ impl Drop for Handle {
 fn pipeline_agrees_with_the_rust_pipeline_bit_for_bit() {
     let frames = approach(5, 12);
     let handle = Handle::new();
-    let mut rust = Pipeline::new(PipelineConfig::default());
+    let mut rust = Pipeline::new(PipelineConfig::default()).unwrap_or_else(|e| panic!("{e}"));
     let mut measured = 0;
     for (t_s, frame) in &frames {
         let mut out = LoomingMeasurement::default();

@@ -20,7 +20,7 @@ pub const LOOMING_NOSTD_OK: i32 = 0;
 pub const LOOMING_NOSTD_BUSY: i32 = -1;
 /// The arena is too small for this frame size.
 pub const LOOMING_NOSTD_OUT_OF_MEMORY: i32 = -2;
-/// The pipeline refused a frame (zero size).
+/// The pipeline refused its settings or a frame (zero size).
 pub const LOOMING_NOSTD_VISION_FAILED: i32 = -3;
 /// The frame pair gave no divergence (too few corners or tracks).
 pub const LOOMING_NOSTD_NOT_MEASURED: i32 = -4;
@@ -102,7 +102,8 @@ fn run(width: usize, height: usize) -> Result<(f64, f64), i32> {
     let texture = Texture::new(TEXTURE_SEED);
     let first = render(&texture, width, height, 1.0, [0.0, 0.0]);
     let second = render(&texture, width, height, SCALE_STEP, [0.0, 0.0]);
-    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut pipeline =
+        Pipeline::new(PipelineConfig::default()).map_err(|_| LOOMING_NOSTD_VISION_FAILED)?;
     pipeline
         .process(first.view(), 0.0)
         .map_err(|_| LOOMING_NOSTD_VISION_FAILED)?;
