@@ -3,11 +3,13 @@
  * (the vision pipeline on a generated frame pair, true divergence -0.3 1/s)
  * at several frame sizes, and reports what it used:
  *
- * - heap: the arena's high-water mark (bytes),
- * - stack: the demo runs on a thread whose stack this program allocated and
- *   painted with a known byte; afterwards the bytes no longer holding it are
- *   the deepest the stack went. An empty thread's use (glibc keeps its
- *   thread control block and TLS on a user-given stack) is subtracted.
+ * - heap: the arena's high-water mark (bytes) over prepare + second frame,
+ * - stack: the second frame alone (one pipeline frame that tracks and
+ *   estimates, plus one EKF update), and the whole demo, each run on a thread
+ *   whose stack this program allocated and painted with a known byte;
+ *   afterwards the bytes no longer holding it are the deepest the stack went.
+ *   An empty thread's use (glibc keeps its thread control block and TLS on a
+ *   user-given stack) is subtracted.
  *
  * Fails (exit 1) unless every divergence is within 0.05 1/s of -0.3 and the
  * EKF's velocity after one update from 2 m is within 0.1 m/s of D*Z = -0.6.
@@ -23,6 +25,8 @@
 
 int32_t looming_nostd_demo(uint32_t width, uint32_t height, double *divergence_per_s,
                            double *velocity_mps);
+int32_t looming_nostd_prepare(uint32_t width, uint32_t height);
+int32_t looming_nostd_second_frame(double *divergence_per_s, double *velocity_mps);
 size_t looming_nostd_heap_high_water(void);
 size_t looming_nostd_arena_capacity(void);
 
@@ -38,6 +42,12 @@ struct job {
 static void *run_demo(void *arg) {
     struct job *job = arg;
     job->status = looming_nostd_demo(job->width, job->height, &job->divergence_per_s, &job->velocity_mps);
+    return NULL;
+}
+
+static void *run_second_frame(void *arg) {
+    struct job *job = arg;
+    job->status = looming_nostd_second_frame(&job->divergence_per_s, &job->velocity_mps);
     return NULL;
 }
 
@@ -71,19 +81,40 @@ int main(void) {
     size_t baseline = stack_used(run_nothing, NULL);
     printf("arena capacity %zu bytes; an empty thread uses %zu bytes of its stack\n",
            looming_nostd_arena_capacity(), baseline);
-    printf("size,divergence_per_s,ekf_velocity_mps,heap_high_water_bytes,stack_bytes\n");
+    printf("size,divergence_per_s,ekf_velocity_mps,heap_high_water_bytes,"
+           "frame_stack_bytes,demo_stack_bytes\n");
     for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
+        /* One pipeline frame (the tracking one) and an EKF update alone... */
+        struct job frame = {sizes[i][0], sizes[i][1], 1, NAN, NAN};
+        frame.status = looming_nostd_prepare(frame.width, frame.height);
+        size_t frame_used = frame.status == 0 ? stack_used(run_second_frame, &frame) : 0;
+        size_t heap = looming_nostd_heap_high_water();
+        /* ...and the whole demo: rendering, a new pipeline, both frames. */
         struct job job = {sizes[i][0], sizes[i][1], 1, NAN, NAN};
         size_t used = stack_used(run_demo, &job);
-        if (job.status != 0 || used == 0 || !(fabs(job.divergence_per_s + 0.3) < 0.05) ||
-            !(fabs(job.velocity_mps + 0.6) < 0.1)) {
-            fprintf(stderr, "%ux%u: status %d, divergence %g (expected -0.3 +- 0.05), velocity %g\n",
-                    job.width, job.height, job.status, job.divergence_per_s, job.velocity_mps);
+        int ok = 1;
+        for (int j = 0; j < 2; j++) {
+            const struct job *run = j == 0 ? &frame : &job;
+            if (run->status != 0 || !(fabs(run->divergence_per_s + 0.3) < 0.05) ||
+                !(fabs(run->velocity_mps + 0.6) < 0.1)) {
+                fprintf(stderr,
+                        "%ux%u: status %d, divergence %g (expected -0.3 +- 0.05), velocity %g\n",
+                        run->width, run->height, run->status, run->divergence_per_s,
+                        run->velocity_mps);
+                ok = 0;
+            }
+        }
+        if (!ok || frame_used <= baseline || used <= baseline) {
             failures++;
             continue;
         }
-        printf("%ux%u,%.6f,%.6f,%zu,%zu\n", job.width, job.height, job.divergence_per_s,
-               job.velocity_mps, looming_nostd_heap_high_water(), used - baseline);
+        printf("%ux%u,%.6f,%.6f,%zu,%zu,%zu\n", job.width, job.height, job.divergence_per_s,
+               job.velocity_mps, heap, frame_used - baseline, used - baseline);
+    }
+    /* The second frame needs a prepared pipeline. */
+    if (looming_nostd_second_frame(NULL, NULL) != -6) {
+        fprintf(stderr, "second frame without prepare: expected LOOMING_NOSTD_NOT_PREPARED (-6)\n");
+        failures++;
     }
     /* A frame too large for the arena is refused, not an abort. */
     double d = 0.0;

@@ -14,10 +14,12 @@
 //! and this one would both be defined: the build fails with a duplicate
 //! lang item (`panic_impl`). Building this crate is therefore the check.
 //!
-//! It exports C functions (see `looming_nostd.h`): [`looming_nostd_demo`]
+//! It exports C functions (declared in `harness.c`): [`looming_nostd_demo`]
 //! runs the default [`Pipeline`](looming_vision::Pipeline) on a
 //! procedurally generated frame pair (a 1 % expansion in 1/30 s, true
 //! divergence −0.3 1/s) and one update of the paper's EKF with the result;
+//! [`looming_nostd_prepare`] and [`looming_nostd_second_frame`] split it so
+//! that one pipeline frame can be measured alone;
 //! [`looming_nostd_heap_high_water`] reports the arena's high-water mark.
 //! `harness.c` links it into a C program, runs it on a thread whose stack
 //! it painted, and reports the heap and stack used.
@@ -32,9 +34,10 @@ pub mod arena;
 mod demo;
 
 pub use demo::{
-    LOOMING_NOSTD_BUSY, LOOMING_NOSTD_EKF_FAILED, LOOMING_NOSTD_NOT_MEASURED, LOOMING_NOSTD_OK,
-    LOOMING_NOSTD_OUT_OF_MEMORY, LOOMING_NOSTD_VISION_FAILED, looming_nostd_arena_capacity,
-    looming_nostd_demo, looming_nostd_heap_high_water,
+    LOOMING_NOSTD_BUSY, LOOMING_NOSTD_EKF_FAILED, LOOMING_NOSTD_NOT_MEASURED,
+    LOOMING_NOSTD_NOT_PREPARED, LOOMING_NOSTD_OK, LOOMING_NOSTD_OUT_OF_MEMORY,
+    LOOMING_NOSTD_VISION_FAILED, looming_nostd_arena_capacity, looming_nostd_demo,
+    looming_nostd_heap_high_water, looming_nostd_prepare, looming_nostd_second_frame,
 };
 
 /// The allocator of the whole library: 8 MiB of static memory (in `.bss`,
