@@ -10,6 +10,8 @@ root="$(cd "$here/../.." && pwd)"
 target="${CARGO_TARGET_DIR:-$root/target}/nostd"
 cargo fmt --check --manifest-path "$here/Cargo.toml"
 cargo clippy --release --locked --manifest-path "$here/Cargo.toml" --target-dir "$target" -- -D warnings
+cargo clippy --locked --all-targets --manifest-path "$here/Cargo.toml" --target-dir "$target" -- -D warnings
+cargo test --locked --manifest-path "$here/Cargo.toml" --target-dir "$target"
 cargo build --release --locked --manifest-path "$here/Cargo.toml" --target-dir "$target"
 lib="$target/release/liblooming_nostd.a"
 work="$(mktemp -d)"

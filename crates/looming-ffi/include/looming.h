@@ -219,8 +219,9 @@ int32_t looming_pipeline_reset(looming_pipeline *pipeline);
 // # Safety
 //
 // `pipeline` is NULL or a live handle, not used concurrently; `pixels` is
-// NULL or readable for `(height − 1)·stride + width` bytes; `out` is NULL
-// or valid for writing one `looming_measurement`.
+// NULL or readable for `(height − 1)·stride + width` bytes, not written
+// during the call; `out` is NULL or valid for writing one
+// `looming_measurement`, and does not overlap the pixels.
 int32_t looming_pipeline_process(looming_pipeline *pipeline, const uint8_t *pixels, uint32_t width, uint32_t height, size_t stride, double t_s, looming_measurement *out);
 
 // A static, NUL-terminated English message for `status` (never NULL,

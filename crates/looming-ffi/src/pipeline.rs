@@ -210,8 +210,9 @@ pub unsafe extern "C" fn looming_pipeline_reset(pipeline: *mut LoomingPipeline) 
 /// # Safety
 ///
 /// `pipeline` is NULL or a live handle, not used concurrently; `pixels` is
-/// NULL or readable for `(height − 1)·stride + width` bytes; `out` is NULL
-/// or valid for writing one `looming_measurement`.
+/// NULL or readable for `(height − 1)·stride + width` bytes, not written
+/// during the call; `out` is NULL or valid for writing one
+/// `looming_measurement`, and does not overlap the pixels.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn looming_pipeline_process(
     pipeline: *mut LoomingPipeline,

@@ -155,3 +155,67 @@ unsafe impl<const N: usize> GlobalAlloc for Arena<N> {
         moved
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layout(size: usize, align: usize) -> Layout {
+        Layout::from_size_align(size, align).unwrap_or_else(|_| unreachable!())
+    }
+
+    #[test]
+    fn blocks_are_aligned_disjoint_and_bounded() {
+        let arena = Arena::<1024>::new();
+        let base = arena.base();
+        // SAFETY: allocation has no precondition beyond a non-zero size;
+        // the blocks are only compared, never dereferenced.
+        let (a, b, c) = unsafe {
+            (
+                arena.alloc(layout(3, 1)),
+                arena.alloc(layout(8, 8)),
+                arena.alloc(layout(16, 64)),
+            )
+        };
+        assert_eq!(a as usize, base);
+        assert_eq!(b as usize % 8, 0);
+        assert!(b as usize >= a as usize + 3);
+        assert_eq!(c as usize % 64, 0);
+        assert!(c as usize >= b as usize + 8);
+        assert_eq!(arena.in_use(), c as usize + 16 - base);
+        // Too large: null, nothing changes.
+        let used = arena.in_use();
+        // SAFETY: as above.
+        let too_large = unsafe { arena.alloc(layout(1024, 1)) };
+        assert!(too_large.is_null());
+        assert_eq!(arena.in_use(), used);
+        assert_eq!(arena.high_water(), used);
+    }
+
+    #[test]
+    fn the_top_block_is_given_back_and_grows_in_place() {
+        let arena = Arena::<256>::new();
+        // SAFETY: every block is passed back with the layout it has now,
+        // and read or written only within its size while alive; nothing is
+        // used after the reset.
+        unsafe {
+            let a = arena.alloc(layout(16, 8));
+            let b = arena.alloc(layout(16, 8));
+            let grown = arena.realloc(b, layout(16, 8), 64);
+            assert_eq!(grown, b); // the top grows in place
+            assert_eq!(arena.in_use(), b as usize + 64 - arena.base());
+            a.write(7);
+            let moved = arena.realloc(a, layout(16, 8), 32); // not the top: moves
+            assert_ne!(moved, a);
+            assert_eq!(moved.read(), 7);
+            arena.dealloc(moved, layout(32, 8)); // the top again: given back
+            assert_eq!(arena.in_use(), b as usize + 64 - arena.base());
+            arena.dealloc(b, layout(64, 8));
+            assert_eq!(arena.in_use(), b as usize - arena.base());
+            let high = arena.high_water();
+            assert!(high >= 16 + 64 + 32);
+            arena.reset();
+            assert_eq!((arena.in_use(), arena.high_water()), (0, 0));
+        }
+    }
+}

@@ -26,7 +26,10 @@
 //!
 //! Units: divergence in 1/s (< 0 approaching), velocity in m/s (< 0
 //! descending), time in s.
-#![no_std]
+// `cargo test` builds the crate with std's test harness (unit tests of the
+// arena); the library itself is `no_std`, with its allocator and panic
+// handler.
+#![cfg_attr(not(test), no_std)]
 
 extern crate alloc;
 
@@ -42,11 +45,12 @@ pub use demo::{
 
 /// The allocator of the whole library: 8 MiB of static memory (in `.bss`,
 /// not in the library file), enough for a 640×480 pipeline.
-#[global_allocator]
+#[cfg_attr(not(test), global_allocator)]
 static ARENA: arena::Arena<{ 8 << 20 }> = arena::Arena::new();
 
 /// On a panic (a bug: the library does not panic on any input), spin
 /// forever: no unwinding, no output device assumed.
+#[cfg(not(test))]
 #[panic_handler]
 fn panic(_info: &core::panic::PanicInfo<'_>) -> ! {
     loop {
