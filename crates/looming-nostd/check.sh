@@ -4,15 +4,19 @@
 # (divergence of a generated frame pair, heap and stack used), and prints
 # the library's size and what it adds to a linked program.
 # Usage: crates/looming-nostd/check.sh
+#
+# Not --locked: this crate has its own Cargo.lock (its own workspace), which
+# a dependency change in looming-core or looming-vision would make stale;
+# cargo then updates it (the lock is checked in for reproducibility).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 target="${CARGO_TARGET_DIR:-$root/target}/nostd"
 cargo fmt --check --manifest-path "$here/Cargo.toml"
-cargo clippy --release --locked --manifest-path "$here/Cargo.toml" --target-dir "$target" -- -D warnings
-cargo clippy --locked --all-targets --manifest-path "$here/Cargo.toml" --target-dir "$target" -- -D warnings
-cargo test --locked --manifest-path "$here/Cargo.toml" --target-dir "$target"
-cargo build --release --locked --manifest-path "$here/Cargo.toml" --target-dir "$target"
+cargo clippy --release --manifest-path "$here/Cargo.toml" --target-dir "$target" -- -D warnings
+cargo clippy --all-targets --manifest-path "$here/Cargo.toml" --target-dir "$target" -- -D warnings
+cargo test --manifest-path "$here/Cargo.toml" --target-dir "$target"
+cargo build --release --manifest-path "$here/Cargo.toml" --target-dir "$target"
 lib="$target/release/liblooming_nostd.a"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
