@@ -94,11 +94,18 @@ enum Filter {
 
 /// Runs `looming estimate`.
 pub fn run(args: &EstimateArgs) -> Result<()> {
-    let is_log = args.input.is_file()
-        && args
-            .input
-            .extension()
-            .is_some_and(|extension| extension.eq_ignore_ascii_case("csv"));
+    // A measurements log is a CSV file (or, without --imu, any path that is
+    // not a directory: its reader then says what is wrong with it).
+    let extension = args
+        .input
+        .extension()
+        .map(|extension| extension.to_string_lossy().to_ascii_lowercase());
+    let is_video = extension
+        .as_deref()
+        .is_some_and(|extension| VIDEO_EXTENSIONS.contains(&extension));
+    let is_log = !args.input.is_dir()
+        && !is_video
+        && (args.imu.is_none() || extension.as_deref() == Some("csv"));
     let filter = args
         .filter
         .unwrap_or(if is_log { Filter::Ekf } else { Filter::EkfBias });
@@ -111,11 +118,14 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             args.input.display()
         ),
         (None, false) => bail!(
-            "{}: not a measurements CSV; a sequence directory or a video needs --imu IMU.csv and --hfov-deg or --focal-px (or run `looming divergence` on it)",
+            "{}: a recorded flight (sequence directory or video) needs --imu IMU.csv and --hfov-deg or --focal-px (or run `looming divergence` on it)",
             args.input.display()
         ),
     }
 }
+
+/// File extensions taken for a video, not a measurements log.
+const VIDEO_EXTENSIONS: [&str; 7] = ["mp4", "mkv", "avi", "mov", "webm", "m4v", "h264"];
 
 /// The estimator the options describe.
 fn estimator_config(args: &EstimateArgs, filter: Filter, is_log: bool) -> EstimatorConfig {
