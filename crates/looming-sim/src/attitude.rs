@@ -192,10 +192,11 @@ pub fn rotation_from_vector(theta_rad: [f64; 3]) -> Matrix3 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn max_difference(a: &Matrix3, b: &Matrix3) -> f64 {
+    /// Largest absolute difference between two matrices' entries.
+    pub(crate) fn max_difference(a: &Matrix3, b: &Matrix3) -> f64 {
         (0..9)
             .map(|index| (a[index / 3][index % 3] - b[index / 3][index % 3]).abs())
             .fold(0.0, f64::max)

@@ -7,23 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{assert_fails, assert_success, looming};
-
-/// Parsed output: header and rows of cells.
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|line| line.split(',').map(str::to_owned).collect())
-        .collect();
-    (header, rows)
-}
+use common::{assert_fails, assert_success, looming, read_csv};
 
 /// Renders a constant-divergence approach and measures it; returns the RMS
 /// error of the raw divergence against `divergence_true` and the fraction of

@@ -8,7 +8,7 @@ mod common;
 use std::path::Path;
 use std::process::Output;
 
-use common::{assert_fails, looming};
+use common::{assert_fails, looming, read_csv};
 
 fn entries(folder: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(folder)
@@ -88,22 +88,16 @@ fn writes_frames_and_ground_truth() {
 
 /// A CSV file as its header and numeric rows.
 fn read_table(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|line| {
-            line.split(',')
+    let (header, rows) = read_csv(path);
+    let numbers = rows
+        .iter()
+        .map(|row| {
+            row.iter()
                 .map(|cell| cell.parse::<f64>().unwrap_or(f64::NAN))
                 .collect()
         })
         .collect();
-    (header, rows)
+    (header, numbers)
 }
 
 /// The gyro's rotation from `t_a` to `t_b`: the product of `exp([ω]× dt)`

@@ -418,11 +418,6 @@ impl TiltedView {
         let per_metre = |level: &'a MipLevel| (level, 1.0 / level.texel_w_m, 1.0 / level.texel_h_m);
         let fine = per_metre(fine);
         let coarse = coarse.map(|(level, weight)| (per_metre(level), weight));
-        let lookup = |(level, per_w, per_h): &(&MipLevel, f64, f64), x_m: f64, y_m: f64| {
-            let column = MipLevel::tap_texels(x_m * per_w - 0.5, level.width);
-            let row = MipLevel::tap_texels(y_m * per_h - 0.5, level.height);
-            level.bilinear(column, row)
-        };
         let column = |axis: usize| {
             [
                 self.rotation[0][axis],
@@ -448,8 +443,8 @@ impl TiltedView {
                         let scale = self.height_m / down;
                         let x_m = self.x_m + scale * (base[0] + a * along_u[0]);
                         let y_m = self.y_m + scale * (base[1] + a * along_u[1]);
-                        let value = lookup(&fine, x_m, y_m);
-                        *sum += match &coarse {
+                        let value = lookup(fine, x_m, y_m);
+                        *sum += match coarse {
                             None => value,
                             Some((level, weight)) => {
                                 value + (lookup(level, x_m, y_m) - value) * weight
@@ -461,6 +456,15 @@ impl TiltedView {
             store_row(image_row, row_sum, normalization, None);
         }
     }
+}
+
+/// Bilinear value of `level` at the ground point `(x_m, y_m)`, with the
+/// level's texels per metre `per_w`, `per_h` (the tilted path's inner step).
+#[inline(always)]
+fn lookup((level, per_w, per_h): (&MipLevel, f64, f64), x_m: f64, y_m: f64) -> f32 {
+    let column = MipLevel::tap_texels(x_m * per_w - 0.5, level.width);
+    let row = MipLevel::tap_texels(y_m * per_h - 0.5, level.height);
+    level.bilinear(column, row)
 }
 
 /// Seed of one frame's noise: the options' seed mixed with the frame index.

@@ -260,7 +260,8 @@ impl Flight {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::attitude::{Matrix3, mul, rotation_from_vector};
+    use crate::attitude::tests::max_difference;
+    use crate::attitude::{mul, rotation_from_vector};
 
     fn flight() -> Flight {
         Flight {
@@ -295,12 +296,6 @@ mod tests {
         }
         let (start, _) = Wobble::with_amplitude(0.1).at(0.0);
         assert_eq!((start.roll_rad, start.pitch_rad), (0.0, 0.1));
-    }
-
-    fn max_difference(a: &Matrix3, b: &Matrix3) -> f64 {
-        (0..9)
-            .map(|index| (a[index / 3][index % 3] - b[index / 3][index % 3]).abs())
-            .fold(0.0, f64::max)
     }
 
     /// Integrating the body rates (midpoint rule on the rotation group,

@@ -1,7 +1,8 @@
 //! Running the `looming` binary in the end-to-end tests, and checking how
 //! it ended.
-#![allow(dead_code, clippy::expect_used)]
+#![allow(dead_code, clippy::expect_used, clippy::unwrap_used)]
 
+use std::path::Path;
 use std::process::{Command, Output};
 
 /// Runs the built `looming` binary with `args`.
@@ -33,4 +34,20 @@ pub fn assert_fails(output: &Output, expected: &[&str]) {
     for text in expected {
         assert!(stderr.contains(text), "{text:?} not in: {stderr}");
     }
+}
+
+/// A CSV file (written by looming) as its header and rows of cells.
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|line| line.split(',').map(str::to_owned).collect())
+        .collect();
+    (header, rows)
 }
