@@ -111,6 +111,27 @@ impl Attitude {
         mul(&rotation_y(self.pitch_rad), &rotation_x(self.roll_rad))
     }
 
+    /// The angles of a rotation `R` (camera axes into the world frame):
+    /// the inverse of [`Self::camera_to_world`], pitch in [−π/2, π/2],
+    /// roll and yaw in (−π, π]. At pitch ±π/2 (optical axis horizontal)
+    /// roll and yaw are not separable; all of it goes to roll.
+    pub fn from_camera_to_world(rotation: &Matrix3) -> Self {
+        let pitch_rad = (-rotation[2][0]).clamp(-1.0, 1.0).asin();
+        let (roll_rad, yaw_rad) = if rotation[2][0].abs() < 1.0 - 1e-12 {
+            (
+                rotation[2][1].atan2(rotation[2][2]),
+                rotation[1][0].atan2(rotation[0][0]),
+            )
+        } else {
+            ((-rotation[1][2]).atan2(rotation[1][1]), 0.0)
+        };
+        Self {
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+        }
+    }
+
     /// Body rates in camera axes (rad/s) while the angles change at `rates`.
     pub fn body_rates(&self, rates: &AttitudeRates) -> [f64; 3] {
         let (sin_roll, cos_roll) = self.roll_rad.sin_cos();
@@ -257,6 +278,34 @@ pub(crate) mod tests {
             let expected = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]];
             assert!(max_difference(&skew, &expected) < 1e-8, "{skew:?}");
         }
+    }
+
+    #[test]
+    fn angles_come_back_from_the_rotation() {
+        for (roll, pitch, yaw) in [
+            (0.1, -0.2, 0.3),
+            (-2.5, 1.2, -3.0),
+            (0.0, 0.0, 0.0),
+            (3.0, -0.05, 1.5),
+        ] {
+            let attitude = Attitude {
+                roll_rad: roll,
+                pitch_rad: pitch,
+                yaw_rad: yaw,
+            };
+            let back = Attitude::from_camera_to_world(&attitude.camera_to_world());
+            assert!((back.roll_rad - roll).abs() < 1e-12, "{back:?}");
+            assert!((back.pitch_rad - pitch).abs() < 1e-12, "{back:?}");
+            assert!((back.yaw_rad - yaw).abs() < 1e-12, "{back:?}");
+        }
+        // Gimbal lock: the rotation is still reproduced.
+        let locked = Attitude {
+            roll_rad: 0.4,
+            pitch_rad: core::f64::consts::FRAC_PI_2,
+            yaw_rad: 0.0,
+        };
+        let back = Attitude::from_camera_to_world(&locked.camera_to_world());
+        assert!(max_difference(&back.camera_to_world(), &locked.camera_to_world()) < 1e-9);
     }
 
     #[test]
