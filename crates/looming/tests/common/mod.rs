@@ -1,16 +1,39 @@
 //! Running the `looming` binary in the end-to-end tests, and checking how
 //! it ended.
-#![allow(dead_code, clippy::expect_used, clippy::unwrap_used)]
+#![allow(dead_code, clippy::expect_used, clippy::panic)]
 
 use std::path::Path;
 use std::process::{Command, Output};
 
 /// Runs the built `looming` binary with `args`.
 pub fn looming(args: &[&str]) -> Output {
+    looming_with_env(args, &[])
+}
+
+/// Runs the built `looming` binary with `args` and the environment
+/// variables `env` (name, value) set.
+pub fn looming_with_env(args: &[&str], env: &[(&str, &str)]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_looming"))
         .args(args)
+        .envs(env.iter().copied())
         .output()
         .expect("run looming")
+}
+
+/// A CSV file's header and rows of cells (split on commas).
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).expect("read the CSV");
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .expect("a header row")
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|line| line.split(',').map(str::to_owned).collect())
+        .collect();
+    (header, rows)
 }
 
 /// A successful run (the status and stderr in the message otherwise).
@@ -36,18 +59,34 @@ pub fn assert_fails(output: &Output, expected: &[&str]) {
     }
 }
 
-/// A CSV file (written by looming) as its header and rows of cells.
-pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|line| line.split(',').map(str::to_owned).collect())
-        .collect();
-    (header, rows)
+/// Whether FFmpeg is installed; under CI its absence is a failure.
+pub fn ffmpeg_ready() -> bool {
+    let installed = ["ffmpeg", "ffprobe"].iter().all(|program| {
+        Command::new(program)
+            .arg("-version")
+            .output()
+            .is_ok_and(|output| output.status.success())
+    });
+    if !installed {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "ffmpeg and ffprobe are needed for the video tests (CI installs them: .ci/run)"
+        );
+        eprintln!("note: ffmpeg/ffprobe not installed, video test skipped");
+    }
+    installed
+}
+
+/// Runs `ffmpeg -v error -y ARGS`.
+pub fn ffmpeg(args: &[&str]) {
+    let output = Command::new("ffmpeg")
+        .args(["-nostdin", "-v", "error", "-y"])
+        .args(args)
+        .output()
+        .expect("run ffmpeg");
+    assert!(
+        output.status.success(),
+        "ffmpeg {args:?}: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
 }
