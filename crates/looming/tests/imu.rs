@@ -16,7 +16,10 @@ use std::f64::consts::TAU;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use common::{assert_fails, assert_success, ffmpeg, ffmpeg_ready, looming, read_csv};
+use common::{
+    LOSSLESS_H264, assert_fails, assert_success, encode, ffmpeg_ready, looming, read_csv,
+    render_small,
+};
 use looming_vision::synthetic::{GroundPose, Texture, render_pose_into};
 use looming_vision::{CameraModel, GrayBuffer, Rotation3};
 
@@ -182,6 +185,12 @@ fn imu_log_removes_the_wobble_from_the_divergence() {
     let camera = ["--hfov-deg", "60"];
     let imu_text = imu.to_str().unwrap();
     let (level_rms, level_count, _) = run(&level, &level, &[]);
+    // The camera flags alone: points undistorted (a pinhole: unchanged).
+    let (level_camera_rms, _, _) = run(&level, &level, &camera);
+    assert!(
+        (level_camera_rms - level_rms).abs() < 1e-6,
+        "camera flags alone: {level_camera_rms} vs {level_rms}"
+    );
     let (raw_rms, _, _) = run(&wobble, &wobble, &[]);
     let (full_rms, full_count, full_rows) =
         run(&wobble, &wobble, &["--imu", imu_text, camera[0], camera[1]]);
@@ -232,20 +241,7 @@ fn imu_log_removes_the_wobble_from_the_divergence() {
     // output.
     if ffmpeg_ready() {
         let video = folder.path().join("wobble.mp4");
-        let pattern = wobble.join("frame_%05d.png");
-        ffmpeg(&[
-            "-framerate",
-            "30",
-            "-i",
-            pattern.to_str().unwrap(),
-            "-c:v",
-            "libx264",
-            "-qp",
-            "0",
-            "-pix_fmt",
-            "gray",
-            video.to_str().unwrap(),
-        ]);
+        encode(&wobble, "30", &LOSSLESS_H264, &video);
         let (_, _, video_rows) = run(&video, &wobble, &["--imu", imu_text, camera[0], camera[1]]);
         let contract = |rows: &[Vec<String>]| -> Vec<Vec<String>> {
             rows.iter().map(|row| row[..7].to_vec()).collect()
@@ -259,21 +255,10 @@ fn bad_logs_and_camera_flags_fail_with_one_line_and_no_output() {
     let folder = tempfile::tempdir().unwrap();
     // A short flight: 46 frames are not needed to check the input.
     let sequence = folder.path().join("seq");
-    assert_success(&looming(&[
-        "render",
-        sequence.to_str().unwrap(),
-        "--frames",
-        "5",
-        "--texture-px",
-        "256",
-        "--width",
-        "80",
-        "--height-px",
-        "60",
-    ]));
+    render_small(&sequence, 5);
     let out = folder.path().join("out.csv");
     let imu = folder.path().join("imu.csv");
-    let check = |log: &str, extra: &[&str], expected: &[&str]| {
+    let run_with = |log: &str, extra: &[&str]| {
         std::fs::write(&imu, log).unwrap();
         let mut args = vec![
             "divergence",
@@ -284,7 +269,10 @@ fn bad_logs_and_camera_flags_fail_with_one_line_and_no_output() {
             imu.to_str().unwrap(),
         ];
         args.extend_from_slice(extra);
-        assert_fails(&looming(&args), expected);
+        looming(&args)
+    };
+    let check = |log: &str, extra: &[&str], expected: &[&str]| {
+        assert_fails(&run_with(log, extra), expected);
         assert!(!out.exists(), "no output for {log:?} {extra:?}");
     };
     // Frames at 0 … 4/30 s; a good log covers them.
@@ -348,17 +336,9 @@ fn bad_logs_and_camera_flags_fail_with_one_line_and_no_output() {
         &["--focal-px", "100", "--distortion", "0.1"],
         &["--distortion", "comma"],
     );
-    std::fs::write(&imu, good).unwrap();
-    assert_success(&looming(&[
-        "divergence",
-        sequence.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--imu",
-        imu.to_str().unwrap(),
-        "--focal-px",
-        "69.3",
-        "--distortion=-0.05,0.01",
-    ]));
+    assert_success(&run_with(
+        good,
+        &["--focal-px", "69.3", "--distortion=-0.05,0.01"],
+    ));
     assert_eq!(read_csv(&out).1.len(), 4);
 }

@@ -12,7 +12,8 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{
-    assert_fails, assert_success, ffmpeg, ffmpeg_ready, looming, looming_with_env, read_csv,
+    LOSSLESS_H264, assert_fails, assert_success, encode, ffmpeg_ready, looming, looming_with_env,
+    read_csv, render_small,
 };
 
 fn text(path: &Path) -> &str {
@@ -87,20 +88,7 @@ fn lossless_h264_gives_the_sequence_divergence_exactly() {
     let folder = tempfile::tempdir().unwrap();
     let sequence = render(folder.path(), "seq", "coarse", 31, 30.0);
     let video = folder.path().join("seq.mp4");
-    let pattern = sequence.join("frame_%05d.png");
-    ffmpeg(&[
-        "-framerate",
-        "30",
-        "-i",
-        text(&pattern),
-        "-c:v",
-        "libx264",
-        "-qp",
-        "0",
-        "-pix_fmt",
-        "gray",
-        text(&video),
-    ]);
+    encode(&sequence, "30", &LOSSLESS_H264, &video);
     let (sequence_header, sequence_rows) = divergence(&sequence);
     let (video_header, video_rows) = divergence(&video);
     assert_eq!(
@@ -133,20 +121,8 @@ fn high_quality_h264_agrees_with_the_frames_within_compression_noise() {
     // MP4: its ticks (1/15360 s) time 30 fps exactly; MKV would round the
     // times to 1 ms (see docs/formats.md).
     let video = folder.path().join("seq.mp4");
-    let pattern = sequence.join("frame_%05d.png");
-    ffmpeg(&[
-        "-framerate",
-        "30",
-        "-i",
-        text(&pattern),
-        "-c:v",
-        "libx264",
-        "-crf",
-        "10",
-        "-pix_fmt",
-        "yuv420p",
-        text(&video),
-    ]);
+    let options = ["-c:v", "libx264", "-crf", "10", "-pix_fmt", "yuv420p"];
+    encode(&sequence, "30", &options, &video);
     let (sequence_header, sequence_rows) = divergence(&sequence);
     let (video_header, video_rows) = divergence(&video);
     let from_frames = numbers(&sequence_header, &sequence_rows, "divergence");
@@ -209,10 +185,9 @@ fn variable_frame_rate_times_come_from_the_container() {
         "the sequence itself is variable-rate: {steps:?}"
     );
 
-    let pattern = subset.join("frame_%05d.png");
     let encodings: [(&str, &[&str]); 3] = [
-        ("mkv", &["-c:v", "libx264", "-qp", "0", "-pix_fmt", "gray"]),
-        ("mp4", &["-c:v", "libx264", "-qp", "0", "-pix_fmt", "gray"]),
+        ("mkv", &LOSSLESS_H264),
+        ("mp4", &LOSSLESS_H264),
         (
             "avi",
             &["-c:v", "mjpeg", "-q:v", "2", "-pix_fmt", "yuvj420p"],
@@ -220,19 +195,14 @@ fn variable_frame_rate_times_come_from_the_container() {
     ];
     for (container, codec) in encodings {
         let video = folder.path().join(format!("vfr.{container}"));
-        let mut args = vec![
-            "-framerate",
-            "100",
-            "-i",
-            text(&pattern),
+        let mut options = vec![
             "-vf",
             "setpts=(2*N+mod(N\\,2))/100/TB",
             "-fps_mode",
             "passthrough",
         ];
-        args.extend_from_slice(codec);
-        args.push(text(&video));
-        ffmpeg(&args);
+        options.extend_from_slice(codec);
+        encode(&subset, "100", &options, &video);
         let (video_header, video_rows) = divergence(&video);
         assert_eq!(
             numbers(&video_header, &video_rows, "t"),
@@ -253,30 +223,15 @@ fn variable_frame_rate_times_come_from_the_container() {
 fn small_video(folder: &Path, container: &str) -> PathBuf {
     let sequence = folder.join("seq");
     if !sequence.exists() {
-        assert_success(&looming(&[
-            "render",
-            text(&sequence),
-            "--frames",
-            "10",
-            "--texture-px",
-            "256",
-            "--width",
-            "80",
-            "--height-px",
-            "60",
-        ]));
+        render_small(&sequence, 10);
     }
     let video = folder.join(format!("seq.{container}"));
-    let pattern = sequence.join("frame_%05d.png");
     let codec: &[&str] = if container == "avi" {
         &["-c:v", "mpeg4", "-q:v", "2"]
     } else {
-        &["-c:v", "libx264", "-qp", "0", "-pix_fmt", "gray"]
+        &LOSSLESS_H264
     };
-    let mut args = vec!["-framerate", "30", "-i", text(&pattern)];
-    args.extend_from_slice(codec);
-    args.push(text(&video));
-    ffmpeg(&args);
+    encode(&sequence, "30", codec, &video);
     video
 }
 
@@ -350,19 +305,8 @@ fn bad_videos_fail_with_one_line_and_no_output() {
     refused(&truncated(&mp4, "cut.mp4"), &[], &["cut.mp4"]);
     let sequence = folder.join("seq");
     let faststart = folder.join("faststart.mp4");
-    ffmpeg(&[
-        "-framerate",
-        "30",
-        "-i",
-        text(&sequence.join("frame_%05d.png")),
-        "-c:v",
-        "libx264",
-        "-qp",
-        "0",
-        "-movflags",
-        "+faststart",
-        text(&faststart),
-    ]);
+    let options = ["-c:v", "libx264", "-qp", "0", "-movflags", "+faststart"];
+    encode(&sequence, "30", &options, &faststart);
     refused(
         &truncated(&faststart, "cut_faststart.mp4"),
         &[],

@@ -12,6 +12,9 @@
 //! `.jpeg` file of the folder in file-name (byte) order — zero-pad the
 //! numbers — at `t = index / fps`.
 //!
+//! [`SequenceFrames`] reads a sequence directory as a
+//! [`crate::io::frames::FrameSource`], one image at a time.
+//!
 //! Every error names the file, and the `frames.csv` line when there is one.
 //! A sequence is written whole or not at all: into a temporary folder next
 //! to the destination, renamed into place at the end.

@@ -97,18 +97,7 @@ impl VideoFrames {
         )?;
         let stamps = ChildProcess::spawn(
             FFPROBE,
-            &[
-                "-v".into(),
-                "error".into(),
-                "-select_streams".into(),
-                "v:0".into(),
-                "-show_entries".into(),
-                "frame=best_effort_timestamp".into(),
-                "-of".into(),
-                "compact".into(),
-                "-i".into(),
-                input,
-            ],
+            &ffprobe_arguments("frame=best_effort_timestamp", "compact", input),
         )?;
         let frame_bytes = stream.width_px * stream.height_px;
         Ok(Self {
@@ -264,22 +253,32 @@ fn input_argument(path: &Path) -> OsString {
     argument
 }
 
+/// `ffprobe` reading `entries` of the first video stream of `input` in the
+/// output format `format`, printing errors only.
+fn ffprobe_arguments(entries: &str, format: &str, input: OsString) -> [OsString; 10] {
+    [
+        "-v".into(),
+        "error".into(),
+        "-select_streams".into(),
+        "v:0".into(),
+        "-show_entries".into(),
+        entries.into(),
+        "-of".into(),
+        format.into(),
+        "-i".into(),
+        input,
+    ]
+}
+
 /// Codec, size and time base of the first video stream of `path`.
 fn probe(path: &Path, name: &str) -> Result<StreamInfo> {
     let mut process = ChildProcess::spawn(
         FFPROBE,
-        &[
-            "-v".into(),
-            "error".into(),
-            "-select_streams".into(),
-            "v:0".into(),
-            "-show_entries".into(),
-            "stream=codec_name,codec_tag_string,width,height,time_base".into(),
-            "-of".into(),
-            "default=noprint_wrappers=1".into(),
-            "-i".into(),
+        &ffprobe_arguments(
+            "stream=codec_name,codec_tag_string,width,height,time_base",
+            "default=noprint_wrappers=1",
             input_argument(path),
-        ],
+        ),
     )?;
     let mut text = String::new();
     process
@@ -623,6 +622,24 @@ mod tests {
             None,
             "silence is success"
         );
+    }
+
+    /// A child dropped before it ends is killed and reaped: no process
+    /// (not even a zombie) is left with its id.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn dropped_children_are_killed_and_reaped() {
+        let process = ChildProcess::spawn("sleep", &["30".into()]).unwrap();
+        let proc_entry = std::path::PathBuf::from(format!("/proc/{}", process.child.id()));
+        assert!(proc_entry.exists());
+        drop(process);
+        assert!(
+            !proc_entry.exists(),
+            "{} still exists",
+            proc_entry.display()
+        );
+        let missing = ChildProcess::spawn("looming-no-such-program", &[]).unwrap_err();
+        assert!(format!("{missing}").contains("install FFmpeg"));
     }
 
     #[test]

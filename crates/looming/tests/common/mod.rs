@@ -90,3 +90,40 @@ pub fn ffmpeg(args: &[&str]) {
         String::from_utf8_lossy(&output.stderr)
     );
 }
+
+/// FFmpeg's lossless H.264: decodes to exactly the gray frames encoded
+/// (stored as full-range 4:2:0, whose luma is the gray image).
+pub const LOSSLESS_H264: [&str; 6] = ["-c:v", "libx264", "-qp", "0", "-pix_fmt", "gray"];
+
+/// Encodes the frames `frame_%05d.png` of `sequence` at `fps` with the
+/// output options `options` into `video`.
+pub fn encode(sequence: &Path, fps: &str, options: &[&str], video: &Path) {
+    let pattern = sequence.join("frame_%05d.png");
+    let mut args = vec![
+        "-framerate",
+        fps,
+        "-i",
+        pattern.to_str().expect("a UTF-8 path"),
+    ];
+    args.extend_from_slice(options);
+    args.push(video.to_str().expect("a UTF-8 path"));
+    ffmpeg(&args);
+}
+
+/// Renders a small quick sequence (`frames` frames of 80×60 pixels over a
+/// 256-texel ground) into `sequence`.
+pub fn render_small(sequence: &Path, frames: usize) {
+    let frames = frames.to_string();
+    assert_success(&looming(&[
+        "render",
+        sequence.to_str().expect("a UTF-8 path"),
+        "--frames",
+        &frames,
+        "--texture-px",
+        "256",
+        "--width",
+        "80",
+        "--height-px",
+        "60",
+    ]));
+}
