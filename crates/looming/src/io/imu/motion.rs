@@ -9,7 +9,7 @@
 //! - **rotation** `R_prev_curr` from the gyro, which takes vectors in the
 //!   current frame's camera axes into the previous frame's (a fixed
 //!   direction seen along `f_curr` now was seen along `R_prev_curr · f_curr`
-//!   before; [`looming_vision::motion`]): `dR/dt = R·[ω]×` integrated piece
+//!   before; see [`looming_vision::FrameRotation`]): `dR/dt = R·[ω]×` integrated piece
 //!   by piece over the samples inside the interval, a piece of length h
 //!   from rate `a` to rate `b` turning by the rotation vector
 //!   `h(a + b)/2 + h²/12 (a × b)` — exact when the axis is fixed (a constant
