@@ -31,7 +31,7 @@ enum Command {
     Estimate(commands::estimate::EstimateArgs),
     /// Render a synthetic downward-camera sequence with ground truth.
     Render(commands::render::RenderArgs),
-    /// Flow divergence of every frame pair of a sequence directory.
+    /// Flow divergence of every frame pair of a sequence directory or video.
     Divergence(commands::divergence::DivergenceArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
     Simulate(commands::simulate::SimulateArgs),

@@ -59,7 +59,8 @@ pub fn assert_fails(output: &Output, expected: &[&str]) {
     }
 }
 
-/// Whether FFmpeg is installed; under CI its absence is a failure.
+/// Whether FFmpeg is installed; under CI (`CI` set, and not `false` or
+/// `0`) its absence is a failure.
 pub fn ffmpeg_ready() -> bool {
     let installed = ["ffmpeg", "ffprobe"].iter().all(|program| {
         Command::new(program)
@@ -67,9 +68,11 @@ pub fn ffmpeg_ready() -> bool {
             .output()
             .is_ok_and(|output| output.status.success())
     });
+    let under_ci = std::env::var("CI")
+        .is_ok_and(|value| !value.is_empty() && value != "false" && value != "0");
     if !installed {
         assert!(
-            std::env::var_os("CI").is_none(),
+            !under_ci,
             "ffmpeg and ffprobe are needed for the video tests (CI installs them: .ci/run)"
         );
         eprintln!("note: ffmpeg/ffprobe not installed, video test skipped");
