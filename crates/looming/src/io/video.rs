@@ -41,6 +41,9 @@ const FFPROBE: &str = "ffprobe";
 const FFMPEG: &str = "ffmpeg";
 /// What to tell a user without FFmpeg.
 const INSTALL_HINT: &str = "install FFmpeg to read video files (Debian/Ubuntu: `apt-get install ffmpeg`, macOS: `brew install ffmpeg`) or give a sequence directory";
+/// Largest frame read (pixels: 16384 × 16384); the frame buffer is this
+/// many bytes at most.
+const MAX_FRAME_PIXELS: usize = 1 << 28;
 /// Most decoder message lines kept for the error report.
 const MAX_MESSAGE_LINES: usize = 4;
 /// Most characters kept of one decoder message line.
@@ -321,6 +324,11 @@ fn parse_stream_info(text: &str) -> Result<StreamInfo> {
             .ok_or_else(|| anyhow!("the {codec} stream has no valid {key}"))
     };
     let (width_px, height_px) = (size("width")?, size("height")?);
+    if width_px.saturating_mul(height_px) > MAX_FRAME_PIXELS {
+        bail!(
+            "the {codec} stream's {width_px}×{height_px} frames are larger than looming reads (at most {MAX_FRAME_PIXELS} pixels)"
+        );
+    }
     let time_base = value("time_base")
         .and_then(|text| {
             let (numerator, denominator) = text.split_once('/')?;
@@ -567,6 +575,11 @@ mod tests {
         assert!(
             error("codec_name=h264\nwidth=4\nheight=4\ntime_base=0/0\n").contains("time base"),
             "zero time base"
+        );
+        assert!(
+            error("codec_name=h264\nwidth=100000\nheight=100000\ntime_base=1/30\n")
+                .contains("larger than looming reads"),
+            "absurd frame size"
         );
     }
 
