@@ -59,7 +59,8 @@ pub fn assert_fails(output: &Output, expected: &[&str]) {
     }
 }
 
-/// Whether FFmpeg is installed; under CI its absence is a failure.
+/// Whether FFmpeg is installed; under CI (`CI` set, and not `false` or
+/// `0`) its absence is a failure.
 pub fn ffmpeg_ready() -> bool {
     let installed = ["ffmpeg", "ffprobe"].iter().all(|program| {
         Command::new(program)
@@ -67,9 +68,11 @@ pub fn ffmpeg_ready() -> bool {
             .output()
             .is_ok_and(|output| output.status.success())
     });
+    let under_ci = std::env::var("CI")
+        .is_ok_and(|value| !value.is_empty() && value != "false" && value != "0");
     if !installed {
         assert!(
-            std::env::var_os("CI").is_none(),
+            !under_ci,
             "ffmpeg and ffprobe are needed for the video tests (CI installs them: .ci/run)"
         );
         eprintln!("note: ffmpeg/ffprobe not installed, video test skipped");
@@ -89,4 +92,41 @@ pub fn ffmpeg(args: &[&str]) {
         "ffmpeg {args:?}: {}",
         String::from_utf8_lossy(&output.stderr)
     );
+}
+
+/// FFmpeg's lossless H.264: decodes to exactly the gray frames encoded
+/// (stored as full-range 4:2:0, whose luma is the gray image).
+pub const LOSSLESS_H264: [&str; 6] = ["-c:v", "libx264", "-qp", "0", "-pix_fmt", "gray"];
+
+/// Encodes the frames `frame_%05d.png` of `sequence` at `fps` with the
+/// output options `options` into `video`.
+pub fn encode(sequence: &Path, fps: &str, options: &[&str], video: &Path) {
+    let pattern = sequence.join("frame_%05d.png");
+    let mut args = vec![
+        "-framerate",
+        fps,
+        "-i",
+        pattern.to_str().expect("a UTF-8 path"),
+    ];
+    args.extend_from_slice(options);
+    args.push(video.to_str().expect("a UTF-8 path"));
+    ffmpeg(&args);
+}
+
+/// Renders a small quick sequence (`frames` frames of 80×60 pixels over a
+/// 256-texel ground) into `sequence`.
+pub fn render_small(sequence: &Path, frames: usize) {
+    let frames = frames.to_string();
+    assert_success(&looming(&[
+        "render",
+        sequence.to_str().expect("a UTF-8 path"),
+        "--frames",
+        &frames,
+        "--texture-px",
+        "256",
+        "--width",
+        "80",
+        "--height-px",
+        "60",
+    ]));
 }
