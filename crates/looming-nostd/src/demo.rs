@@ -17,7 +17,10 @@
 use core::cell::UnsafeCell;
 use core::sync::atomic::{AtomicBool, Ordering};
 
-use looming_core::estimation::{Covariance2, DivergenceEkf, EkfConfig, StateAndCovariance};
+use looming_core::control::PiGains;
+use looming_core::estimation::{Estimator, EstimatorConfig};
+use looming_core::flight::{Autopilot, LoopConfig};
+use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownConfig};
 use looming_vision::synthetic::{Texture, render};
 use looming_vision::{GrayBuffer, Pipeline, PipelineConfig};
 
@@ -186,7 +189,9 @@ fn prepare(width: usize, height: usize) -> Result<Prepared, i32> {
     Ok(Prepared { pipeline, second })
 }
 
-/// The second frame and the EKF update: `(divergence, EKF velocity)`.
+/// The second frame and one sample of the flight loop (low-pass, EKF
+/// update, a constant-divergence landing's command): `(divergence, EKF
+/// velocity)`.
 fn second_frame(mut prepared: Prepared) -> Result<(f64, f64), i32> {
     let measurement = prepared
         .pipeline
@@ -195,17 +200,31 @@ fn second_frame(mut prepared: Prepared) -> Result<(f64, f64), i32> {
     let divergence = measurement
         .divergence_per_s
         .ok_or(LOOMING_NOSTD_NOT_MEASURED)?;
-    let initial = StateAndCovariance {
+    let estimator = Estimator::new(&EstimatorConfig {
         height_m: 2.0,
-        velocity_mps: 0.0,
-        covariance: Covariance2::diagonal(4.0, 1.0),
+        var_height: 4.0,
+        var_velocity: 1.0,
+        ..EstimatorConfig::default()
+    })
+    .map_err(|_| LOOMING_NOSTD_EKF_FAILED)?;
+    let lander = Lander::new(LandingConfig {
+        strategy: LandingStrategy::ConstantDivergence {
+            setpoint_per_s: -0.3,
+            gains: PiGains { kp: 1.5, ki: 0.2 },
+        },
+        touchdown: Some(TouchdownConfig::default()),
+        accel_limit_mps2: 3.0,
+    });
+    let loop_config = LoopConfig {
+        low_pass_time_constant_s: 0.03,
+        first_step_s: FRAME_INTERVAL_S,
     };
-    let mut ekf =
-        DivergenceEkf::new(EkfConfig::default(), initial).map_err(|_| LOOMING_NOSTD_EKF_FAILED)?;
-    let step = ekf
-        .step(FRAME_INTERVAL_S, Some(divergence))
+    let mut autopilot =
+        Autopilot::new(estimator, lander, loop_config).map_err(|_| LOOMING_NOSTD_EKF_FAILED)?;
+    let step = autopilot
+        .on_sample(FRAME_INTERVAL_S, Some(divergence))
         .map_err(|_| LOOMING_NOSTD_EKF_FAILED)?;
-    Ok((divergence, step.state.velocity_mps))
+    Ok((divergence, step.estimate.state.velocity_mps))
 }
 
 /// The arena's high-water mark (bytes): the most heap in use at any time
