@@ -44,6 +44,9 @@ pub enum SimError {
         /// Its value.
         value: f64,
     },
+    /// The `[sensor.imu]` settings are refused.
+    #[error("`sensor.imu`: {0}")]
+    Imu(crate::imu::ImuError),
     /// The controller refused an update.
     #[error("controller at t = {t_s:.3} s: {source}")]
     Controller {

@@ -54,8 +54,10 @@ pub enum ImuError {
     },
 }
 
-/// The IMU's rate, timing, noise and bias.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The IMU's rate, timing, noise and bias (a scenario's `[sensor.imu]`:
+/// every field optional, defaults those of [`ImuConfig::default`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ImuConfig {
     /// Sample rate, Hz (> 0).
     pub rate_hz: f64,

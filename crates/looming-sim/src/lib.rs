@@ -20,6 +20,8 @@
 //!   whole flights: attitude wobble and sideways drift on top of them.
 //! - [`imu`] — a simulated IMU: gyro, attitude and vertical acceleration
 //!   with noise and bias, at its own rate.
+//! - [`tilt_dynamics`] — a vehicle that tilts: velocity hold, tilted
+//!   thrust, gusts, attitude wobble (`[vehicle.attitude]`).
 #![deny(missing_docs)]
 
 pub mod attitude;
@@ -30,6 +32,7 @@ pub mod metrics;
 pub mod run;
 pub mod scenario;
 pub mod sensor;
+pub mod tilt_dynamics;
 pub mod trace;
 pub mod trajectory;
 pub mod vehicle;

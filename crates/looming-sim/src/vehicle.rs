@@ -16,6 +16,18 @@
 //! deviation σ_g (m/s²) and correlation time T_g (s), seeded and
 //! reproducible. Ground contact is at Z = 0: [`Vehicle::step`] stops there
 //! and reports the contact time and speed.
+//!
+//! With `[vehicle.attitude]` the vehicle also tilts and moves sideways
+//! ([`crate::tilt_dynamics`]): its horizontal velocity hold tilts the
+//! thrust, a wobble disturbs the attitude, and the camera and the IMU see
+//! the true pose ([`Vehicle::pose`], [`Vehicle::imu_truth`]). Without it
+//! the vehicle stays level over the origin and flies exactly as before.
+
+use crate::attitude::Attitude;
+use crate::camera::CameraPose;
+use crate::imu::ImuTruth;
+use crate::tilt_dynamics::AttitudeDynamics;
+pub use crate::tilt_dynamics::AttitudeDynamicsConfig;
 
 use looming_core::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
@@ -54,6 +66,10 @@ pub struct VehicleConfig {
     /// Seed of the gusts.
     #[serde(default)]
     pub seed: u64,
+    /// Attitude dynamics and sideways motion (`[vehicle.attitude]`); none:
+    /// a level vehicle over the origin.
+    #[serde(default)]
+    pub attitude: Option<AttitudeDynamicsConfig>,
 }
 
 /// Ground contact during a step.
@@ -74,7 +90,7 @@ pub struct Contact {
 ///
 /// let config = VehicleConfig {
 ///     height_m: 1.0, velocity_mps: -1.0, actuator_time_constant_s: 0.0,
-///     drag_per_s: 0.0, trim_bias_mps2: 0.0, gusts: None, seed: 0,
+///     drag_per_s: 0.0, trim_bias_mps2: 0.0, gusts: None, seed: 0, attitude: None,
 /// };
 /// let mut vehicle = Vehicle::new(&config);
 /// assert!(vehicle.step(0.0, 0.5).is_none());
@@ -93,6 +109,10 @@ pub struct Vehicle {
     pub actuator_accel_mps2: f64,
     /// The current gust acceleration g (m/s²).
     pub gust_mps2: f64,
+    /// The vertical acceleration d²Z/dt² of the last step (m/s²).
+    pub vertical_accel_mps2: f64,
+    /// Attitude and horizontal motion, with `[vehicle.attitude]`.
+    pub attitude: Option<AttitudeDynamics>,
     rng: SplitMix64,
 }
 
@@ -105,7 +125,38 @@ impl Vehicle {
             velocity_mps: config.velocity_mps,
             actuator_accel_mps2: 0.0,
             gust_mps2: 0.0,
+            vertical_accel_mps2: 0.0,
+            attitude: config
+                .attitude
+                .map(|attitude| AttitudeDynamics::new(&attitude, config.seed)),
             rng: SplitMix64::new(config.seed),
+        }
+    }
+
+    /// Where the camera is: the true position, height and attitude (level
+    /// over the origin without attitude dynamics).
+    pub fn pose(&self) -> CameraPose {
+        match &self.attitude {
+            Some(dynamics) => CameraPose {
+                x_m: dynamics.position_m[0],
+                y_m: dynamics.position_m[1],
+                height_m: self.height_m,
+                attitude: dynamics.attitude().0,
+            },
+            None => CameraPose::at_height(self.height_m),
+        }
+    }
+
+    /// What an ideal IMU strapped to the camera senses now.
+    pub fn imu_truth(&self) -> ImuTruth {
+        let (attitude, body_rate_rad_per_s) = match &self.attitude {
+            Some(dynamics) => (dynamics.attitude().0, dynamics.body_rates_rad_per_s()),
+            None => (Attitude::LEVEL, [0.0; 3]),
+        };
+        ImuTruth {
+            attitude,
+            body_rate_rad_per_s,
+            vertical_acceleration_mps2: self.vertical_accel_mps2,
         }
     }
 
@@ -135,7 +186,11 @@ impl Vehicle {
             self.gust_mps2 = self.gust_mps2 * decay
                 + gusts.std_mps2 * (1.0 - decay * decay).sqrt() * self.rng.next_gaussian();
         }
-        let accel_mps2 = self.accel_mps2();
+        let mut accel_mps2 = self.accel_mps2();
+        if let Some(dynamics) = &mut self.attitude {
+            accel_mps2 = dynamics.step(accel_mps2, dt_s);
+        }
+        self.vertical_accel_mps2 = accel_mps2;
         let (height_before, velocity_before) = (self.height_m, self.velocity_mps);
         self.height_m += velocity_before * dt_s + 0.5 * accel_mps2 * dt_s * dt_s;
         self.velocity_mps += accel_mps2 * dt_s;
@@ -185,6 +240,7 @@ mod tests {
             trim_bias_mps2: 0.0,
             gusts: None,
             seed: 1,
+            attitude: None,
         }
     }
 

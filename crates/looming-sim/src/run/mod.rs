@@ -11,6 +11,12 @@
 //! the next sample or ground contact. The estimator and the controller
 //! never see the truth.
 //!
+//! With an IMU in the loop (`[sensor.imu]`), the physics steps are split
+//! at the IMU's own ticks (`offset + k / rate`, not aligned with the
+//! frames) so that each IMU sample reads the vehicle's state at its exact
+//! time; the camera then derotates each frame with what the IMU measured
+//! up to it. The efference copy stays the commanded μ.
+//!
 //! A scenario with several runs runs them in parallel (rayon).
 
 mod strategy;
@@ -20,9 +26,9 @@ pub use crate::error::SimError;
 use rayon::prelude::*;
 
 use crate::scenario::Scenario;
-use crate::sensor::Sensor;
+use crate::sensor::{ImuFeed, Sensor};
 use crate::trace::{RunTrace, Sample, Touchdown};
-use crate::vehicle::Vehicle;
+use crate::vehicle::{Contact, Vehicle};
 use looming_core::estimation::Estimator;
 use looming_core::flight::{Autopilot, FlightError, LoopConfig};
 use strategy::ScenarioPilot;
@@ -93,6 +99,11 @@ fn simulate_run(
     let mut reported = 0u64;
     for sample_index in 0..total {
         let t_s = sample_index as f64 * sample_dt_s;
+        if let Some(imu) = sensor.imu_mut() {
+            while imu.next_time_s() <= t_s {
+                imu.record(&vehicle.imu_truth());
+            }
+        }
         let reading = sensor.measure(t_s, &vehicle)?;
         let step = autopilot
             .on_sample(t_s, reading.divergence_per_s)
@@ -122,9 +133,17 @@ fn simulate_run(
             break;
         }
         for substep in 0..substeps {
-            if let Some(contact) = vehicle.step(command.accel_mps2, physics_dt_s) {
+            let substep_s = t_s + substep as f64 * physics_dt_s;
+            let contact = advance(
+                &mut vehicle,
+                command.accel_mps2,
+                substep_s,
+                physics_dt_s,
+                sensor.imu_mut(),
+            );
+            if let Some(contact) = contact {
                 touchdown = Some(Touchdown {
-                    time_s: t_s + substep as f64 * physics_dt_s + contact.after_s,
+                    time_s: substep_s + contact.after_s,
                     speed_mps: contact.speed_mps,
                 });
                 break;
@@ -142,6 +161,41 @@ fn simulate_run(
         samples,
         touchdown,
     })
+}
+
+/// Advances the vehicle `dt_s` seconds from `start_s` under
+/// `accel_cmd_mps2`, recording the IMU (if any) at each of its ticks
+/// before `start_s + dt_s` on the way; the contact's time is from
+/// `start_s`.
+fn advance(
+    vehicle: &mut Vehicle,
+    accel_cmd_mps2: f64,
+    start_s: f64,
+    dt_s: f64,
+    imu: Option<&mut ImuFeed>,
+) -> Option<Contact> {
+    let Some(imu) = imu else {
+        return vehicle.step(accel_cmd_mps2, dt_s);
+    };
+    let end_s = start_s + dt_s;
+    let mut now_s = start_s;
+    let from_start = |contact: Contact, now_s: f64| Contact {
+        after_s: now_s - start_s + contact.after_s,
+        ..contact
+    };
+    while imu.next_time_s() < end_s {
+        let step_s = imu.next_time_s() - now_s;
+        if step_s > 0.0 {
+            if let Some(contact) = vehicle.step(accel_cmd_mps2, step_s) {
+                return Some(from_start(contact, now_s));
+            }
+            now_s += step_s;
+        }
+        imu.record(&vehicle.imu_truth());
+    }
+    vehicle
+        .step(accel_cmd_mps2, end_s - now_s)
+        .map(|contact| from_start(contact, now_s))
 }
 
 /// The loop's error as the simulator's (with the sample's time).

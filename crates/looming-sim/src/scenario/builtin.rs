@@ -1,7 +1,18 @@
-//! The built-in scenarios: the repository's `scenarios/*.toml`, compiled in.
+//! The built-in scenarios: the repository's `scenarios/*.toml`, compiled in
+//! (the paper's figures, and `fig7-real`/`fig8-real`: the same flights on a
+//! vehicle that tilts, wobbles and drifts, with an IMU in the loop).
 
 /// Names accepted by [`builtin`].
-pub const BUILTIN_NAMES: &[&str] = &["fig3", "fig5", "fig6", "fig7", "fig8", "fig9"];
+pub const BUILTIN_NAMES: &[&str] = &[
+    "fig3",
+    "fig5",
+    "fig6",
+    "fig7",
+    "fig8",
+    "fig9",
+    "fig7-real",
+    "fig8-real",
+];
 
 /// The TOML text of a built-in scenario, by name.
 pub fn builtin(name: &str) -> Option<&'static str> {
@@ -12,6 +23,8 @@ pub fn builtin(name: &str) -> Option<&'static str> {
         "fig7" => Some(include_str!("../../../../scenarios/fig7.toml")),
         "fig8" => Some(include_str!("../../../../scenarios/fig8.toml")),
         "fig9" => Some(include_str!("../../../../scenarios/fig9.toml")),
+        "fig7-real" => Some(include_str!("../../../../scenarios/fig7-real.toml")),
+        "fig8-real" => Some(include_str!("../../../../scenarios/fig8-real.toml")),
         _ => None,
     }
 }

@@ -2,7 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::vehicle::{GustConfig, VehicleConfig};
+pub use crate::imu::ImuConfig;
+pub use crate::vehicle::{AttitudeDynamicsConfig, GustConfig, VehicleConfig};
 pub use looming_core::estimation::{BiasConfig, EstimatorConfig};
 
 /// One simulation: vehicle, sensor, estimator and strategy, and optionally
@@ -117,6 +118,15 @@ pub struct CameraSensorConfig {
     /// Fewer tracked corners than this: no measurement for the frame.
     #[serde(default = "default_min_tracks")]
     pub min_tracks: usize,
+    /// A simulated IMU in the loop (`[sensor.imu]`), sampled at its own
+    /// rate; none: no IMU, frames processed as level.
+    #[serde(default)]
+    pub imu: Option<ImuConfig>,
+    /// With an IMU, derotate and tilt-correct every frame with its
+    /// measured rotation (false: the IMU is ignored by the vision, to show
+    /// what derotation removes).
+    #[serde(default = "default_true")]
+    pub derotate: bool,
 }
 
 /// A frame pair's divergence from a handful of tracks is dominated by the

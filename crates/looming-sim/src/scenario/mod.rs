@@ -18,8 +18,9 @@ mod validate;
 
 pub use builtin::{BUILTIN_NAMES, builtin};
 pub use config::{
-    BiasConfig, CameraSensorConfig, CosineInput, EstimatorConfig, GustConfig, HeightGainsConfig,
-    RunOverride, Scenario, SensorConfig, Strategy, TouchdownSettings, VehicleConfig,
+    AttitudeDynamicsConfig, BiasConfig, CameraSensorConfig, CosineInput, EstimatorConfig,
+    GustConfig, HeightGainsConfig, ImuConfig, RunOverride, Scenario, SensorConfig, Strategy,
+    TouchdownSettings, VehicleConfig,
 };
 pub use validate::ScenarioError;
 

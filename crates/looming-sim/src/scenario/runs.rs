@@ -30,7 +30,12 @@ impl Scenario {
                     scenario.vehicle.seed = new_seed;
                     match &mut scenario.sensor {
                         SensorConfig::Ideal { seed, .. } => *seed = new_seed,
-                        SensorConfig::Camera(camera) => camera.seed = new_seed,
+                        SensorConfig::Camera(camera) => {
+                            camera.seed = new_seed;
+                            if let Some(imu) = &mut camera.imu {
+                                imu.seed = new_seed;
+                            }
+                        }
                     }
                 }
                 (run.name.clone(), scenario)

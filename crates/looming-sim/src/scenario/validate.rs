@@ -1,6 +1,6 @@
 //! Refusing impossible scenarios, with the key's path.
 
-use super::{HeightGainsConfig, Scenario, SensorConfig, Strategy};
+use super::{AttitudeDynamicsConfig, HeightGainsConfig, Scenario, SensorConfig, Strategy};
 
 /// Why a scenario was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -14,6 +14,9 @@ pub enum ScenarioError {
         "`sensor.texture` = {0:?} is not a built-in texture (fine, coarse, low-contrast, checker)"
     )]
     UnknownTexture(String),
+    /// The `[sensor.imu]` settings are refused by the IMU.
+    #[error("`sensor.imu`: {0}")]
+    Imu(crate::imu::ImuError),
     /// The `[estimator]` settings are refused by the estimator.
     #[error("`estimator`: {0}")]
     Estimator(looming_core::estimation::EkfError),
@@ -74,6 +77,41 @@ fn height_gains(gains: &HeightGainsConfig) -> Result<(), ScenarioError> {
     non_negative("strategy.height_gains.kv", gains.kv)
 }
 
+fn validate_attitude(attitude: &AttitudeDynamicsConfig) -> Result<(), ScenarioError> {
+    non_negative("vehicle.attitude.drift_mps", attitude.drift_mps)?;
+    finite(
+        "vehicle.attitude.drift_direction_deg",
+        attitude.drift_direction_deg,
+    )?;
+    positive(
+        "vehicle.attitude.velocity_gain_per_s",
+        attitude.velocity_gain_per_s,
+    )?;
+    positive(
+        "vehicle.attitude.attitude_time_constant_s",
+        attitude.attitude_time_constant_s,
+    )?;
+    check(
+        "vehicle.attitude.max_tilt_deg",
+        attitude.max_tilt_deg,
+        attitude.max_tilt_deg > 0.0 && attitude.max_tilt_deg < 90.0,
+        "must be between 0 and 90 degrees",
+    )?;
+    check(
+        "vehicle.attitude.wobble_deg",
+        attitude.wobble_deg,
+        (0.0..90.0).contains(&attitude.wobble_deg),
+        "must be 0 or above and below 90 degrees",
+    )?;
+    positive("vehicle.attitude.wobble_roll_hz", attitude.wobble_roll_hz)?;
+    positive("vehicle.attitude.wobble_pitch_hz", attitude.wobble_pitch_hz)?;
+    non_negative("vehicle.attitude.gust_std_mps2", attitude.gust_std_mps2)?;
+    positive(
+        "vehicle.attitude.gust_correlation_time_s",
+        attitude.gust_correlation_time_s,
+    )
+}
+
 impl Scenario {
     /// Checks every value's domain; the error names the key.
     pub fn validate(&self) -> Result<(), ScenarioError> {
@@ -99,6 +137,9 @@ impl Scenario {
             non_negative("vehicle.gusts.std_mps2", gusts.std_mps2)?;
             positive("vehicle.gusts.correlation_time_s", gusts.correlation_time_s)?;
         }
+        if let Some(attitude) = &vehicle.attitude {
+            validate_attitude(attitude)?;
+        }
         match &self.sensor {
             SensorConfig::Ideal {
                 noise_std_per_s, ..
@@ -119,6 +160,9 @@ impl Scenario {
                     "sensor.low_pass_time_constant_s",
                     camera.low_pass_time_constant_s,
                 )?;
+                if let Some(imu) = &camera.imu {
+                    imu.validate().map_err(ScenarioError::Imu)?;
+                }
                 if camera
                     .texture
                     .parse::<crate::camera::TextureKind>()

@@ -2,10 +2,14 @@
 //! controller are given instead of the truth.
 
 mod camera;
+mod gyro;
 mod ideal;
+mod imu_feed;
 
 pub use camera::{CameraSensor, MIN_RENDER_HEIGHT_M};
+pub use gyro::{attitude_at, integrate_gyro};
 pub use ideal::IdealSensor;
+pub use imu_feed::ImuFeed;
 
 use crate::SimError;
 use crate::scenario::SensorConfig;
@@ -52,7 +56,15 @@ impl Sensor {
                 corners: None,
                 tracked: None,
             }),
-            Self::Camera(camera) => camera.measure(t_s, vehicle.height_m),
+            Self::Camera(camera) => camera.measure(t_s, vehicle.pose()),
+        }
+    }
+
+    /// The IMU in the loop, if the sensor has one (`[sensor.imu]`).
+    pub fn imu_mut(&mut self) -> Option<&mut ImuFeed> {
+        match self {
+            Self::Ideal(_) => None,
+            Self::Camera(camera) => camera.imu_mut(),
         }
     }
 }

@@ -1,0 +1,139 @@
+//! Integrating gyro samples over a frame interval into the rotation
+//! between two frames, and propagating a logged attitude to a frame time.
+//!
+//! Model: the body rate ω (rad/s, camera axes) is linear between two
+//! consecutive gyro samples, and the last sample's rate holds after it (up
+//! to the frame: only samples up to the frame are needed, as on board);
+//! the rotation over `[from_s, to_s]` is the time-ordered product
+//! `R_prev_curr = ∏ exp([ω̄_i]× Δt_i)` over each sample interval's overlap
+//! Δt_i with `[from_s, to_s]`, ω̄_i the mean rate over that overlap ([`looming_vision::Rotation3`]: `v_prev = R_prev_curr
+//! v_curr`, since `dR/dt = R [ω]×`).
+//!
+//! This belongs next to [`looming_vision::FrameRotation`] (the CLI's
+//! `imu.csv` reader needs the same): it lives here until it moves there.
+
+use looming_vision::Rotation3;
+
+use crate::imu::ImuSample;
+
+/// `R_prev_curr` over `[from_s, to_s]` from `samples` (in time order; the
+/// first should be at or before `from_s`). Time before the first sample is
+/// not rotated.
+///
+/// # Examples
+///
+/// ```
+/// use looming_sim::imu::ImuSample;
+/// use looming_sim::sensor::integrate_gyro;
+///
+/// let sample = |t_s| ImuSample {
+///     t_s, gyro_rad_per_s: [0.0, 0.0, 0.5], roll_rad: 0.0, pitch_rad: 0.0, accel_mps2: 0.0,
+/// };
+/// let samples: Vec<_> = (0..10).map(|k| sample(0.005 * k as f64 - 0.001)).collect();
+/// let rotation = integrate_gyro(&samples, 0.0, 0.04);
+/// // 0.5 rad/s about the optical axis for 40 ms: 20 mrad.
+/// assert!((rotation.0[1][0] - 0.02f64.sin()).abs() < 1e-12);
+/// ```
+pub fn integrate_gyro(samples: &[ImuSample], from_s: f64, to_s: f64) -> Rotation3 {
+    let mut rotation = Rotation3::IDENTITY;
+    for (index, sample) in samples.iter().enumerate() {
+        let next = samples.get(index + 1);
+        let start_s = sample.t_s.max(from_s);
+        let end_s = next.map_or(to_s, |next| next.t_s.min(to_s));
+        let overlap_s = end_s - start_s;
+        if overlap_s <= 0.0 {
+            continue;
+        }
+        // Mean of the linear rate over the overlap: its value at the middle.
+        let mean_rate = match next {
+            Some(next) if next.t_s > sample.t_s => {
+                let weight = (0.5 * (start_s + end_s) - sample.t_s) / (next.t_s - sample.t_s);
+                let mut rate = sample.gyro_rad_per_s;
+                for (value, next_value) in rate.iter_mut().zip(next.gyro_rad_per_s) {
+                    *value += weight * (next_value - *value);
+                }
+                rate
+            }
+            _ => sample.gyro_rad_per_s,
+        };
+        let [x, y, z] = mean_rate.map(|value| value * overlap_s);
+        rotation = rotation.mul(&Rotation3::from_rotation_vector([x, y, z]));
+    }
+    rotation
+}
+
+/// The attitude `Ry(pitch) · Rx(roll)` at `t_s` from the last sample at or
+/// before it: its logged roll and pitch, turned on by its gyro rate over
+/// the time since. `None` without such a sample.
+pub fn attitude_at(samples: &[ImuSample], t_s: f64) -> Option<Rotation3> {
+    let last = samples.iter().rev().find(|sample| sample.t_s <= t_s)?;
+    let since_s = t_s - last.t_s;
+    let [x, y, z] = last.gyro_rad_per_s;
+    let turn = Rotation3::from_rotation_vector([x * since_s, y * since_s, z * since_s]);
+    Some(Rotation3::from_roll_pitch(last.roll_rad, last.pitch_rad).mul(&turn))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::imu::{Imu, ImuConfig};
+    use crate::trajectory::{Flight, Trajectory, Wobble};
+
+    fn max_difference(a: &Rotation3, b: &Rotation3) -> f64 {
+        (0..9)
+            .map(|index| (a.0[index / 3][index % 3] - b.0[index / 3][index % 3]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Over a ±5° wobble at 1.3/0.9 Hz, an ideal 200 Hz gyro not aligned
+    /// with the frames integrates to `R_prevᵀ R_curr` of the true attitudes
+    /// within the zero-order hold's error, and the propagated attitude is
+    /// the true one within the same order.
+    #[test]
+    fn integrated_gyro_matches_the_attitude_change() {
+        let flight = Flight {
+            wobble: Wobble::with_amplitude(5f64.to_radians()),
+            ..Flight::vertical(Trajectory::ConstantDivergence {
+                height0_m: 3.0,
+                divergence_per_s: -0.3,
+            })
+        };
+        let mut imu = Imu::new(ImuConfig {
+            time_offset_s: 0.0013,
+            ..ImuConfig::default()
+        })
+        .unwrap();
+        let samples: Vec<ImuSample> = imu
+            .sample_times(0.0, 2.0)
+            .unwrap()
+            .map(|t_s| imu.sample(t_s, &flight.state_at(t_s).unwrap().imu_truth()))
+            .collect();
+        let attitude = |t_s: f64| {
+            let a = flight.state_at(t_s).unwrap().attitude;
+            Rotation3::from_roll_pitch(a.roll_rad, a.pitch_rad)
+        };
+        let mut worst: f64 = 0.0;
+        let mut worst_attitude: f64 = 0.0;
+        for frame in 0..59 {
+            let (from_s, to_s) = (frame as f64 / 30.0, (frame + 1) as f64 / 30.0);
+            // Only the samples up to the frame, as in the loop.
+            let causal = &samples[..samples.partition_point(|sample| sample.t_s <= to_s)];
+            let integrated = integrate_gyro(causal, from_s, to_s);
+            let truth = attitude(from_s).transpose().mul(&attitude(to_s));
+            worst = worst.max(max_difference(&integrated, &truth));
+            let propagated = attitude_at(causal, to_s).unwrap();
+            worst_attitude = worst_attitude.max(max_difference(&propagated, &attitude(to_s)));
+        }
+        eprintln!("integration error {worst}, attitude error {worst_attitude}");
+        // Peak rate 0.71 rad/s, peak angular acceleration 5.8 rad/s²: the
+        // last sample's hold (< 5 ms) is off by at most ~½·5.8·0.005²
+        // = 7e-5 rad, linear interpolation between samples far less
+        // (3e-6 with the sample after the frame too).
+        assert!(worst < 1e-4, "integration error {worst}");
+        assert!(worst_attitude < 1e-4, "attitude error {worst_attitude}");
+        // And it is not trivially small: the rotation per frame is ~20 mrad.
+        let one = integrate_gyro(&samples, 0.0, 1.0 / 30.0);
+        assert!(max_difference(&one, &Rotation3::IDENTITY) > 5e-3);
+    }
+}
