@@ -293,4 +293,39 @@ mod tests {
         let error = zero_rate.validate().unwrap_err().to_string();
         assert!(error.contains("sample_rate_hz"), "{error}");
     }
+
+    #[test]
+    fn attitude_and_imu_tables_are_checked() {
+        let real = builtin("fig8-real").unwrap();
+        assert!(Scenario::from_toml(real).is_ok());
+        for (replace, by, named) in [
+            (
+                "wobble_deg = 5.0",
+                "wobble_deg = 95.0",
+                "vehicle.attitude.wobble_deg",
+            ),
+            (
+                "max_tilt_deg = 15.0",
+                "max_tilt_deg = 0.0",
+                "vehicle.attitude.max_tilt_deg",
+            ),
+            (
+                "attitude_time_constant_s = 0.1",
+                "attitude_time_constant_s = -0.1",
+                "vehicle.attitude.attitude_time_constant_s",
+            ),
+            ("drift_mps = 0.3", "drfit_mps = 0.3", "drfit_mps"),
+            ("rate_hz = 200.0", "rate_hz = 0.0", "sensor.imu"),
+            (
+                "accel_bias_mps2 = 0.05",
+                "accel_bais_mps2 = 0.05",
+                "accel_bais_mps2",
+            ),
+        ] {
+            let text = real.replacen(replace, by, 1);
+            assert_ne!(text, real, "{replace}");
+            let error = Scenario::from_toml(&text).unwrap_err().to_string();
+            assert!(error.contains(named), "{replace}: {error}");
+        }
+    }
 }
