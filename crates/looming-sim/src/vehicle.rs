@@ -165,7 +165,9 @@ impl Vehicle {
         self.velocity_mps / self.height_m
     }
 
-    /// The real acceleration now (m/s²).
+    /// The vertical channel's real acceleration now (m/s²): actuator, trim
+    /// bias, drag and gust (an uncompensated tilt then loses some of it, see
+    /// [`crate::tilt_dynamics`]).
     pub fn accel_mps2(&self) -> f64 {
         self.actuator_accel_mps2 + self.config.trim_bias_mps2
             - self.config.drag_per_s * self.velocity_mps

@@ -136,4 +136,51 @@ mod tests {
         let one = integrate_gyro(&samples, 0.0, 1.0 / 30.0);
         assert!(max_difference(&one, &Rotation3::IDENTITY) > 5e-3);
     }
+
+    proptest::proptest! {
+        /// About one fixed axis (rotations that commute), integrating over
+        /// [a, b] then [b, c] is integrating over [a, c], wherever b falls
+        /// between the samples, and the angle is the rate's integral.
+        #[test]
+        fn integration_composes_over_consecutive_intervals(
+            speeds in proptest::collection::vec(-2.0f64..2.0, 12),
+            axis in proptest::array::uniform3(-1.0f64..1.0),
+            split in 0.0f64..1.0,
+        ) {
+            let norm = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+            proptest::prop_assume!(norm > 0.1);
+            let axis = axis.map(|value| value / norm);
+            let rates: Vec<[f64; 3]> = speeds.iter().map(|speed| axis.map(|a| a * speed)).collect();
+            let samples: Vec<ImuSample> = rates
+                .iter()
+                .enumerate()
+                .map(|(k, rate)| ImuSample {
+                    t_s: 0.005 * k as f64 - 0.002,
+                    gyro_rad_per_s: *rate,
+                    roll_rad: 0.0,
+                    pitch_rad: 0.0,
+                    accel_mps2: 0.0,
+                })
+                .collect();
+            let (from_s, to_s) = (0.0, 0.05);
+            let middle_s = from_s + split * (to_s - from_s);
+            let whole = integrate_gyro(&samples, from_s, to_s);
+            let parts = integrate_gyro(&samples, from_s, middle_s)
+                .mul(&integrate_gyro(&samples, middle_s, to_s));
+            proptest::prop_assert!(max_difference(&whole, &parts) < 1e-12);
+            // The angle: the trapezoid integral of the speeds over [0, 0.05].
+            let speed_at = |t_s: f64| {
+                let position = (t_s + 0.002) / 0.005;
+                let index = position.floor() as usize;
+                speeds[index] + (position - index as f64) * (speeds[index + 1] - speeds[index])
+            };
+            let knots = [0.0, 0.003, 0.008, 0.013, 0.018, 0.023, 0.028, 0.033, 0.038, 0.043, 0.048, 0.05];
+            let angle: f64 = knots
+                .windows(2)
+                .map(|pair| 0.5 * (speed_at(pair[0]) + speed_at(pair[1])) * (pair[1] - pair[0]))
+                .sum();
+            let expected = Rotation3::from_rotation_vector(axis.map(|a| a * angle));
+            proptest::prop_assert!(max_difference(&whole, &expected) < 1e-12);
+        }
+    }
 }
