@@ -1,8 +1,9 @@
 //! `looming divergence`: flow divergence of every frame pair of a sequence.
 //!
-//! Reads a sequence directory (see [`crate::io::sequence`]), runs the
+//! Reads a sequence directory (see [`crate::io::sequence`]) or a video file
+//! (see [`crate::io::video`]) through [`crate::io::frames`], runs the
 //! vision [`Pipeline`] (FAST corners, pyramidal Lucas–Kanade, divergence)
-//! frame by frame with the sequence's own time stamps, low-passes the raw
+//! frame by frame with the input's own time stamps, low-passes the raw
 //! divergence ([`LowPass`], τ = [`LOW_PASS_TIME_CONSTANT_S`], α from the time
 //! since the last measured frame), and writes one CSV row per frame from the
 //! second frame on:
@@ -21,21 +22,25 @@
 //! Every frame is accounted for: a frame the vision cannot measure gets a
 //! row with empty divergence cells and its reason. The output is written
 //! whole once every frame is processed, or not at all. `--timing` prints
-//! the vision time per frame (decoding excluded) to standard error.
+//! the vision time per frame (decoding excluded) to standard error, and
+//! beside it the time spent waiting for each frame to be read and decoded.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use looming_core::filter::LowPass;
 use looming_sim::trajectory::mean_divergence_per_s;
-use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 
+use crate::args::camera::CameraArgs;
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
-use crate::io::sequence::{FrameEntry, FrameLoader, read_sequence_index};
+use crate::io::frames::{self, FrameTruth};
+use crate::io::imu::ImuLog;
+
+use super::frame_vision::FrameVision;
 
 /// Time constant of the `divergence_filtered` column's low-pass (s).
 pub const LOW_PASS_TIME_CONSTANT_S: f64 = 0.1;
@@ -49,29 +54,43 @@ pub const LOW_PASS_TIME_CONSTANT_S: f64 = 0.1;
                   Example: looming render seq --duration 2 && looming divergence seq -o div.csv --timing"
 )]
 pub struct DivergenceArgs {
-    /// Sequence directory: images and frames.csv (columns file,t).
-    sequence_dir: PathBuf,
+    /// Sequence directory (images and frames.csv with columns file,t) or a
+    /// video file (MP4, MKV, AVI, …; decoded by FFmpeg, frame times from
+    /// the container).
+    #[arg(value_name = "SEQUENCE_DIR_OR_VIDEO")]
+    input: PathBuf,
     /// Output CSV; `-` or absent writes to standard output.
     #[arg(short = 'o', long = "output", default_value = "-")]
     output: PathBuf,
     /// Without frames.csv: take the folder's images in file-name order at
-    /// this frame rate (frames per second). Ignored when frames.csv exists.
+    /// this frame rate (frames per second). Ignored when frames.csv exists;
+    /// refused for a video.
     #[arg(long, allow_negative_numbers = true)]
     fps: Option<f64>,
+    /// IMU log (t, gyro_x,gyro_y,gyro_z and/or roll,pitch, accel; see
+    /// docs/formats.md): the rotation between frames is removed from every
+    /// tracked point and, with roll and pitch, the tilt corrected, so the
+    /// divergence is Vz/Z of the vertical height. Needs --hfov-deg or
+    /// --focal-px.
+    #[arg(long, value_name = "IMU.csv")]
+    imu: Option<PathBuf>,
+    #[command(flatten)]
+    camera: CameraArgs,
     /// Print the vision time per frame (median, mean, max; decoding
-    /// excluded) to standard error.
+    /// excluded), and the time to read and decode a frame, to standard
+    /// error.
     #[arg(long)]
     timing: bool,
 }
 
 /// Runs `looming divergence`.
 pub fn run(args: &DivergenceArgs) -> Result<()> {
-    let index = read_sequence_index(&args.sequence_dir, args.fps)?;
-    let frames = &index.frames;
-    let has_truth = frames
-        .iter()
-        .any(|frame| frame.height_m.is_some() || frame.divergence_per_s.is_some());
-    let mut csv = String::with_capacity(frames.len() * 80);
+    let imu = args.imu.as_deref().map(ImuLog::read).transpose()?;
+    let mut vision = FrameVision::new(args.camera.clone(), imu)?;
+    let mut source = frames::open(&args.input, args.fps)?;
+    let has_truth = source.has_truth();
+    let frame_count = source.frame_count_hint().unwrap_or(0);
+    let mut csv = String::with_capacity(frame_count * 80);
     csv.push_str("t,divergence,divergence_filtered,corners,tracked,quality,dt");
     csv.push_str(if has_truth {
         ",divergence_true\n"
@@ -79,64 +98,72 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         "\n"
     });
 
-    let mut loader = FrameLoader::default();
-    let mut pipeline =
-        Pipeline::new(PipelineConfig::default()).context("vision pipeline settings")?;
     let mut filter = LowPass::new(LOW_PASS_TIME_CONSTANT_S);
     let mut last_filtered_t_s: Option<f64> = None;
-    let mut vision_times = Vec::with_capacity(frames.len());
-    let mut previous: Option<&FrameEntry> = None;
-    for entry in frames {
-        let frame = loader.load(entry)?;
-        let image = GrayImage::new(&frame.data, frame.width, frame.height, frame.width)
-            .with_context(|| format!("{}: image", entry.origin))?;
+    let mut vision_times = Vec::with_capacity(frame_count);
+    let mut reading_times = Vec::with_capacity(frame_count);
+    let mut previous: Option<(f64, FrameTruth)> = None;
+    loop {
+        let reading_start = Instant::now();
+        let Some(frame) = source.next_frame()? else {
+            break;
+        };
+        reading_times.push(reading_start.elapsed());
         let start = Instant::now();
-        let measurement = pipeline
-            .process(image, entry.t_s)
-            .with_context(|| format!("{}: vision", entry.origin))?;
+        let measurement = vision.process(&frame)?;
         vision_times.push(start.elapsed());
-        let Some(previous_entry) = previous.replace(entry) else {
+        let Some((previous_t_s, previous_truth)) = previous.replace((frame.t_s, frame.truth))
+        else {
             continue;
         };
         // Only measured frames feed the filter (α from the time since the
         // last one); the column is empty where the frame was not measured.
         let filtered = measurement.divergence_per_s.and_then(|raw| {
-            let since_s = last_filtered_t_s.map_or(measurement.dt_s, |last| entry.t_s - last);
-            last_filtered_t_s = Some(entry.t_s);
+            let since_s = last_filtered_t_s.map_or(measurement.dt_s, |last| frame.t_s - last);
+            last_filtered_t_s = Some(frame.t_s);
             Some(filter.update(raw, since_s)).filter(|value| value.is_finite())
         });
         // Writing to a String cannot fail.
         let _ = write!(
             csv,
             "{},{},{},{},{},{},{}",
-            entry.t_s,
+            frame.t_s,
             optional_cell(measurement.divergence_per_s),
             optional_cell(filtered),
             measurement.corners,
             measurement.tracked,
             measurement.quality.reason(),
-            entry.t_s - previous_entry.t_s,
+            frame.t_s - previous_t_s,
         );
         if has_truth {
-            let _ = write!(
-                csv,
-                ",{}",
-                optional_cell(true_divergence(previous_entry, entry))
-            );
+            let dt_s = frame.t_s - previous_t_s;
+            let truth = true_divergence(&previous_truth, &frame.truth, dt_s);
+            let _ = write!(csv, ",{}", optional_cell(truth));
         }
         csv.push('\n');
     }
     write_atomically(&args.output, csv.as_bytes())?;
     if args.timing {
-        eprintln!("{}", timing_summary(&mut vision_times));
+        let (vision, reading) = (
+            statistics_ms(&mut vision_times),
+            statistics_ms(&mut reading_times),
+        );
+        eprintln!(
+            "vision time per frame (decoding excluded): median {:.3} ms, mean {:.3} ms, max {:.3} ms over {} frames; reading and decoding: median {:.3} ms, mean {:.3} ms per frame",
+            vision.median,
+            vision.mean,
+            vision.max,
+            vision_times.len(),
+            reading.median,
+            reading.mean
+        );
     }
     Ok(())
 }
 
-/// True mean divergence between two frames (1/s), from their heights when
-/// both have one, else the mean of their divergences.
-fn true_divergence(previous: &FrameEntry, current: &FrameEntry) -> Option<f64> {
-    let dt_s = current.t_s - previous.t_s;
+/// True mean divergence between two frames `dt_s` apart (1/s), from their
+/// heights when both have one, else the mean of their divergences.
+fn true_divergence(previous: &FrameTruth, current: &FrameTruth, dt_s: f64) -> Option<f64> {
     match (previous.height_m, current.height_m) {
         (Some(height_prev_m), Some(height_curr_m)) => {
             mean_divergence_per_s(height_prev_m, height_curr_m, dt_s)
@@ -145,8 +172,15 @@ fn true_divergence(previous: &FrameEntry, current: &FrameEntry) -> Option<f64> {
     }
 }
 
-/// `vision time per frame (decoding excluded): median …, mean …, max … ms over N frames`.
-fn timing_summary(times: &mut [Duration]) -> String {
+/// Median, mean and maximum of some durations (ms).
+struct Statistics {
+    median: f64,
+    mean: f64,
+    max: f64,
+}
+
+/// The [`Statistics`] of `times` (sorted in place); zeros when empty.
+fn statistics_ms(times: &mut [Duration]) -> Statistics {
     times.sort_unstable();
     let milliseconds = |duration: Duration| duration.as_secs_f64() * 1e3;
     let count = times.len();
@@ -155,9 +189,9 @@ fn timing_summary(times: &mut [Duration]) -> String {
         _ if count % 2 == 1 => milliseconds(times[count / 2]),
         _ => (milliseconds(times[count / 2 - 1]) + milliseconds(times[count / 2])) / 2.0,
     };
-    let mean = times.iter().map(|&t| milliseconds(t)).sum::<f64>() / count.max(1) as f64;
-    let max = times.last().map_or(0.0, |&t| milliseconds(t));
-    format!(
-        "vision time per frame (decoding excluded): median {median:.3} ms, mean {mean:.3} ms, max {max:.3} ms over {count} frames"
-    )
+    Statistics {
+        median,
+        mean: times.iter().map(|&t| milliseconds(t)).sum::<f64>() / count.max(1) as f64,
+        max: times.last().map_or(0.0, |&t| milliseconds(t)),
+    }
 }
