@@ -7,7 +7,7 @@
 
 use looming_sim::metrics::RunSummary;
 use looming_sim::run::simulate;
-use looming_sim::scenario::{Scenario, SensorConfig, builtin};
+use looming_sim::scenario::{BiasConfig, EstimatorInput, Scenario, SensorConfig, builtin};
 use looming_sim::trace::RunTrace;
 
 fn scenario(name: &str, derotate: bool) -> Scenario {
@@ -104,4 +104,41 @@ fn fig7_real_lands_and_derotation_matters() {
         .filter(|run| run.name.ends_with("_Z2"))
         .collect();
     check("fig7-real", &derotated_2m, &raw);
+}
+
+/// With `estimator_input = "imu"` the EKF predicts with the IMU's measured
+/// acceleration instead of the command: exact but for the accelerometer's
+/// bias, which the paper's EKF cannot tell from a wrong height (measured
+/// 0.48 % unbiased, 18.1 % with the 0.05 m/s² bias) and the three-state
+/// filter estimates (0.94 %).
+#[test]
+fn fig8_real_on_the_measured_acceleration() {
+    let mut measured = scenario("fig8-real", true);
+    measured.estimator_input = EstimatorInput::Imu;
+    let height_error = |scenario: &Scenario, label: &str| {
+        let (summary, _) = report(label, &simulate(scenario, &|_| {}).unwrap()).remove(0);
+        (
+            summary.height_rel_rmse.unwrap(),
+            summary.touchdown_speed_mps.unwrap(),
+        )
+    };
+    let (biased, _) = height_error(&measured, "fig8-real on the IMU");
+    let mut unbiased = measured.clone();
+    if let SensorConfig::Camera(camera) = &mut unbiased.sensor {
+        camera.imu.as_mut().unwrap().accel_bias_mps2 = 0.0;
+    }
+    let (exact, exact_speed) = height_error(&unbiased, "fig8-real on an unbiased IMU");
+    let mut bias_ekf = measured.clone();
+    bias_ekf.estimator.accel_bias = Some(BiasConfig {
+        var_bias0: 0.01,
+        bias_noise_density: 1e-5,
+        ..BiasConfig::default()
+    });
+    let (with_bias_state, speed) = height_error(&bias_ekf, "fig8-real on the IMU, bias EKF");
+    assert!(exact < 0.02 && exact_speed <= 0.3, "{exact} {exact_speed}");
+    assert!(
+        with_bias_state < 0.03 && speed <= 0.3,
+        "{with_bias_state} {speed}"
+    );
+    assert!(biased > 0.05 && biased > 3.0 * with_bias_state, "{biased}");
 }

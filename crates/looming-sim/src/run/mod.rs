@@ -15,7 +15,11 @@
 //! at the IMU's own ticks (`offset + k / rate`, not aligned with the
 //! frames) so that each IMU sample reads the vehicle's state at its exact
 //! time; the camera then derotates each frame with what the IMU measured
-//! up to it. The efference copy stays the commanded μ.
+//! up to it. The efference copy stays the commanded μ unless
+//! `estimator_input = "imu"`: the estimator's prediction over each sample
+//! interval then integrates the IMU's mean vertical acceleration over it
+//! ([`Autopilot::hold_measured_input`], just before the sample), bias and
+//! noise included.
 //!
 //! A scenario with several runs runs them in parallel (rayon).
 
@@ -25,7 +29,7 @@ pub use crate::error::SimError;
 
 use rayon::prelude::*;
 
-use crate::scenario::Scenario;
+use crate::scenario::{EstimatorInput, Scenario};
 use crate::sensor::{ImuFeed, Sensor};
 use crate::trace::{RunTrace, Sample, Touchdown};
 use crate::vehicle::{Contact, Vehicle};
@@ -103,6 +107,16 @@ fn simulate_run(
             while imu.next_time_s() <= t_s {
                 imu.record(&vehicle.imu_truth());
             }
+        }
+        if scenario.estimator_input == EstimatorInput::Imu
+            && sample_index > 0
+            && let Some(accel_mps2) = sensor
+                .imu_mut()
+                .and_then(|imu| imu.mean_accel_mps2(t_s - sample_dt_s, t_s))
+        {
+            autopilot
+                .hold_measured_input(accel_mps2)
+                .map_err(flight_error)?;
         }
         let reading = sensor.measure(t_s, &vehicle)?;
         let step = autopilot

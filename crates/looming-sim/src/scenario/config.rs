@@ -29,6 +29,11 @@ pub struct Scenario {
     /// The estimator's tuning and initial guess (the core's type: the
     /// paper's EKF, or with `[estimator.accel_bias]` the three-state one).
     pub estimator: EstimatorConfig,
+    /// What the estimator's prediction integrates: the commanded μ (the
+    /// efference copy, the paper's) or the IMU's measured vertical
+    /// acceleration (needs `[sensor.imu]`).
+    #[serde(default)]
+    pub estimator_input: EstimatorInput,
     /// How the vehicle is flown.
     pub strategy: Strategy,
     /// Touchdown handling near the ground (none: fly the strategy to the
@@ -40,6 +45,19 @@ pub struct Scenario {
     /// scenario.
     #[serde(default)]
     pub runs: Vec<RunOverride>,
+}
+
+/// What the estimator's prediction integrates over each interval.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorInput {
+    /// The commanded acceleration held over the interval (the efference
+    /// copy).
+    #[default]
+    Command,
+    /// The IMU's mean vertical acceleration over the interval (bias and
+    /// noise included), known at its end.
+    Imu,
 }
 
 /// The divergence sensor.

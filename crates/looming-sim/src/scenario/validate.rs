@@ -17,6 +17,9 @@ pub enum ScenarioError {
     /// The `[sensor.imu]` settings are refused by the IMU.
     #[error("`sensor.imu`: {0}")]
     Imu(crate::imu::ImuError),
+    /// `estimator_input = "imu"` without a `[sensor.imu]`.
+    #[error("`estimator_input` = \"imu\" needs a `[sensor.imu]` table (an IMU in the loop)")]
+    ImuInputWithoutImu,
     /// The `[estimator]` settings are refused by the estimator.
     #[error("`estimator`: {0}")]
     Estimator(looming_core::estimation::EkfError),
@@ -171,6 +174,10 @@ impl Scenario {
                     return Err(ScenarioError::UnknownTexture(camera.texture.clone()));
                 }
             }
+        }
+        let has_imu = matches!(&self.sensor, SensorConfig::Camera(camera) if camera.imu.is_some());
+        if self.estimator_input == super::EstimatorInput::Imu && !has_imu {
+            return Err(ScenarioError::ImuInputWithoutImu);
         }
         // The estimator checks its own settings.
         looming_core::estimation::Estimator::new(&self.estimator)
@@ -327,5 +334,22 @@ mod tests {
             let error = Scenario::from_toml(&text).unwrap_err().to_string();
             assert!(error.contains(named), "{replace}: {error}");
         }
+    }
+
+    #[test]
+    fn imu_input_needs_an_imu() {
+        let text = builtin("fig8").unwrap().replacen(
+            "[vehicle]",
+            "estimator_input = \"imu\"\n\n[vehicle]",
+            1,
+        );
+        let error = Scenario::from_toml(&text).unwrap_err().to_string();
+        assert!(error.contains("sensor.imu"), "{error}");
+        let real = builtin("fig8-real").unwrap().replacen(
+            "[vehicle]",
+            "estimator_input = \"imu\"\n\n[vehicle]",
+            1,
+        );
+        assert!(Scenario::from_toml(&real).is_ok());
     }
 }

@@ -9,6 +9,9 @@
 //! Δt_i with `[from_s, to_s]`, ω̄_i the mean rate over that overlap ([`looming_vision::Rotation3`]: `v_prev = R_prev_curr
 //! v_curr`, since `dR/dt = R [ω]×`).
 //!
+//! [`mean_accel_mps2`] averages the accelerometer over the same pieces,
+//! for an estimator fed the measured acceleration.
+//!
 //! This belongs next to [`looming_vision::FrameRotation`] (the CLI's
 //! `imu.csv` reader needs the same): it lives here until it moves there.
 
@@ -35,31 +38,58 @@ use crate::imu::ImuSample;
 /// assert!((rotation.0[1][0] - 0.02f64.sin()).abs() < 1e-12);
 /// ```
 pub fn integrate_gyro(samples: &[ImuSample], from_s: f64, to_s: f64) -> Rotation3 {
-    let mut rotation = Rotation3::IDENTITY;
-    for (index, sample) in samples.iter().enumerate() {
-        let next = samples.get(index + 1);
-        let start_s = sample.t_s.max(from_s);
-        let end_s = next.map_or(to_s, |next| next.t_s.min(to_s));
-        let overlap_s = end_s - start_s;
-        if overlap_s <= 0.0 {
-            continue;
-        }
-        // Mean of the linear rate over the overlap: its value at the middle.
-        let mean_rate = match next {
-            Some(next) if next.t_s > sample.t_s => {
+    pieces(samples, from_s, to_s, |sample| sample.gyro_rad_per_s).fold(
+        Rotation3::IDENTITY,
+        |rotation, (overlap_s, mean_rate)| {
+            let [x, y, z] = mean_rate.map(|value| value * overlap_s);
+            rotation.mul(&Rotation3::from_rotation_vector([x, y, z]))
+        },
+    )
+}
+
+/// The mean vertical acceleration over `[from_s, to_s]` (m/s², up
+/// positive) of the same piecewise-linear signal as the gyro's; `None` when
+/// no sample covers any of it.
+pub fn mean_accel_mps2(samples: &[ImuSample], from_s: f64, to_s: f64) -> Option<f64> {
+    let (covered_s, integral) = pieces(samples, from_s, to_s, |sample| [sample.accel_mps2]).fold(
+        (0.0, 0.0),
+        |(covered_s, integral), (overlap_s, [mean])| {
+            (covered_s + overlap_s, integral + mean * overlap_s)
+        },
+    );
+    (covered_s > 0.0).then(|| integral / covered_s)
+}
+
+/// Each sample interval's overlap with `[from_s, to_s]` (s) and the mean
+/// over it of `value`, linear between consecutive samples and held after
+/// the last one, in time order.
+fn pieces<const N: usize>(
+    samples: &[ImuSample],
+    from_s: f64,
+    to_s: f64,
+    value: impl Fn(&ImuSample) -> [f64; N],
+) -> impl Iterator<Item = (f64, [f64; N])> {
+    samples
+        .iter()
+        .enumerate()
+        .filter_map(move |(index, sample)| {
+            let next = samples.get(index + 1);
+            let start_s = sample.t_s.max(from_s);
+            let end_s = next.map_or(to_s, |next| next.t_s.min(to_s));
+            let overlap_s = end_s - start_s;
+            if overlap_s <= 0.0 {
+                return None;
+            }
+            let mut mean = value(sample);
+            // Mean of the linear signal over the overlap: its value at the middle.
+            if let Some(next) = next.filter(|next| next.t_s > sample.t_s) {
                 let weight = (0.5 * (start_s + end_s) - sample.t_s) / (next.t_s - sample.t_s);
-                let mut rate = sample.gyro_rad_per_s;
-                for (value, next_value) in rate.iter_mut().zip(next.gyro_rad_per_s) {
+                for (value, next_value) in mean.iter_mut().zip(value(next)) {
                     *value += weight * (next_value - *value);
                 }
-                rate
             }
-            _ => sample.gyro_rad_per_s,
-        };
-        let [x, y, z] = mean_rate.map(|value| value * overlap_s);
-        rotation = rotation.mul(&Rotation3::from_rotation_vector([x, y, z]));
-    }
-    rotation
+            Some((overlap_s, mean))
+        })
 }
 
 /// The attitude `Ry(pitch) · Rx(roll)` at `t_s` from the last sample at or
@@ -135,6 +165,28 @@ mod tests {
         // And it is not trivially small: the rotation per frame is ~20 mrad.
         let one = integrate_gyro(&samples, 0.0, 1.0 / 30.0);
         assert!(max_difference(&one, &Rotation3::IDENTITY) > 5e-3);
+    }
+
+    /// The mean of a piecewise-linear accelerometer signal over an
+    /// interval that starts and ends between samples, and the last sample
+    /// held after it.
+    #[test]
+    fn mean_accel_is_that_of_the_linear_signal() {
+        let sample = |t_s: f64, accel_mps2: f64| ImuSample {
+            t_s,
+            gyro_rad_per_s: [0.0; 3],
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+            accel_mps2,
+        };
+        // accel = 10 t on [0, 0.02], then held at 0.2.
+        let samples = [sample(0.0, 0.0), sample(0.01, 0.1), sample(0.02, 0.2)];
+        let mean = mean_accel_mps2(&samples, 0.005, 0.015).unwrap();
+        assert!((mean - 0.1).abs() < 1e-12, "{mean}");
+        // [0.01, 0.03]: 0.15 on the first half, 0.2 held on the second.
+        let mean = mean_accel_mps2(&samples, 0.01, 0.03).unwrap();
+        assert!((mean - 0.175).abs() < 1e-12, "{mean}");
+        assert_eq!(mean_accel_mps2(&samples[..0], 0.0, 0.01), None);
     }
 
     proptest::proptest! {

@@ -14,7 +14,7 @@
 
 use looming_vision::FrameRotation;
 
-use super::gyro::{attitude_at, integrate_gyro};
+use super::gyro::{attitude_at, integrate_gyro, mean_accel_mps2};
 use crate::imu::{Imu, ImuConfig, ImuError, ImuSample, ImuTruth};
 
 /// An IMU sampled in the loop, and what it has logged since the last
@@ -56,6 +56,15 @@ impl ImuFeed {
         let sample = self.imu.sample(t_s, truth);
         self.samples.push(sample);
         self.next_tick += 1.0;
+    }
+
+    /// The mean measured vertical acceleration over `[from_s, to_s]`
+    /// (m/s², up positive, with the accelerometer's bias and noise), after
+    /// every tick up to `to_s` was recorded and with `from_s` no earlier
+    /// than the last frame asked for ([`ImuFeed::frame_rotation`]); `None`
+    /// when no sample covers it.
+    pub fn mean_accel_mps2(&self, from_s: f64, to_s: f64) -> Option<f64> {
+        mean_accel_mps2(&self.samples, from_s, to_s)
     }
 
     /// The rotation of the frame at `t_s` (after every tick up to `t_s` was

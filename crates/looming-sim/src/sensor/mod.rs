@@ -7,7 +7,7 @@ mod ideal;
 mod imu_feed;
 
 pub use camera::{CameraSensor, MIN_RENDER_HEIGHT_M};
-pub use gyro::{attitude_at, integrate_gyro};
+pub use gyro::{attitude_at, integrate_gyro, mean_accel_mps2};
 pub use ideal::IdealSensor;
 pub use imu_feed::ImuFeed;
 
