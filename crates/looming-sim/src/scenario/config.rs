@@ -2,7 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::vehicle::{GustConfig, VehicleConfig};
+pub use crate::imu::ImuConfig;
+pub use crate::vehicle::{AttitudeDynamicsConfig, GustConfig, VehicleConfig};
 pub use looming_core::estimation::{BiasConfig, EstimatorConfig};
 
 /// One simulation: vehicle, sensor, estimator and strategy, and optionally
@@ -28,6 +29,11 @@ pub struct Scenario {
     /// The estimator's tuning and initial guess (the core's type: the
     /// paper's EKF, or with `[estimator.accel_bias]` the three-state one).
     pub estimator: EstimatorConfig,
+    /// What the estimator's prediction integrates: the commanded μ (the
+    /// efference copy, the paper's) or the IMU's measured vertical
+    /// acceleration (needs `[sensor.imu]`).
+    #[serde(default)]
+    pub estimator_input: EstimatorInput,
     /// How the vehicle is flown.
     pub strategy: Strategy,
     /// Touchdown handling near the ground (none: fly the strategy to the
@@ -39,6 +45,19 @@ pub struct Scenario {
     /// scenario.
     #[serde(default)]
     pub runs: Vec<RunOverride>,
+}
+
+/// What the estimator's prediction integrates over each interval.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorInput {
+    /// The commanded acceleration held over the interval (the efference
+    /// copy).
+    #[default]
+    Command,
+    /// The IMU's mean vertical acceleration over the interval (bias and
+    /// noise included), known at its end.
+    Imu,
 }
 
 /// The divergence sensor.
@@ -117,6 +136,15 @@ pub struct CameraSensorConfig {
     /// Fewer tracked corners than this: no measurement for the frame.
     #[serde(default = "default_min_tracks")]
     pub min_tracks: usize,
+    /// A simulated IMU in the loop (`[sensor.imu]`), sampled at its own
+    /// rate; none: no IMU, frames processed as level.
+    #[serde(default)]
+    pub imu: Option<ImuConfig>,
+    /// With an IMU, derotate and tilt-correct every frame with its
+    /// measured rotation (false: the IMU is ignored by the vision, to show
+    /// what derotation removes).
+    #[serde(default = "default_true")]
+    pub derotate: bool,
 }
 
 /// A frame pair's divergence from a handful of tracks is dominated by the

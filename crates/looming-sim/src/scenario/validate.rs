@@ -1,6 +1,6 @@
 //! Refusing impossible scenarios, with the key's path.
 
-use super::{HeightGainsConfig, Scenario, SensorConfig, Strategy};
+use super::{AttitudeDynamicsConfig, HeightGainsConfig, Scenario, SensorConfig, Strategy};
 
 /// Why a scenario was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -14,6 +14,12 @@ pub enum ScenarioError {
         "`sensor.texture` = {0:?} is not a built-in texture (fine, coarse, low-contrast, checker)"
     )]
     UnknownTexture(String),
+    /// The `[sensor.imu]` settings are refused by the IMU.
+    #[error("`sensor.imu`: {0}")]
+    Imu(crate::imu::ImuError),
+    /// `estimator_input = "imu"` without a `[sensor.imu]`.
+    #[error("`estimator_input` = \"imu\" needs a `[sensor.imu]` table (an IMU in the loop)")]
+    ImuInputWithoutImu,
     /// The `[estimator]` settings are refused by the estimator.
     #[error("`estimator`: {0}")]
     Estimator(looming_core::estimation::EkfError),
@@ -74,6 +80,41 @@ fn height_gains(gains: &HeightGainsConfig) -> Result<(), ScenarioError> {
     non_negative("strategy.height_gains.kv", gains.kv)
 }
 
+fn validate_attitude(attitude: &AttitudeDynamicsConfig) -> Result<(), ScenarioError> {
+    non_negative("vehicle.attitude.drift_mps", attitude.drift_mps)?;
+    finite(
+        "vehicle.attitude.drift_direction_deg",
+        attitude.drift_direction_deg,
+    )?;
+    positive(
+        "vehicle.attitude.velocity_gain_per_s",
+        attitude.velocity_gain_per_s,
+    )?;
+    positive(
+        "vehicle.attitude.attitude_time_constant_s",
+        attitude.attitude_time_constant_s,
+    )?;
+    check(
+        "vehicle.attitude.max_tilt_deg",
+        attitude.max_tilt_deg,
+        attitude.max_tilt_deg > 0.0 && attitude.max_tilt_deg < 90.0,
+        "must be between 0 and 90 degrees",
+    )?;
+    check(
+        "vehicle.attitude.wobble_deg",
+        attitude.wobble_deg,
+        (0.0..90.0).contains(&attitude.wobble_deg),
+        "must be 0 or above and below 90 degrees",
+    )?;
+    positive("vehicle.attitude.wobble_roll_hz", attitude.wobble_roll_hz)?;
+    positive("vehicle.attitude.wobble_pitch_hz", attitude.wobble_pitch_hz)?;
+    non_negative("vehicle.attitude.gust_std_mps2", attitude.gust_std_mps2)?;
+    positive(
+        "vehicle.attitude.gust_correlation_time_s",
+        attitude.gust_correlation_time_s,
+    )
+}
+
 impl Scenario {
     /// Checks every value's domain; the error names the key.
     pub fn validate(&self) -> Result<(), ScenarioError> {
@@ -99,6 +140,9 @@ impl Scenario {
             non_negative("vehicle.gusts.std_mps2", gusts.std_mps2)?;
             positive("vehicle.gusts.correlation_time_s", gusts.correlation_time_s)?;
         }
+        if let Some(attitude) = &vehicle.attitude {
+            validate_attitude(attitude)?;
+        }
         match &self.sensor {
             SensorConfig::Ideal {
                 noise_std_per_s, ..
@@ -119,6 +163,9 @@ impl Scenario {
                     "sensor.low_pass_time_constant_s",
                     camera.low_pass_time_constant_s,
                 )?;
+                if let Some(imu) = &camera.imu {
+                    imu.validate().map_err(ScenarioError::Imu)?;
+                }
                 if camera
                     .texture
                     .parse::<crate::camera::TextureKind>()
@@ -127,6 +174,10 @@ impl Scenario {
                     return Err(ScenarioError::UnknownTexture(camera.texture.clone()));
                 }
             }
+        }
+        let has_imu = matches!(&self.sensor, SensorConfig::Camera(camera) if camera.imu.is_some());
+        if self.estimator_input == super::EstimatorInput::Imu && !has_imu {
+            return Err(ScenarioError::ImuInputWithoutImu);
         }
         // The estimator checks its own settings.
         looming_core::estimation::Estimator::new(&self.estimator)
@@ -248,5 +299,57 @@ mod tests {
         zero_rate.sample_rate_hz = 0.0;
         let error = zero_rate.validate().unwrap_err().to_string();
         assert!(error.contains("sample_rate_hz"), "{error}");
+    }
+
+    #[test]
+    fn attitude_and_imu_tables_are_checked() {
+        let real = builtin("fig8-real").unwrap();
+        assert!(Scenario::from_toml(real).is_ok());
+        for (replace, by, named) in [
+            (
+                "wobble_deg = 5.0",
+                "wobble_deg = 95.0",
+                "vehicle.attitude.wobble_deg",
+            ),
+            (
+                "max_tilt_deg = 15.0",
+                "max_tilt_deg = 0.0",
+                "vehicle.attitude.max_tilt_deg",
+            ),
+            (
+                "attitude_time_constant_s = 0.1",
+                "attitude_time_constant_s = -0.1",
+                "vehicle.attitude.attitude_time_constant_s",
+            ),
+            ("drift_mps = 0.3", "drfit_mps = 0.3", "drfit_mps"),
+            ("rate_hz = 200.0", "rate_hz = 0.0", "sensor.imu"),
+            (
+                "accel_bias_mps2 = 0.05",
+                "accel_bais_mps2 = 0.05",
+                "accel_bais_mps2",
+            ),
+        ] {
+            let text = real.replacen(replace, by, 1);
+            assert_ne!(text, real, "{replace}");
+            let error = Scenario::from_toml(&text).unwrap_err().to_string();
+            assert!(error.contains(named), "{replace}: {error}");
+        }
+    }
+
+    #[test]
+    fn imu_input_needs_an_imu() {
+        let text = builtin("fig8").unwrap().replacen(
+            "[vehicle]",
+            "estimator_input = \"imu\"\n\n[vehicle]",
+            1,
+        );
+        let error = Scenario::from_toml(&text).unwrap_err().to_string();
+        assert!(error.contains("sensor.imu"), "{error}");
+        let real = builtin("fig8-real").unwrap().replacen(
+            "[vehicle]",
+            "estimator_input = \"imu\"\n\n[vehicle]",
+            1,
+        );
+        assert!(Scenario::from_toml(&real).is_ok());
     }
 }
