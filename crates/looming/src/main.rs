@@ -4,16 +4,13 @@
 //!
 //! Errors are printed once, on one line (`error: <context>: <cause>`), and
 //! the process exits with status 2. Output files are written whole or not
-//! at all (see [`io::atomic`]).
+//! at all (see [`looming::io::atomic`]).
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-mod args;
-mod commands;
-mod io;
-mod plot;
+use looming::{args, commands};
 
 /// Height and vertical velocity from a downward camera's flow divergence.
 #[derive(Debug, Parser)]
