@@ -119,7 +119,7 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
 
 /// True mean divergence between two frames (1/s), from their heights when
 /// both have one, else the mean of their divergences.
-fn true_divergence(previous: &FrameEntry, current: &FrameEntry) -> Option<f64> {
+pub fn true_divergence(previous: &FrameEntry, current: &FrameEntry) -> Option<f64> {
     let dt_s = current.t_s - previous.t_s;
     match (previous.height_m, current.height_m) {
         (Some(height_prev_m), Some(height_curr_m)) => {

@@ -1,0 +1,50 @@
+"""looming: height above ground and vertical velocity from a downward
+camera's optical-flow divergence D = Vz/Z (Ho, de Croon & Chu 2016).
+
+Conventions: height Z in m (> 0), vertical velocity Vz in m/s (< 0
+descending), divergence D = Vz/Z in 1/s (< 0 approaching), acceleration in
+m/s² (> 0 up, gravity compensated), times in seconds from the data's own
+clock. A missing value is ``None`` in a single result and NaN in an array.
+
+- ``Pipeline().process(frame, t)``: the vision chain on one 2-D
+  ``numpy.uint8`` frame -> ``Measurement`` (``divergence`` or ``None``).
+- ``divergence(path, fps=None)``: ``looming divergence`` on a sequence
+  directory, as a dict of arrays.
+- ``Ekf(height0, ...).step(t, accel, divergence)`` and
+  ``estimate(t, divergence, accel, **options)``: ``looming estimate``.
+- ``simulate(scenario)``: ``looming simulate``: traces and summaries.
+
+Every error is a ``LoomingError``; bad input is also a ``ValueError``
+(``InvalidInputError``), an unreadable file also an ``OSError``
+(``FileError``). Messages are the command line's.
+"""
+
+from ._looming import (
+    BUILTIN_SCENARIOS,
+    Ekf,
+    EkfStep,
+    FileError,
+    InvalidInputError,
+    LoomingError,
+    Measurement,
+    Pipeline,
+    __version__,
+    divergence,
+    estimate,
+    simulate,
+)
+
+__all__ = [
+    "BUILTIN_SCENARIOS",
+    "Ekf",
+    "EkfStep",
+    "FileError",
+    "InvalidInputError",
+    "LoomingError",
+    "Measurement",
+    "Pipeline",
+    "__version__",
+    "divergence",
+    "estimate",
+    "simulate",
+]
