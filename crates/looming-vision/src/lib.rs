@@ -11,7 +11,7 @@
 //!             └──────────▶ LkTracker (forward–backward) ◀─────┘
 //!                               │ tracks
 //!                               ▼
-//!                    DivergenceEstimator ─▶ LowPass ─▶ Measurement
+//!                    DivergenceEstimator ─▶ Measurement (raw D; filtering is the caller's)
 //! ```
 //!
 //! - [`GrayImage`] / [`GrayBuffer`] — borrowed view and owned buffer.
@@ -22,6 +22,10 @@
 //!   windows that leave the image, with a forward–backward check.
 //! - [`divergence`] — Eq. 14 (pair mean), its robust median / trimmed mean
 //!   (the default), and a RANSAC affine flow fit.
+//! - [`CameraModel`] — pinhole intrinsics with radial distortion;
+//!   [`Rotation3`] / [`FrameRotation`] — attitude and inter-frame rotation
+//!   (axes and signs in their docs); [`derotation`] — per-vector
+//!   derotation and tilt correction onto a virtual level camera.
 //! - [`Pipeline`] — the per-frame driver owning every buffer: no heap
 //!   allocation per frame once warm.
 //! - [`synthetic`] — procedural textures and exact synthetic frames for
@@ -37,7 +41,7 @@
 //! use looming_vision::{Pipeline, PipelineConfig, Quality};
 //!
 //! let texture = Texture::new(3);
-//! let mut pipeline = Pipeline::new(PipelineConfig::default());
+//! let mut pipeline = Pipeline::new(PipelineConfig::default())?;
 //! // Approach: each frame the ground looks 1 % larger (Z_prev / Z_curr = 1.01).
 //! let mut scale = 1.0;
 //! for k in 0..5 {
@@ -57,15 +61,20 @@
 
 extern crate alloc;
 
+mod camera;
+pub mod derotation;
 pub mod divergence;
 mod error;
 pub mod fast;
 mod image;
 pub mod lk;
+mod motion;
 mod pipeline;
 pub mod pyramid;
+pub mod rng;
 pub mod synthetic;
 
+pub use camera::CameraModel;
 pub use divergence::{
     DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FlowField, FlowFit, FlowFitConfig,
     PairSampling, PairsConfig, PairsMean, RobustConfig, RobustPairs, RobustStatistic,
@@ -74,5 +83,6 @@ pub use error::VisionError;
 pub use fast::{AdaptiveThreshold, Corner, FastConfig, FastDetector};
 pub use image::{GrayBuffer, GrayImage};
 pub use lk::{LkConfig, LkTracker, Track, TrackStatus};
+pub use motion::{FrameRotation, Rotation3};
 pub use pipeline::{Measurement, Pipeline, PipelineConfig, Quality};
 pub use pyramid::Pyramid;
