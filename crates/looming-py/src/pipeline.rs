@@ -13,7 +13,7 @@ use looming_vision::{Pipeline as NativePipeline, PipelineConfig};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::error::invalid_input;
+use crate::error::{invalid_input, to_py_err};
 use crate::frame::{borrow_frame, gray_image};
 
 /// What the vision chain measured on one frame.
@@ -78,23 +78,36 @@ pub struct Pipeline {
 
 #[pymethods]
 impl Pipeline {
-    /// A pipeline with the CLI's settings.
+    /// A pipeline with the CLI's settings, changed by `config`: the
+    /// fields of the vision crate's `PipelineConfig`, nested as in a
+    /// scenario file, e.g. `Pipeline(min_tracks=10, lk={"window_size": 15})`.
+    /// An unknown or invalid setting raises `InvalidInputError`.
     #[new]
     #[pyo3(signature = (**config))]
-    fn new(config: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        if let Some(config) = config
-            && !config.is_empty()
-        {
-            let names: Vec<String> = config.keys().iter().map(|key| key.to_string()).collect();
-            return Err(invalid_input(
-                config.py(),
-                format!("unknown Pipeline setting(s): {}", names.join(", ")),
-            ));
-        }
+    fn new(py: Python<'_>, config: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let settings = match config {
+            Some(config) if !config.is_empty() => pipeline_config(config)?,
+            _ => PipelineConfig::default(),
+        };
+        let native = NativePipeline::new(settings).map_err(|error| {
+            to_py_err(
+                py,
+                &anyhow::Error::new(error).context("vision pipeline settings"),
+            )
+        })?;
         Ok(Self {
-            native: NativePipeline::new(PipelineConfig::default()),
+            native,
             scratch: Vec::new(),
         })
+    }
+
+    /// The settings, as a dict of the same shape as the constructor's
+    /// keyword arguments.
+    #[getter]
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let json = serde_json::to_string(self.native.config())
+            .map_err(|error| invalid_input(py, format!("cannot encode the settings: {error}")))?;
+        py.import("json")?.getattr("loads")?.call1((json,))
     }
 
     /// Processes one frame (2-D `numpy.uint8`, height × width) taken at
@@ -120,6 +133,20 @@ impl Pipeline {
     fn __repr__(&self) -> String {
         format!("Pipeline({:?})", self.native.config())
     }
+}
+
+/// `PipelineConfig` from keyword arguments (through JSON, so that nested
+/// dicts, lists and `None` mean what they mean in a scenario file).
+fn pipeline_config(config: &Bound<'_, PyDict>) -> PyResult<PipelineConfig> {
+    let py = config.py();
+    let json: String = py
+        .import("json")?
+        .getattr("dumps")?
+        .call1((config,))
+        .and_then(|text| text.extract())
+        .map_err(|error| invalid_input(py, format!("Pipeline settings: {error}")))?;
+    serde_json::from_str(&json)
+        .map_err(|error| invalid_input(py, format!("Pipeline settings: {error}")))
 }
 
 /// A vision error as `looming.InvalidInputError` (a `ValueError`).

@@ -3,8 +3,9 @@
 //!
 //! It reads the sequence with the CLI's reader (`frames.csv` with columns
 //! `file,t`, or the images in file-name order at `fps` frames per second),
-//! decodes each frame with the CLI's loader and runs one vision pipeline
-//! with the CLI's settings, so every number equals the CLI's output bit for
+//! decodes each frame with the CLI's loader, runs one vision pipeline with
+//! the CLI's settings and low-passes the divergence with the CLI's
+//! [`FilteredDivergence`], so every number equals the CLI's output bit for
 //! bit. One row per frame from the second frame on; columns:
 //!
 //! | key | dtype | meaning |
@@ -21,7 +22,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use looming::commands::divergence::true_divergence;
+use looming::commands::divergence::{FilteredDivergence, true_divergence};
 use looming::io::sequence::{FrameEntry, FrameLoader, read_sequence_index};
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 use pyo3::prelude::*;
@@ -68,7 +69,9 @@ pub fn sequence_divergence(dir: &Path, fps: Option<f64>) -> Result<SequenceDiver
         .iter()
         .any(|frame| frame.height_m.is_some() || frame.divergence_per_s.is_some());
     let mut loader = FrameLoader::default();
-    let mut pipeline = Pipeline::new(PipelineConfig::default());
+    let mut pipeline =
+        Pipeline::new(PipelineConfig::default()).context("vision pipeline settings")?;
+    let mut filter = FilteredDivergence::default();
     let mut rows = Vec::with_capacity(frames.len().saturating_sub(1));
     let mut previous: Option<&FrameEntry> = None;
     for entry in frames {
@@ -84,7 +87,7 @@ pub fn sequence_divergence(dir: &Path, fps: Option<f64>) -> Result<SequenceDiver
         rows.push(PairRow {
             t_s: entry.t_s,
             divergence_per_s: measurement.divergence_per_s,
-            divergence_filtered_per_s: measurement.divergence_filtered_per_s,
+            divergence_filtered_per_s: filter.update(&measurement),
             corners: measurement.corners,
             tracked: measurement.tracked,
             quality: measurement.quality.reason(),

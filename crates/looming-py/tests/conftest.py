@@ -15,19 +15,16 @@ REPO = pathlib.Path(__file__).resolve().parents[3]
 
 
 def _find_cli():
-    """The `looming` binary: $LOOMING_BIN, else the workspace's release or
-    debug build, else a fresh debug build."""
+    """The `looming` binary: $LOOMING_BIN, else the workspace's release
+    build (the simulator's camera loop is slow unoptimised), brought up to
+    date first (a no-op when it is)."""
     explicit = os.environ.get("LOOMING_BIN")
     if explicit:
         return pathlib.Path(explicit)
-    for profile in ("release", "debug"):
-        candidate = REPO / "target" / profile / "looming"
-        if candidate.is_file():
-            return candidate
     subprocess.run(
-        ["cargo", "build", "-p", "looming", "--bin", "looming"], cwd=REPO, check=True
+        ["cargo", "build", "--release", "--quiet", "-p", "looming", "--bin", "looming"], cwd=REPO, check=True
     )
-    return REPO / "target" / "debug" / "looming"
+    return REPO / "target" / "release" / "looming"
 
 
 @pytest.fixture(scope="session")

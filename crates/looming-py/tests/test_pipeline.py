@@ -148,6 +148,20 @@ def test_blank_frames_give_none_not_an_error():
     assert results[-1].quality == "textureless image"
 
 
-def test_unknown_settings_are_refused():
-    with pytest.raises(looming.InvalidInputError, match="unknown Pipeline setting.*no_such_setting"):
+def test_settings_are_the_vision_configs_fields_and_bad_ones_are_refused(descent_dir):
+    default = looming.Pipeline().config
+    assert default["min_tracks"] == 6 and default["lk"]["window_size"] == 11
+    custom = looming.Pipeline(min_tracks=10, lk={"window_size": 15})
+    assert custom.config["min_tracks"] == 10
+    assert custom.config["lk"]["window_size"] == 15
+    assert custom.config["fast"] == default["fast"]
+    # Other settings, other (but still good) measurements.
+    times, frames = load_sequence(descent_dir)
+    results = [custom.process(frame, t) for frame, t in list(zip(frames, times))[:4]]
+    assert all(m.quality == "good" for m in results[1:])
+    with pytest.raises(looming.InvalidInputError, match="Pipeline settings: unknown field `no_such_setting`"):
         looming.Pipeline(no_such_setting=1)
+    with pytest.raises(looming.InvalidInputError, match="Pipeline settings: .*window"):
+        looming.Pipeline(lk={"window": 9})
+    with pytest.raises(ValueError, match="vision pipeline settings: "):
+        looming.Pipeline(lk={"levels": 0})

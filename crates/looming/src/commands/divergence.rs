@@ -31,7 +31,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use looming_core::filter::LowPass;
 use looming_sim::trajectory::mean_divergence_per_s;
-use looming_vision::{GrayImage, Pipeline, PipelineConfig};
+use looming_vision::{GrayImage, Measurement, Pipeline, PipelineConfig};
 
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
@@ -82,8 +82,7 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
     let mut loader = FrameLoader::default();
     let mut pipeline =
         Pipeline::new(PipelineConfig::default()).context("vision pipeline settings")?;
-    let mut filter = LowPass::new(LOW_PASS_TIME_CONSTANT_S);
-    let mut last_filtered_t_s: Option<f64> = None;
+    let mut filter = FilteredDivergence::default();
     let mut vision_times = Vec::with_capacity(frames.len());
     let mut previous: Option<&FrameEntry> = None;
     for entry in frames {
@@ -98,13 +97,7 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         let Some(previous_entry) = previous.replace(entry) else {
             continue;
         };
-        // Only measured frames feed the filter (α from the time since the
-        // last one); the column is empty where the frame was not measured.
-        let filtered = measurement.divergence_per_s.and_then(|raw| {
-            let since_s = last_filtered_t_s.map_or(measurement.dt_s, |last| entry.t_s - last);
-            last_filtered_t_s = Some(entry.t_s);
-            Some(filter.update(raw, since_s)).filter(|value| value.is_finite())
-        });
+        let filtered = filter.update(&measurement);
         // Writing to a String cannot fail.
         let _ = write!(
             csv,
@@ -131,6 +124,39 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         eprintln!("{}", timing_summary(&mut vision_times));
     }
     Ok(())
+}
+
+/// The `divergence_filtered` column: the raw divergence through a
+/// [`LowPass`] with τ = [`LOW_PASS_TIME_CONSTANT_S`]. Only measured frames
+/// feed the filter (α from the time since the last one); the column is
+/// empty where the frame was not measured.
+#[derive(Debug, Clone)]
+pub struct FilteredDivergence {
+    filter: LowPass,
+    last_measured_t_s: Option<f64>,
+}
+
+impl Default for FilteredDivergence {
+    fn default() -> Self {
+        Self {
+            filter: LowPass::new(LOW_PASS_TIME_CONSTANT_S),
+            last_measured_t_s: None,
+        }
+    }
+}
+
+impl FilteredDivergence {
+    /// The filtered divergence after `measurement` (1/s), `None` when it
+    /// has no divergence.
+    pub fn update(&mut self, measurement: &Measurement) -> Option<f64> {
+        let raw = measurement.divergence_per_s?;
+        let t_s = measurement.t_s;
+        let since_s = self
+            .last_measured_t_s
+            .map_or(measurement.dt_s, |last| t_s - last);
+        self.last_measured_t_s = Some(t_s);
+        Some(self.filter.update(raw, since_s)).filter(|value| value.is_finite())
+    }
 }
 
 /// True mean divergence between two frames (1/s), from their heights when
