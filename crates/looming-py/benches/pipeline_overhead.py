@@ -9,7 +9,10 @@ alternating rounds (same frames, same machine, same process order):
   frames, each call timed with ``time.perf_counter`` (array checks, GIL
   release, the native work and the Measurement object included).
 
-Prints the median per-frame time of each over all rounds and the ratio.
+Prints the median per-frame time of each over all rounds and the ratio,
+and an upper bound of the call's fixed cost: the whole Python call on a
+16×16 blank frame (argument checks, GIL release and re-acquisition, the
+result object, and the little native work such a frame needs).
 Usage (from the repository root, after ``pip install ./crates/looming-py``):
 
     python3 crates/looming-py/benches/pipeline_overhead.py [--rounds N] [--seconds S]
@@ -54,6 +57,18 @@ def python_times_ms(frames, times):
     return elapsed
 
 
+def fixed_cost_us(calls=20000):
+    """Median time of a whole call on a 16×16 blank frame (µs)."""
+    pipeline = looming.Pipeline()
+    tiny = np.full((16, 16), 100, np.uint8)
+    elapsed = []
+    for k in range(calls):
+        start = time.perf_counter()
+        pipeline.process(tiny, k * 0.01)
+        elapsed.append(time.perf_counter() - start)
+    return statistics.median(elapsed) * 1e6
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=15)
@@ -83,6 +98,9 @@ def main():
     print(f"Python adds {100 * (python_ms / native_ms - 1):+.1f} % "
           f"(rounds' medians: native {min(native) * 1e3:.0f}–{max(native) * 1e3:.0f} µs, "
           f"Python {min(python) * 1e3:.0f}–{max(python) * 1e3:.0f} µs)")
+    fixed = fixed_cost_us()
+    print(f"fixed cost of a call (16×16 blank frame, native work included): {fixed:.1f} µs "
+          f"= {100 * fixed / (native_ms * 1e3):.1f} % of the native 320×240 time")
     return 0
 
 
