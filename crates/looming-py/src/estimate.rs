@@ -18,10 +18,8 @@
 //! variance, 1/s²) from the core's `EkfConfig::default()`, no height floor.
 
 use anyhow::{Context, Result, bail};
-use looming_core::estimation::{
-    BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, Estimator, StateAndCovariance,
-    StepOutput,
-};
+use looming_core::estimation::{BiasConfig, EkfConfig, Estimator, EstimatorConfig};
+use looming_core::flight::{Autopilot, ExternalInput, FlightError, FlightStep, LoopConfig};
 use numpy::PyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -62,34 +60,65 @@ pub struct EstimatorOptions {
 }
 
 impl EstimatorOptions {
-    /// The estimator these options describe, or the CLI's error
-    /// (`invalid filter settings: …`).
-    pub fn build(&self) -> Result<Estimator> {
-        let config = EkfConfig {
+    /// The estimator these options describe, inside the flight loop with
+    /// an external input as `looming estimate` runs it (the logged
+    /// acceleration is the input, the divergence is used as logged), or
+    /// the CLI's error (`invalid filter settings: …`).
+    pub fn build(&self) -> Result<EstimatorLoop> {
+        let accel_bias = match self.filter.as_str() {
+            "ekf" => None,
+            "ekf-bias" => Some(BiasConfig {
+                bias0_mps2: 0.0,
+                var_bias0: self.var_bias0,
+                bias_noise_density: self.bias_noise,
+            }),
+            other => bail!("unknown filter `{other}` (possible values: ekf, ekf-bias)"),
+        };
+        let config = EstimatorConfig {
+            height_m: self.height0_m,
+            velocity_mps: self.velocity0_mps,
+            var_height: self.var_height0,
+            var_velocity: self.var_velocity0,
             accel_noise_var: self.q,
             divergence_noise_var: self.r,
             height_floor_m: self.height_floor_m,
+            accel_bias,
         };
-        let initial = StateAndCovariance {
-            height_m: self.height0_m,
-            velocity_mps: self.velocity0_mps,
-            covariance: Covariance2::diagonal(self.var_height0, self.var_velocity0),
-        };
-        let estimator = match self.filter.as_str() {
-            "ekf" => DivergenceEkf::new(config, initial).map(Estimator::from),
-            "ekf-bias" => BiasEkf::new(
-                config,
-                BiasConfig {
-                    bias0_mps2: 0.0,
-                    var_bias0: self.var_bias0,
-                    bias_noise_density: self.bias_noise,
-                },
-                initial,
-            )
-            .map(Estimator::from),
-            other => bail!("unknown filter `{other}` (possible values: ekf, ekf-bias)"),
-        };
-        estimator.context("invalid filter settings")
+        let estimator = Estimator::new(&config).context("invalid filter settings")?;
+        let flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())
+            .context("invalid filter settings")?;
+        Ok(EstimatorLoop { flight })
+    }
+}
+
+/// The CLI's estimation loop: row k is predicted with accel(k−1) held and
+/// updated with D(k), then accel(k) is held until row k+1.
+#[derive(Debug, Clone)]
+pub struct EstimatorLoop {
+    flight: Autopilot<ExternalInput>,
+}
+
+impl EstimatorLoop {
+    /// One row: time (s), acceleration commanded from it (m/s²),
+    /// divergence measured at it (1/s). On error nothing changes.
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        accel_mps2: f64,
+        divergence_per_s: Option<f64>,
+    ) -> Result<FlightStep> {
+        self.flight.pilot_mut().set(accel_mps2);
+        self.flight
+            .on_sample(t_s, divergence_per_s)
+            .map_err(|error| match error {
+                FlightError::Estimator { source, .. } => anyhow::Error::new(source),
+                other => anyhow::Error::new(other),
+            })
+    }
+
+    /// The current estimate of [Z, Vz].
+    pub fn state(&self) -> looming_core::estimation::StateAndCovariance {
+        self.flight.estimator().state()
     }
 }
 
@@ -124,7 +153,8 @@ pub struct EkfStep {
 }
 
 impl EkfStep {
-    fn new(t_s: f64, out: &StepOutput) -> Self {
+    fn new(t_s: f64, step: &FlightStep) -> Self {
+        let out = &step.estimate;
         let state = out.state;
         Self {
             t: t_s,
@@ -135,7 +165,7 @@ impl EkfStep {
             var_height: state.covariance.var_height,
             cov_height_velocity: state.covariance.cov_height_velocity,
             var_velocity: state.covariance.var_velocity,
-            accel_bias: out.accel_bias_mps2,
+            accel_bias: step.accel_bias.map(|(bias_mps2, _)| bias_mps2),
         }
     }
 }
@@ -166,7 +196,7 @@ impl EkfStep {
 #[pyclass(module = "looming", name = "Ekf")]
 #[derive(Debug, Clone)]
 pub struct Ekf {
-    native: Estimator,
+    native: EstimatorLoop,
 }
 
 #[pymethods]
@@ -231,8 +261,8 @@ impl Ekf {
     ) -> PyResult<EkfStep> {
         self.native
             .step(t, accel, measured(divergence))
-            .map(|out| EkfStep::new(t, &out))
-            .map_err(|error| to_py_err(py, &anyhow::Error::new(error)))
+            .map(|step| EkfStep::new(t, &step))
+            .map_err(|error| to_py_err(py, &error))
     }
 
     /// The current height estimate (m).
@@ -272,10 +302,10 @@ pub fn estimate_rows(
     for (row, ((&t_s, &divergence_per_s), &accel_mps2)) in
         t_s.iter().zip(divergence_per_s).zip(accel_mps2).enumerate()
     {
-        let out = estimator
+        let step = estimator
             .step(t_s, accel_mps2, measured(Some(divergence_per_s)))
             .with_context(|| format!("row {row}"))?;
-        steps.push(EkfStep::new(t_s, &out));
+        steps.push(EkfStep::new(t_s, &step));
     }
     Ok(steps)
 }
@@ -388,8 +418,8 @@ mod tests {
         let mut native = options().build()?;
         for (k, row) in rows.iter().enumerate() {
             let divergence = (k != 1).then_some(divergence_per_s[k]);
-            let out = native.step(t_s[k], accel_mps2[k], divergence)?;
-            assert_eq!(*row, EkfStep::new(t_s[k], &out));
+            let step = native.step(t_s[k], accel_mps2[k], divergence)?;
+            assert_eq!(*row, EkfStep::new(t_s[k], &step));
             assert_eq!(row.innovation.is_none(), k == 1);
         }
         Ok(())

@@ -1,9 +1,11 @@
 //! `looming.divergence(path, fps=None)`: the divergence of every frame pair
-//! of a sequence directory, as `looming divergence` computes it.
+//! of a sequence directory or video file, as `looming divergence` computes
+//! it.
 //!
-//! It reads the sequence with the CLI's reader (`frames.csv` with columns
-//! `file,t`, or the images in file-name order at `fps` frames per second),
-//! decodes each frame with the CLI's loader, runs one vision pipeline with
+//! It reads the frames with the CLI's reader (a directory with `frames.csv`
+//! with columns `file,t`, or its images in file-name order at `fps` frames
+//! per second; or a video file, timed by its container, decoded by
+//! `ffmpeg`), runs one vision pipeline with
 //! the CLI's settings and low-passes the divergence with the CLI's
 //! [`FilteredDivergence`], so every number equals the CLI's output bit for
 //! bit. One row per frame from the second frame on; columns:
@@ -23,7 +25,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use looming::commands::divergence::{FilteredDivergence, true_divergence};
-use looming::io::sequence::{FrameEntry, FrameLoader, read_sequence_index};
+use looming::io::frames::{self, FrameTruth};
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -61,39 +63,42 @@ pub struct SequenceDivergence {
     pub has_truth: bool,
 }
 
-/// Runs the vision pipeline over the sequence in `dir`, as the CLI does.
-pub fn sequence_divergence(dir: &Path, fps: Option<f64>) -> Result<SequenceDivergence> {
-    let index = read_sequence_index(dir, fps)?;
-    let frames = &index.frames;
-    let has_truth = frames
-        .iter()
-        .any(|frame| frame.height_m.is_some() || frame.divergence_per_s.is_some());
-    let mut loader = FrameLoader::default();
+/// Runs the vision pipeline over the sequence directory or video at
+/// `path`, as the CLI does (without `--imu` or camera flags).
+pub fn sequence_divergence(path: &Path, fps: Option<f64>) -> Result<SequenceDivergence> {
+    let mut source = frames::open(path, fps)?;
+    let has_truth = source.has_truth();
+    let mut rows = Vec::with_capacity(source.frame_count_hint().unwrap_or(0));
     let mut pipeline =
         Pipeline::new(PipelineConfig::default()).context("vision pipeline settings")?;
     let mut filter = FilteredDivergence::default();
-    let mut rows = Vec::with_capacity(frames.len().saturating_sub(1));
-    let mut previous: Option<&FrameEntry> = None;
-    for entry in frames {
-        let frame = loader.load(entry)?;
-        let image = GrayImage::new(&frame.data, frame.width, frame.height, frame.width)
-            .with_context(|| format!("{}: image", entry.origin))?;
+    let mut previous: Option<(f64, FrameTruth)> = None;
+    while let Some(frame) = source.next_frame()? {
+        let image = GrayImage::new(
+            frame.pixels,
+            frame.width_px,
+            frame.height_px,
+            frame.width_px,
+        )
+        .with_context(|| format!("{}: image", frame.origin))?;
         let measurement = pipeline
-            .process(image, entry.t_s)
-            .with_context(|| format!("{}: vision", entry.origin))?;
-        let Some(previous_entry) = previous.replace(entry) else {
+            .process(image, frame.t_s)
+            .with_context(|| format!("{}: vision", frame.origin))?;
+        let Some((previous_t_s, previous_truth)) = previous.replace((frame.t_s, frame.truth))
+        else {
             continue;
         };
+        let dt_s = frame.t_s - previous_t_s;
         rows.push(PairRow {
-            t_s: entry.t_s,
+            t_s: frame.t_s,
             divergence_per_s: measurement.divergence_per_s,
             divergence_filtered_per_s: filter.update(&measurement),
             corners: measurement.corners,
             tracked: measurement.tracked,
             quality: measurement.quality.reason(),
-            dt_s: entry.t_s - previous_entry.t_s,
+            dt_s,
             divergence_true_per_s: if has_truth {
-                true_divergence(previous_entry, entry)
+                true_divergence(&previous_truth, &frame.truth, dt_s)
             } else {
                 None
             },
@@ -102,7 +107,7 @@ pub fn sequence_divergence(dir: &Path, fps: Option<f64>) -> Result<SequenceDiver
     Ok(SequenceDivergence { rows, has_truth })
 }
 
-/// `looming divergence` on the sequence directory `path`: the CLI's
+/// `looming divergence` on the sequence directory or video `path`: the CLI's
 /// columns as a dict of NumPy arrays (NaN where the CLI's cell is empty).
 #[pyfunction]
 #[pyo3(signature = (path, fps = None))]

@@ -128,7 +128,8 @@ mod tests {
     }
 
     /// A pure rotation between the frames, known from the gyro: after
-    /// derotation every point is back where it was.
+    /// derotation the previous points land on the current ones (the
+    /// current frame's camera is the virtual one).
     #[test]
     fn a_pure_rotation_is_removed() {
         let camera = camera();
@@ -157,9 +158,12 @@ mod tests {
             &mut corrected,
         );
         for (c, t) in corrected.iter().zip(&tracks) {
-            assert!((c.from[0] - t.from[0]).abs() < 1e-3, "{c:?}");
-            assert!((c.to[0] - c.from[0]).abs() < 2e-3, "{c:?}");
-            assert!((c.to[1] - c.from[1]).abs() < 2e-3, "{c:?}");
+            assert!((c.to[0] - t.to[0]).abs() < 1e-3, "{c:?}");
+            assert!((c.to[1] - t.to[1]).abs() < 1e-3, "{c:?}");
+            assert!((c.from[0] - c.to[0]).abs() < 2e-3, "{c:?}");
+            assert!((c.from[1] - c.to[1]).abs() < 2e-3, "{c:?}");
+            // The rotation moved the points by pixels, not thousandths.
+            assert!((t.from[0] - t.to[0]).abs() + (t.from[1] - t.to[1]).abs() > 5.0);
         }
     }
 

@@ -7,23 +7,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{assert_fails, assert_success, looming};
-
-/// Parsed output: header and rows of cells.
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|line| line.split(',').map(str::to_owned).collect())
-        .collect();
-    (header, rows)
-}
+use common::{assert_fails, assert_success, looming, read_csv};
 
 /// Renders a constant-divergence approach and measures it; returns the RMS
 /// error of the raw divergence against `divergence_true` and the fraction of
@@ -313,23 +297,23 @@ fn bad_sequences_fail_with_the_file_and_row() {
     let cases: [(usize, &str, &[&str]); 5] = [
         (
             3,
-            "frame_00001.png,abc,1,1,1,0,0",
+            "frame_00001.png,abc,1,1,1,0,0,0,0,0",
             &["frames.csv line 3", "`t`", "\"abc\""],
         ),
         (
             4,
-            "frame_00002.png,0.01,1,1,1,0,0",
+            "frame_00002.png,0.01,1,1,1,0,0,0,0,0",
             &["frames.csv line 4", "does not increase"],
         ),
         (
             4,
-            "missing.png,0.1,1,1,1,0,0",
+            "missing.png,0.1,1,1,1,0,0,0,0,0",
             &["frames.csv line 4", "missing.png"],
         ),
         (1, "file,time", &["frames.csv", "missing column `t`"]),
         (
             3,
-            ",0.05,1,1,1,0,0",
+            ",0.05,1,1,1,0,0,0,0,0",
             &["frames.csv line 3", "`file` is empty"],
         ),
     ];

@@ -4,13 +4,11 @@
 //! Each sample renders the downward pinhole camera's view from the true
 //! height (the only use of the truth: it is what the camera sees), hands
 //! the frame and its timestamp to [`looming_vision::Pipeline`], and
-//! delivers its divergence (1/s, < 0 approaching; by default low-passed
-//! here, as in the paper, by a [`LowPass`] whose α comes from the time
-//! since the last measured frame) — or no measurement when the pipeline
-//! found too little texture or too few tracks. The frame buffer is reused:
-//! no allocation per frame.
+//! delivers its raw divergence (1/s, < 0 approaching; the flight loop
+//! filters it) — or no measurement when the pipeline found too little
+//! texture or too few tracks. The frame buffer is reused: no
+//! allocation per frame.
 
-use looming_core::filter::LowPass;
 use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 
 use super::Reading;
@@ -29,15 +27,10 @@ pub struct CameraSensor {
     renderer: Renderer,
     texture: Texture,
     pipeline: Pipeline,
-    /// Low-pass on the raw divergence, fed only with measured frames.
-    filter: LowPass,
-    /// Time of the last frame the filter was fed (s).
-    last_filtered_t_s: Option<f64>,
     frame: Vec<u8>,
     frame_index: u64,
     width_px: usize,
     height_px: usize,
-    use_filtered: bool,
 }
 
 impl CameraSensor {
@@ -76,13 +69,10 @@ impl CameraSensor {
             renderer,
             texture,
             pipeline,
-            filter: LowPass::new(config.low_pass_time_constant_s),
-            last_filtered_t_s: None,
             frame: vec![0; config.width_px * config.height_px],
             frame_index: 0,
             width_px: config.width_px,
             height_px: config.height_px,
-            use_filtered: config.use_filtered,
         })
     }
 
@@ -110,20 +100,7 @@ impl CameraSensor {
             .pipeline
             .process(image, t_s)
             .map_err(|source| SimError::Vision { t_s, source })?;
-        // Only a frame with a raw estimate feeds the filter and delivers a
-        // measurement; α comes from the time since the last such frame.
-        let divergence_per_s = measurement.divergence_per_s.and_then(|raw| {
-            let since_s = self
-                .last_filtered_t_s
-                .map_or(measurement.dt_s, |last| t_s - last);
-            self.last_filtered_t_s = Some(t_s);
-            let filtered = self.filter.update(raw, since_s);
-            if self.use_filtered {
-                filtered.is_finite().then_some(filtered)
-            } else {
-                Some(raw)
-            }
-        });
+        let divergence_per_s = measurement.divergence_per_s;
         Ok(Reading {
             divergence_per_s,
             corners: Some(measurement.corners),
