@@ -18,7 +18,7 @@
 //! variance, 1/s²) from the core's `EkfConfig::default()`, no height floor.
 
 use anyhow::{Context, Result, bail};
-use looming_core::estimation::{BiasConfig, EkfConfig, Estimator, EstimatorConfig};
+use looming_core::estimation::{BiasConfig, EkfConfig, EkfError, Estimator, EstimatorConfig};
 use looming_core::flight::{Autopilot, ExternalInput, FlightError, FlightStep, LoopConfig};
 use numpy::PyArray2;
 use pyo3::prelude::*;
@@ -107,6 +107,20 @@ impl EstimatorLoop {
         accel_mps2: f64,
         divergence_per_s: Option<f64>,
     ) -> Result<FlightStep> {
+        // Refused here with the filter's own messages: the loop's
+        // controller error repeats its cause, and the loop's low-pass
+        // drops an infinite divergence as if it were missing (the CLI's
+        // reader refuses both before they reach the loop).
+        if !accel_mps2.is_finite() {
+            return Err(anyhow::Error::new(EkfError::NonFiniteInput { accel_mps2 }));
+        }
+        if let Some(divergence_per_s) = divergence_per_s
+            && !divergence_per_s.is_finite()
+        {
+            return Err(anyhow::Error::new(EkfError::NonFiniteMeasurement {
+                divergence_per_s,
+            }));
+        }
         self.flight.pilot_mut().set(accel_mps2);
         self.flight
             .on_sample(t_s, divergence_per_s)

@@ -1,6 +1,7 @@
 """looming.divergence(path): the CLI's columns, bit for bit, and its errors."""
 
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -76,3 +77,25 @@ def test_errors_have_the_cli_messages(cli, tmp_path):
     assert isinstance(error.value, ValueError)
     assert str(error.value) == cli_error(cli("divergence", broken, check=False))
     assert "line 3" in str(error.value)
+
+
+def test_a_video_equals_the_cli_on_the_same_file(descent_dir, cli, tmp_path):
+    """A lossless H.264 encoding of the descent: the same columns as the CLI
+    reading the same file (CI installs ffmpeg; the CLI reads video with it)."""
+    video = tmp_path / "descent.mkv"
+    subprocess.run(
+        ["ffmpeg", "-loglevel", "error", "-framerate", "30", "-i", str(descent_dir / "frame_%05d.png"),
+         "-c:v", "libx264", "-qp", "0", "-pix_fmt", "gray", str(video)],
+        check=True,
+    )
+    result = looming.divergence(video)
+    assert_same_as_cli(result, cli("divergence", video).stdout)
+    assert "divergence_true" not in result
+    assert len(result["t"]) == 30
+    # Lossless: the frames are the PNGs', so the scale change per pair D·dt
+    # is theirs; only the times differ (the container keeps milliseconds).
+    frames = looming.divergence(descent_dir)
+    assert np.allclose(result["t"], frames["t"], atol=1e-3)
+    scale_video = result["divergence"] * result["dt"]
+    scale_frames = frames["divergence"] * frames["dt"]
+    assert np.allclose(scale_video, scale_frames, rtol=1e-9, atol=0.0)

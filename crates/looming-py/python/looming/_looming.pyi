@@ -154,7 +154,7 @@ def estimate(
 def divergence(
     path: Union[str, os.PathLike[str]], fps: Optional[float] = None
 ) -> Dict[str, npt.NDArray[Any]]:
-    """``looming divergence`` on a sequence directory.
+    """``looming divergence`` on a sequence directory or a video file.
 
     Returns t, divergence, divergence_filtered (NaN when not measured),
     corners, tracked (int64), quality (str), dt and, with ground truth,
