@@ -57,6 +57,9 @@ pub struct EstimatorOptions {
     pub var_bias0: f64,
     /// `ekf-bias`: random-walk spectral density of the bias (m²/s⁵).
     pub bias_noise: f64,
+    /// Gauss–Newton iterations of each update (1 = the paper's EKF, the
+    /// CLI's default on a measurements log).
+    pub update_iterations: u32,
 }
 
 impl EstimatorOptions {
@@ -83,6 +86,7 @@ impl EstimatorOptions {
             divergence_noise_var: self.r,
             height_floor_m: self.height_floor_m,
             accel_bias,
+            update_iterations: self.update_iterations,
         };
         let estimator = Estimator::new(&config).context("invalid filter settings")?;
         let flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())
@@ -230,6 +234,7 @@ impl Ekf {
         height_floor = None,
         var_bias0 = BiasConfig::default().var_bias0,
         bias_noise = BiasConfig::default().bias_noise_density,
+        update_iterations = 1,
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -244,6 +249,7 @@ impl Ekf {
         height_floor: Option<f64>,
         var_bias0: f64,
         bias_noise: f64,
+        update_iterations: u32,
     ) -> PyResult<Self> {
         let options = EstimatorOptions {
             filter,
@@ -256,6 +262,7 @@ impl Ekf {
             height_floor_m: height_floor,
             var_bias0,
             bias_noise,
+            update_iterations,
         };
         let native = options.build().map_err(|error| to_py_err(py, &error))?;
         Ok(Self { native })
@@ -345,6 +352,7 @@ pub fn estimate_rows(
     height_floor = None,
     var_bias0 = BiasConfig::default().var_bias0,
     bias_noise = BiasConfig::default().bias_noise_density,
+    update_iterations = 1,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn estimate<'py>(
@@ -362,6 +370,7 @@ pub fn estimate<'py>(
     height_floor: Option<f64>,
     var_bias0: f64,
     bias_noise: f64,
+    update_iterations: u32,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = EstimatorOptions {
         filter,
@@ -374,6 +383,7 @@ pub fn estimate<'py>(
         height_floor_m: height_floor,
         var_bias0,
         bias_noise,
+        update_iterations,
     };
     let with_bias = options.filter == "ekf-bias";
     let (t, divergence, accel) = (
@@ -420,6 +430,7 @@ mod tests {
             height_floor_m: None,
             var_bias0: BiasConfig::default().var_bias0,
             bias_noise: BiasConfig::default().bias_noise_density,
+            update_iterations: 1,
         }
     }
 

@@ -5,8 +5,8 @@
 //! It reads the frames with the CLI's reader (a directory with `frames.csv`
 //! with columns `file,t`, or its images in file-name order at `fps` frames
 //! per second; or a video file, timed by its container, decoded by
-//! `ffmpeg`), runs one vision pipeline with
-//! the CLI's settings and low-passes the divergence with the CLI's
+//! `ffmpeg`), runs the CLI's vision pass on them ([`FrameVision`], the
+//! CLI's settings, no camera flags or IMU log) and low-passes the divergence with the CLI's
 //! [`FilteredDivergence`], so every number equals the CLI's output bit for
 //! bit. One row per frame from the second frame on; columns:
 //!
@@ -23,10 +23,11 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
+use looming::args::camera::CameraArgs;
 use looming::commands::divergence::{FilteredDivergence, true_divergence};
+use looming::commands::frame_vision::FrameVision;
 use looming::io::frames::{self, FrameTruth};
-use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -69,21 +70,11 @@ pub fn sequence_divergence(path: &Path, fps: Option<f64>) -> Result<SequenceDive
     let mut source = frames::open(path, fps)?;
     let has_truth = source.has_truth();
     let mut rows = Vec::with_capacity(source.frame_count_hint().unwrap_or(0));
-    let mut pipeline =
-        Pipeline::new(PipelineConfig::default()).context("vision pipeline settings")?;
+    let mut vision = FrameVision::new(CameraArgs::default(), None)?;
     let mut filter = FilteredDivergence::default();
     let mut previous: Option<(f64, FrameTruth)> = None;
     while let Some(frame) = source.next_frame()? {
-        let image = GrayImage::new(
-            frame.pixels,
-            frame.width_px,
-            frame.height_px,
-            frame.width_px,
-        )
-        .with_context(|| format!("{}: image", frame.origin))?;
-        let measurement = pipeline
-            .process(image, frame.t_s)
-            .with_context(|| format!("{}: vision", frame.origin))?;
+        let measurement = vision.process(&frame)?;
         let Some((previous_t_s, previous_truth)) = previous.replace((frame.t_s, frame.truth))
         else {
             continue;

@@ -41,8 +41,9 @@ def write_measurements(path, t, divergence, accel):
             ["--height0", "1", "--velocity0", "0.1", "--var-height0", "2", "--var-velocity0", "0.5", "--q", "0.04", "--r", "4e-4"],
         ),
         ({"filter": "ekf-bias", "height_floor": 0.05}, ["--filter", "ekf-bias", "--height-floor", "0.05"]),
+        ({"update_iterations": 5, "height0": 3.0}, ["--update-iterations", "5", "--height0", "3"]),
     ],
-    ids=["defaults", "options", "ekf-bias"],
+    ids=["defaults", "options", "ekf-bias", "iterated"],
 )
 def test_estimate_equals_the_cli_bit_for_bit(cli, tmp_path, options, flags):
     t, divergence, accel, _ = oscillation()

@@ -119,6 +119,7 @@ class Ekf:
         height_floor: Optional[float] = None,
         var_bias0: float = 0.01,
         bias_noise: float = 1e-4,
+        update_iterations: int = 1,
     ) -> None: ...
     def step(self, t: float, accel: float, divergence: Optional[float] = None) -> EkfStep:
         """One step: time ``t`` (s), acceleration commanded from ``t`` until the
@@ -143,6 +144,7 @@ def estimate(
     height_floor: Optional[float] = None,
     var_bias0: float = 0.01,
     bias_noise: float = 1e-4,
+    update_iterations: int = 1,
 ) -> Dict[str, npt.NDArray[np.float64]]:
     """``looming estimate`` over arrays (divergence NaN = no measurement).
 
