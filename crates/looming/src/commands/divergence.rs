@@ -2,7 +2,7 @@
 //!
 //! Reads a sequence directory (see [`crate::io::sequence`]) or a video file
 //! (see [`crate::io::video`]) through [`crate::io::frames`], runs the
-//! vision [`Pipeline`] (FAST corners, pyramidal Lucas–Kanade, divergence)
+//! vision [`Pipeline`](looming_vision::Pipeline) (FAST corners, pyramidal Lucas–Kanade, divergence)
 //! frame by frame with the input's own time stamps, low-passes the raw
 //! divergence ([`LowPass`], τ = [`LOW_PASS_TIME_CONSTANT_S`], α from the time
 //! since the last measured frame), and writes one CSV row per frame from the
