@@ -24,11 +24,12 @@ struct Cli {
 enum Command {
     /// The main job: a camera-in-the-loop landing (the paper's Fig. 8) with plots.
     Demo(commands::demo::DemoArgs),
-    /// Estimate height and velocity from a measurements log (t,divergence,accel).
+    /// Estimate height and velocity from a measurements log (t,divergence,accel),
+    /// or from a recorded flight (frames or video) with its IMU log.
     Estimate(commands::estimate::EstimateArgs),
     /// Render a synthetic downward-camera sequence with ground truth.
     Render(Box<commands::render::RenderArgs>),
-    /// Flow divergence of every frame pair of a sequence directory.
+    /// Flow divergence of every frame pair of a sequence directory or video.
     Divergence(commands::divergence::DivergenceArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
     Simulate(commands::simulate::SimulateArgs),

@@ -41,6 +41,9 @@ const FFPROBE: &str = "ffprobe";
 const FFMPEG: &str = "ffmpeg";
 /// What to tell a user without FFmpeg.
 const INSTALL_HINT: &str = "install FFmpeg to read video files (Debian/Ubuntu: `apt-get install ffmpeg`, macOS: `brew install ffmpeg`) or give a sequence directory";
+/// Largest frame read (pixels: 16384 × 16384); the frame buffer is this
+/// many bytes at most.
+const MAX_FRAME_PIXELS: usize = 1 << 28;
 /// Most decoder message lines kept for the error report.
 const MAX_MESSAGE_LINES: usize = 4;
 /// Most characters kept of one decoder message line.
@@ -97,18 +100,7 @@ impl VideoFrames {
         )?;
         let stamps = ChildProcess::spawn(
             FFPROBE,
-            &[
-                "-v".into(),
-                "error".into(),
-                "-select_streams".into(),
-                "v:0".into(),
-                "-show_entries".into(),
-                "frame=best_effort_timestamp".into(),
-                "-of".into(),
-                "compact".into(),
-                "-i".into(),
-                input,
-            ],
+            &ffprobe_arguments("frame=best_effort_timestamp", "compact", input),
         )?;
         let frame_bytes = stream.width_px * stream.height_px;
         Ok(Self {
@@ -264,22 +256,32 @@ fn input_argument(path: &Path) -> OsString {
     argument
 }
 
+/// `ffprobe` reading `entries` of the first video stream of `input` in the
+/// output format `format`, printing errors only.
+fn ffprobe_arguments(entries: &str, format: &str, input: OsString) -> [OsString; 10] {
+    [
+        "-v".into(),
+        "error".into(),
+        "-select_streams".into(),
+        "v:0".into(),
+        "-show_entries".into(),
+        entries.into(),
+        "-of".into(),
+        format.into(),
+        "-i".into(),
+        input,
+    ]
+}
+
 /// Codec, size and time base of the first video stream of `path`.
 fn probe(path: &Path, name: &str) -> Result<StreamInfo> {
     let mut process = ChildProcess::spawn(
         FFPROBE,
-        &[
-            "-v".into(),
-            "error".into(),
-            "-select_streams".into(),
-            "v:0".into(),
-            "-show_entries".into(),
-            "stream=codec_name,codec_tag_string,width,height,time_base".into(),
-            "-of".into(),
-            "default=noprint_wrappers=1".into(),
-            "-i".into(),
+        &ffprobe_arguments(
+            "stream=codec_name,codec_tag_string,width,height,time_base",
+            "default=noprint_wrappers=1",
             input_argument(path),
-        ],
+        ),
     )?;
     let mut text = String::new();
     process
@@ -322,6 +324,11 @@ fn parse_stream_info(text: &str) -> Result<StreamInfo> {
             .ok_or_else(|| anyhow!("the {codec} stream has no valid {key}"))
     };
     let (width_px, height_px) = (size("width")?, size("height")?);
+    if width_px.saturating_mul(height_px) > MAX_FRAME_PIXELS {
+        bail!(
+            "the {codec} stream's {width_px}×{height_px} frames are larger than looming reads (at most {MAX_FRAME_PIXELS} pixels)"
+        );
+    }
     let time_base = value("time_base")
         .and_then(|text| {
             let (numerator, denominator) = text.split_once('/')?;
@@ -569,6 +576,11 @@ mod tests {
             error("codec_name=h264\nwidth=4\nheight=4\ntime_base=0/0\n").contains("time base"),
             "zero time base"
         );
+        assert!(
+            error("codec_name=h264\nwidth=100000\nheight=100000\ntime_base=1/30\n")
+                .contains("larger than looming reads"),
+            "absurd frame size"
+        );
     }
 
     #[test]
@@ -623,6 +635,24 @@ mod tests {
             None,
             "silence is success"
         );
+    }
+
+    /// A child dropped before it ends is killed and reaped: no process
+    /// (not even a zombie) is left with its id.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn dropped_children_are_killed_and_reaped() {
+        let process = ChildProcess::spawn("sleep", &["30".into()]).unwrap();
+        let proc_entry = std::path::PathBuf::from(format!("/proc/{}", process.child.id()));
+        assert!(proc_entry.exists());
+        drop(process);
+        assert!(
+            !proc_entry.exists(),
+            "{} still exists",
+            proc_entry.display()
+        );
+        let missing = ChildProcess::spawn("looming-no-such-program", &[]).unwrap_err();
+        assert!(format!("{missing}").contains("install FFmpeg"));
     }
 
     #[test]
