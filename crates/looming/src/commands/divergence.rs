@@ -2,7 +2,7 @@
 //!
 //! Reads a sequence directory (see [`crate::io::sequence`]) or a video file
 //! (see [`crate::io::video`]) through [`crate::io::frames`], runs the
-//! vision [`Pipeline`] (FAST corners, pyramidal Lucas–Kanade, divergence)
+//! vision [`Pipeline`](looming_vision::Pipeline) (FAST corners, pyramidal Lucas–Kanade, divergence)
 //! frame by frame with the input's own time stamps, low-passes the raw
 //! divergence ([`LowPass`], τ = [`LOW_PASS_TIME_CONSTANT_S`], α from the time
 //! since the last measured frame), and writes one CSV row per frame from the
@@ -33,6 +33,7 @@ use anyhow::Result;
 use clap::Args;
 use looming_core::filter::LowPass;
 use looming_sim::trajectory::mean_divergence_per_s;
+use looming_vision::Measurement;
 
 use crate::args::camera::CameraArgs;
 use crate::io::atomic::write_atomically;
@@ -98,8 +99,7 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         "\n"
     });
 
-    let mut filter = LowPass::new(LOW_PASS_TIME_CONSTANT_S);
-    let mut last_filtered_t_s: Option<f64> = None;
+    let mut filter = FilteredDivergence::default();
     let mut vision_times = Vec::with_capacity(frame_count);
     let mut reading_times = Vec::with_capacity(frame_count);
     let mut previous: Option<(f64, FrameTruth)> = None;
@@ -116,13 +116,7 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         else {
             continue;
         };
-        // Only measured frames feed the filter (α from the time since the
-        // last one); the column is empty where the frame was not measured.
-        let filtered = measurement.divergence_per_s.and_then(|raw| {
-            let since_s = last_filtered_t_s.map_or(measurement.dt_s, |last| frame.t_s - last);
-            last_filtered_t_s = Some(frame.t_s);
-            Some(filter.update(raw, since_s)).filter(|value| value.is_finite())
-        });
+        let filtered = filter.update(&measurement);
         // Writing to a String cannot fail.
         let _ = write!(
             csv,
@@ -161,9 +155,42 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
     Ok(())
 }
 
+/// The `divergence_filtered` column: the raw divergence through a
+/// [`LowPass`] with τ = [`LOW_PASS_TIME_CONSTANT_S`]. Only measured frames
+/// feed the filter (α from the time since the last one); the column is
+/// empty where the frame was not measured.
+#[derive(Debug, Clone)]
+pub struct FilteredDivergence {
+    filter: LowPass,
+    last_measured_t_s: Option<f64>,
+}
+
+impl Default for FilteredDivergence {
+    fn default() -> Self {
+        Self {
+            filter: LowPass::new(LOW_PASS_TIME_CONSTANT_S),
+            last_measured_t_s: None,
+        }
+    }
+}
+
+impl FilteredDivergence {
+    /// The filtered divergence after `measurement` (1/s), `None` when it
+    /// has no divergence.
+    pub fn update(&mut self, measurement: &Measurement) -> Option<f64> {
+        let raw = measurement.divergence_per_s?;
+        let t_s = measurement.t_s;
+        let since_s = self
+            .last_measured_t_s
+            .map_or(measurement.dt_s, |last| t_s - last);
+        self.last_measured_t_s = Some(t_s);
+        Some(self.filter.update(raw, since_s)).filter(|value| value.is_finite())
+    }
+}
+
 /// True mean divergence between two frames `dt_s` apart (1/s), from their
 /// heights when both have one, else the mean of their divergences.
-fn true_divergence(previous: &FrameTruth, current: &FrameTruth, dt_s: f64) -> Option<f64> {
+pub fn true_divergence(previous: &FrameTruth, current: &FrameTruth, dt_s: f64) -> Option<f64> {
     match (previous.height_m, current.height_m) {
         (Some(height_prev_m), Some(height_curr_m)) => {
             mean_divergence_per_s(height_prev_m, height_curr_m, dt_s)

@@ -4,6 +4,6 @@ pub mod demo;
 pub mod divergence;
 pub mod estimate;
 mod estimate_flight;
-mod frame_vision;
+pub mod frame_vision;
 pub mod render;
 pub mod simulate;
