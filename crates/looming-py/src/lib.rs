@@ -28,6 +28,7 @@ pub mod frame;
 pub mod pipeline;
 pub mod sequence;
 pub mod simulate;
+pub mod simulator;
 
 /// The native module `looming._looming`.
 #[pymodule]
@@ -45,5 +46,6 @@ fn _looming(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(estimate::estimate, module)?)?;
     module.add_function(wrap_pyfunction!(sequence::divergence, module)?)?;
     module.add_function(wrap_pyfunction!(simulate::simulate, module)?)?;
+    module.add_class::<simulator::Simulator>()?;
     Ok(())
 }

@@ -13,6 +13,10 @@ clock. A missing value is ``None`` in a single result and NaN in an array.
 - ``Ekf(height0, ...).step(t, accel, divergence)`` and
   ``estimate(t, divergence, accel, **options)``: ``looming estimate``.
 - ``simulate(scenario)``: ``looming simulate``: traces and summaries.
+- ``Simulator(scenario).step(accel)``: the simulator one sample at a time,
+  the caller as the pilot; ``looming.env.LandingEnv`` wraps it as a
+  Gymnasium-style environment (observation ``[D, dD/dt]``, action the
+  acceleration command).
 
 Every error is a ``LoomingError``; bad input is also a ``ValueError``
 (``InvalidInputError``), an unreadable file also an ``OSError``
@@ -28,6 +32,7 @@ from ._looming import (
     LoomingError,
     Measurement,
     Pipeline,
+    Simulator,
     __version__,
     divergence,
     estimate,
@@ -43,6 +48,7 @@ __all__ = [
     "LoomingError",
     "Measurement",
     "Pipeline",
+    "Simulator",
     "__version__",
     "divergence",
     "estimate",

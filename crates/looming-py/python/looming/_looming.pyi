@@ -6,7 +6,7 @@ time s. Missing values: None in single results, NaN in arrays.
 """
 
 import os
-from typing import Any, Dict, List, Optional, Union
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -162,6 +162,29 @@ def divergence(
     corners, tracked (int64), quality (str), dt and, with ground truth,
     divergence_true; the same numbers as the CLI bit for bit.
     """
+
+class Simulator:
+    """The simulator one sample at a time, the caller as the pilot: each
+    ``step(accel)`` holds the command (m/s², > 0 up) for one sample period
+    and then measures the divergence with the scenario's sensor."""
+
+    def __init__(self, scenario: str, seed: Optional[int] = None) -> None: ...
+    def reset(self, seed: Optional[int] = None) -> None: ...
+    def step(self, accel: float) -> None: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def divergence(self) -> Optional[float]: ...
+    @property
+    def height(self) -> float: ...
+    @property
+    def velocity(self) -> float: ...
+    @property
+    def touchdown(self) -> Optional[Tuple[float, float]]: ...
+    @property
+    def duration(self) -> float: ...
 
 def simulate(scenario: str) -> Dict[str, Any]:
     """``looming simulate``: a built-in name, a TOML file path or TOML text.
