@@ -1,6 +1,6 @@
 //! The loop itself (see the module docs of [`crate::flight`]).
 
-use crate::estimation::{Estimator, StepOutput};
+use crate::estimation::{EkfError, Estimator, StepOutput};
 use crate::filter::LowPass;
 
 use super::{FlightError, Pilot, PilotCommand};
@@ -166,6 +166,15 @@ impl<P: Pilot> Autopilot<P> {
         raw_divergence_per_s: Option<f64>,
     ) -> Result<FlightStep, FlightError> {
         let estimator_error = |source| FlightError::Estimator { t_s, source };
+        // A non-finite divergence is refused, not filtered (the low-pass
+        // would hold its last output and feed that as a measurement).
+        if let Some(divergence_per_s) = raw_divergence_per_s
+            && !divergence_per_s.is_finite()
+        {
+            return Err(estimator_error(EkfError::NonFiniteMeasurement {
+                divergence_per_s,
+            }));
+        }
         let dt_s = match self.last_t_s {
             Some(last_t_s) => t_s - last_t_s,
             None => self.config.first_step_s,
@@ -199,5 +208,75 @@ impl<P: Pilot> Autopilot<P> {
             accel_bias: self.estimator.accel_bias(),
             command,
         })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::estimation::EstimatorConfig;
+    use crate::flight::ExternalInput;
+
+    fn autopilot() -> Autopilot<ExternalInput> {
+        let estimator = Estimator::new(&EstimatorConfig {
+            height_m: 2.0,
+            ..EstimatorConfig::default()
+        })
+        .unwrap();
+        let config = LoopConfig {
+            low_pass_time_constant_s: 0.1,
+            first_step_s: 0.05,
+        };
+        Autopilot::new(estimator, ExternalInput::default(), config).unwrap()
+    }
+
+    #[test]
+    fn a_non_finite_divergence_is_refused_and_changes_nothing() {
+        let mut flight = autopilot();
+        flight.on_sample(0.0, Some(-0.1)).unwrap();
+        let before = flight.clone();
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(matches!(
+                flight.on_sample(0.05, Some(bad)),
+                Err(FlightError::Estimator {
+                    source: EkfError::NonFiniteMeasurement { .. },
+                    ..
+                })
+            ));
+            assert_eq!(flight, before);
+        }
+    }
+
+    #[test]
+    fn the_low_pass_gain_comes_from_the_time_since_the_last_measurement() {
+        let mut flight = autopilot();
+        assert_eq!(
+            flight.on_sample(0.0, Some(-0.2)).unwrap().divergence_per_s,
+            Some(-0.2)
+        );
+        // A sample without a measurement, then one 0.1 s after the last.
+        assert_eq!(flight.on_sample(0.05, None).unwrap().divergence_per_s, None);
+        let filtered = flight
+            .on_sample(0.1, Some(0.0))
+            .unwrap()
+            .divergence_per_s
+            .unwrap();
+        let alpha = 0.1 / (0.1 + 0.1);
+        assert!(
+            (filtered - (-0.2 + alpha * 0.2)).abs() < 1e-15,
+            "{filtered}"
+        );
+    }
+
+    #[test]
+    fn the_estimator_predicts_with_the_command_held_since_the_last_sample() {
+        let mut flight = autopilot();
+        flight.pilot_mut().set(0.4);
+        flight.on_sample(0.0, None).unwrap();
+        flight.pilot_mut().set(-9.0);
+        let state = flight.on_sample(0.5, None).unwrap().estimate.state;
+        assert!((state.velocity_mps - 0.4 * 0.5).abs() < 1e-15);
+        assert!((state.height_m - (2.0 + 0.5 * 0.4 * 0.25)).abs() < 1e-15);
     }
 }

@@ -45,13 +45,7 @@ impl fmt::Display for FlightError {
     }
 }
 
+/// The message already names the cause (handled once: no `source()`,
+/// so that a chain printer does not repeat it).
 #[cfg(feature = "std")]
-impl std::error::Error for FlightError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Estimator { source, .. } => Some(source),
-            Self::Controller { source, .. } => Some(source),
-            Self::InvalidConfig { .. } => None,
-        }
-    }
-}
+impl std::error::Error for FlightError {}
