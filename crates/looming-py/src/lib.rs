@@ -21,6 +21,7 @@
 
 use pyo3::prelude::*;
 
+pub mod autopilot;
 pub mod columns;
 pub mod error;
 pub mod estimate;
@@ -47,5 +48,7 @@ fn _looming(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(sequence::divergence, module)?)?;
     module.add_function(wrap_pyfunction!(simulate::simulate, module)?)?;
     module.add_class::<simulator::Simulator>()?;
+    module.add_class::<autopilot::Autopilot>()?;
+    module.add_class::<autopilot::Command>()?;
     Ok(())
 }

@@ -56,3 +56,21 @@ def test_bad_actions_and_settings_are_refused():
         LandingEnv("fig3", setpoint=0.2)
     with pytest.raises(looming.LoomingError):
         looming.Simulator("no-such-scenario")
+
+
+def test_the_autopilot_flies_the_simulator_as_looming_simulate_does():
+    """The scenario's loop on the step-wise simulator lands like the
+    simulator's own run of the same scenario (ideal sensor: same numbers)."""
+    reference = looming.simulate("fig3")["runs"][0]
+    autopilot = looming.Autopilot("fig3")
+    sim = looming.Simulator("fig3")
+    accels = []
+    while sim.touchdown is None and sim.t < sim.duration - 1e-9:
+        command = autopilot.on_sample(sim.t, sim.divergence)
+        accels.append(command.accel)
+        sim.step(command.accel)
+    n = min(len(accels), len(reference["trace"]["accel_cmd"]), 200)
+    assert n > 100
+    np.testing.assert_allclose(accels[:n], reference["trace"]["accel_cmd"][:n], rtol=1e-9, atol=1e-12)
+    with pytest.raises(looming.InvalidInputError):
+        autopilot.on_sample(0.0, -0.1)  # time does not increase

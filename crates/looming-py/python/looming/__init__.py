@@ -13,6 +13,8 @@ clock. A missing value is ``None`` in a single result and NaN in an array.
 - ``Ekf(height0, ...).step(t, accel, divergence)`` and
   ``estimate(t, divergence, accel, **options)``: ``looming estimate``.
 - ``simulate(scenario)``: ``looming simulate``: traces and summaries.
+- ``Autopilot(scenario).on_sample(t, divergence)``: the flight loop a
+  scenario flies (estimator, strategy, touchdown) on your own samples.
 - ``Simulator(scenario).step(accel)``: the simulator one sample at a time,
   the caller as the pilot; ``looming.env.LandingEnv`` wraps it as a
   Gymnasium-style environment (observation ``[D, dD/dt]``, action the
@@ -25,6 +27,8 @@ Every error is a ``LoomingError``; bad input is also a ``ValueError``
 
 from ._looming import (
     BUILTIN_SCENARIOS,
+    Autopilot,
+    Command,
     Ekf,
     EkfStep,
     FileError,
@@ -40,7 +44,9 @@ from ._looming import (
 )
 
 __all__ = [
+    "Autopilot",
     "BUILTIN_SCENARIOS",
+    "Command",
     "Ekf",
     "EkfStep",
     "FileError",

@@ -163,6 +163,27 @@ def divergence(
     divergence_true; the same numbers as the CLI bit for bit.
     """
 
+class Command:
+    """One sample's command (m/s², > 0 up) and estimate."""
+
+    t: float
+    accel: float
+    height_ref: Optional[float]
+    phase: str
+    divergence: Optional[float]
+    divergence_used: bool
+    height: float
+    velocity: float
+    var_height: float
+    var_velocity: float
+
+class Autopilot:
+    """The flight loop of a scenario (estimator, strategy, touchdown,
+    low-pass) on your own samples."""
+
+    def __init__(self, scenario: str) -> None: ...
+    def on_sample(self, t: float, divergence: Optional[float] = None) -> Command: ...
+
 class Simulator:
     """The simulator one sample at a time, the caller as the pilot: each
     ``step(accel)`` holds the command (m/s², > 0 up) for one sample period

@@ -35,7 +35,7 @@ use crate::trace::{RunTrace, Sample, Touchdown};
 use crate::vehicle::{Contact, Vehicle};
 use looming_core::estimation::Estimator;
 use looming_core::flight::{Autopilot, FlightError, LoopConfig};
-use strategy::ScenarioPilot;
+pub use strategy::ScenarioPilot;
 
 /// Runs every run of `scenario`; `on_samples(n)` is called as samples are
 /// done (from several threads when there are several runs).

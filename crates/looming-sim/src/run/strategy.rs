@@ -8,9 +8,10 @@ use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownCon
 
 use crate::scenario::{CosineInput, HeightGainsConfig, Scenario, Strategy};
 
-/// The pilot of a scenario.
+/// The pilot of a scenario: what `looming simulate` flies, usable on
+/// other data (the Python `looming.Autopilot`).
 #[derive(Debug, Clone)]
-pub(crate) enum ScenarioPilot {
+pub enum ScenarioPilot {
     /// `μ(t) = Σ amplitude·cos(2π t / period + phase)`, no feedback.
     OpenLoop(Vec<CosineInput>),
     /// The landing state machine.
@@ -26,7 +27,8 @@ fn height_gains(gains: &HeightGainsConfig) -> HeightGains {
 }
 
 impl ScenarioPilot {
-    pub(crate) fn new(scenario: &Scenario) -> Self {
+    /// The scenario's strategy and touchdown handling, at its start.
+    pub fn new(scenario: &Scenario) -> Self {
         let (strategy, accel_limit_mps2) = match &scenario.strategy {
             Strategy::OpenLoop { inputs } => return Self::OpenLoop(inputs.clone()),
             Strategy::ConstantDivergence {
