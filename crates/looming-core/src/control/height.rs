@@ -18,12 +18,19 @@
 use super::error::finite;
 use super::{ControlError, OutputLimits, PiController, PiGains};
 
-/// Gains of [`HeightController`].
+/// Gains of [`HeightController`] (in settings files `kp`, `kv` and an
+/// optional `ki`, default 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct HeightGains {
     /// Height error gain (1/s²).
     pub kp: f64,
     /// Height error integral gain (1/s³).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub ki: f64,
     /// Velocity error gain (1/s); 0 gives the paper's Eq. 15.
     pub kv: f64,

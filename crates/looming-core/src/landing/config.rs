@@ -43,6 +43,11 @@ pub enum LandingStrategy {
 
 /// Touchdown handling near the ground.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct TouchdownConfig {
     /// Below this estimated height (m) the touchdown phase starts.
     pub height_m: f64,

@@ -1,12 +1,12 @@
 //! The scenario's strategy as a [`Pilot`] of the flight loop: a landing
 //! (the core's state machine) or a scripted open-loop input.
 
-use looming_core::control::{ControlError, HeightGains, PiGains};
+use looming_core::control::{ControlError, PiGains};
 use looming_core::estimation::StateAndCovariance;
 use looming_core::flight::{Pilot, PilotCommand};
-use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownConfig};
+use looming_core::landing::{Lander, LandingConfig, LandingStrategy};
 
-use crate::scenario::{CosineInput, HeightGainsConfig, Scenario, Strategy};
+use crate::scenario::{CosineInput, Scenario, Strategy};
 
 /// The pilot of a scenario: what `looming simulate` flies, usable on
 /// other data (the Python `looming.Autopilot`).
@@ -16,14 +16,6 @@ pub enum ScenarioPilot {
     OpenLoop(Vec<CosineInput>),
     /// The landing state machine.
     Landing(Box<Lander>),
-}
-
-fn height_gains(gains: &HeightGainsConfig) -> HeightGains {
-    HeightGains {
-        kp: gains.kp,
-        ki: gains.ki,
-        kv: gains.kv,
-    }
 }
 
 impl ScenarioPilot {
@@ -56,7 +48,7 @@ impl ScenarioPilot {
                     block_duration_s: *block_duration_s,
                     doublet: *doublet,
                     ramp_velocity_mps: *ramp_velocity_mps,
-                    gains: height_gains(gains),
+                    gains: *gains,
                 },
                 *accel_limit_mps2,
             ),
@@ -72,17 +64,12 @@ impl ScenarioPilot {
                     setpoint_per_s: *setpoint_per_s,
                     divergence_gains: PiGains { kp: *kp, ki: *ki },
                     duration_s: *duration_s,
-                    gains: height_gains(gains),
+                    gains: *gains,
                 },
                 *accel_limit_mps2,
             ),
         };
-        let touchdown = scenario.touchdown.map(|t| TouchdownConfig {
-            height_m: t.height_m,
-            velocity_mps: t.velocity_mps,
-            velocity_gain_per_s: t.velocity_gain_per_s,
-            trim_decrease_rate_mps3: t.trim_decrease_rate_mps3,
-        });
+        let touchdown = scenario.touchdown;
         Self::Landing(Box::new(Lander::new(LandingConfig {
             strategy,
             touchdown,

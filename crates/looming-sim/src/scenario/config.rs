@@ -4,7 +4,9 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::imu::ImuConfig;
 pub use crate::vehicle::{AttitudeDynamicsConfig, GustConfig, VehicleConfig};
+pub use looming_core::control::HeightGains;
 pub use looming_core::estimation::{BiasConfig, EstimatorConfig};
+pub use looming_core::landing::TouchdownConfig;
 
 /// One simulation: vehicle, sensor, estimator and strategy, and optionally
 /// several runs that vary them.
@@ -39,7 +41,7 @@ pub struct Scenario {
     /// Touchdown handling near the ground (none: fly the strategy to the
     /// end).
     #[serde(default)]
-    pub touchdown: Option<TouchdownSettings>,
+    pub touchdown: Option<TouchdownConfig>,
     /// Several runs of the same scenario, each changing a few settings
     /// (e.g. Fig. 7's six landings). None: one run named after the
     /// scenario.
@@ -225,7 +227,7 @@ pub enum Strategy {
         /// Ramp velocity (m/s, < 0).
         ramp_velocity_mps: f64,
         /// Height controller gains.
-        height_gains: HeightGainsConfig,
+        height_gains: HeightGains,
         /// Command limit |μ| (m/s², > 0).
         accel_limit_mps2: f64,
     },
@@ -242,37 +244,10 @@ pub enum Strategy {
         /// Duration of the constant-divergence phase (s, > 0).
         duration_s: f64,
         /// Height controller gains.
-        height_gains: HeightGainsConfig,
+        height_gains: HeightGains,
         /// Command limit |μ| (m/s², > 0).
         accel_limit_mps2: f64,
     },
-}
-
-/// Gains of the height controller `μ = kp·e + ki∫e + kv·(Vz* − V̂z)`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HeightGainsConfig {
-    /// Height error gain (1/s², ≥ 0).
-    pub kp: f64,
-    /// Height error integral gain (1/s³, ≥ 0).
-    #[serde(default)]
-    pub ki: f64,
-    /// Velocity error gain (1/s, ≥ 0).
-    pub kv: f64,
-}
-
-/// Touchdown handling (see `looming_core::landing`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TouchdownSettings {
-    /// Below this estimated height (m, > 0) the touchdown phase starts.
-    pub height_m: f64,
-    /// Velocity the phase damps towards (m/s, ≤ 0).
-    pub velocity_mps: f64,
-    /// Damping gain (1/s, ≥ 0).
-    pub velocity_gain_per_s: f64,
-    /// Rate at which the trim is lowered (m/s³, ≥ 0).
-    pub trim_decrease_rate_mps3: f64,
 }
 
 /// One run of a multi-run scenario: a name and the settings it changes.

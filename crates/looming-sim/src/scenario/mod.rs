@@ -19,8 +19,8 @@ mod validate;
 pub use builtin::{BUILTIN_NAMES, builtin};
 pub use config::{
     AttitudeDynamicsConfig, BiasConfig, CameraSensorConfig, CosineInput, EstimatorConfig,
-    EstimatorInput, GustConfig, HeightGainsConfig, ImuConfig, RunOverride, Scenario, SensorConfig,
-    Strategy, TouchdownSettings, VehicleConfig,
+    EstimatorInput, GustConfig, HeightGains, ImuConfig, RunOverride, Scenario, SensorConfig,
+    Strategy, TouchdownConfig, VehicleConfig,
 };
 pub use validate::ScenarioError;
 

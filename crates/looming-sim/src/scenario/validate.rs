@@ -1,6 +1,6 @@
 //! Refusing impossible scenarios, with the key's path.
 
-use super::{AttitudeDynamicsConfig, HeightGainsConfig, Scenario, SensorConfig, Strategy};
+use super::{AttitudeDynamicsConfig, HeightGains, Scenario, SensorConfig, Strategy};
 
 /// Why a scenario was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -74,7 +74,7 @@ fn finite(key: &'static str, value: f64) -> Result<(), ScenarioError> {
     check(key, value, true, "must be a finite number")
 }
 
-fn height_gains(gains: &HeightGainsConfig) -> Result<(), ScenarioError> {
+fn height_gains(gains: &HeightGains) -> Result<(), ScenarioError> {
     non_negative("strategy.height_gains.kp", gains.kp)?;
     non_negative("strategy.height_gains.ki", gains.ki)?;
     non_negative("strategy.height_gains.kv", gains.kv)
