@@ -18,8 +18,9 @@
 //! variance, 1/s²) from the core's `EkfConfig::default()`, no height floor.
 
 use anyhow::{Context, Result, bail};
+use looming::commands::estimate::flight_error;
 use looming_core::estimation::{BiasConfig, EkfConfig, EkfError, Estimator, EstimatorConfig};
-use looming_core::flight::{Autopilot, ExternalInput, FlightError, FlightStep, LoopConfig};
+use looming_core::flight::{Autopilot, ExternalInput, FlightStep, LoopConfig};
 use numpy::PyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -111,27 +112,17 @@ impl EstimatorLoop {
         accel_mps2: f64,
         divergence_per_s: Option<f64>,
     ) -> Result<FlightStep> {
-        // Refused here with the filter's own messages: the loop's
-        // controller error repeats its cause, and the loop's low-pass
-        // drops an infinite divergence as if it were missing (the CLI's
-        // reader refuses both before they reach the loop).
+        // A non-finite acceleration is refused here, with the filter's own
+        // message and before the estimator steps (the external input
+        // would refuse it only after the step); the loop refuses a
+        // non-finite divergence itself.
         if !accel_mps2.is_finite() {
             return Err(anyhow::Error::new(EkfError::NonFiniteInput { accel_mps2 }));
-        }
-        if let Some(divergence_per_s) = divergence_per_s
-            && !divergence_per_s.is_finite()
-        {
-            return Err(anyhow::Error::new(EkfError::NonFiniteMeasurement {
-                divergence_per_s,
-            }));
         }
         self.flight.pilot_mut().set(accel_mps2);
         self.flight
             .on_sample(t_s, divergence_per_s)
-            .map_err(|error| match error {
-                FlightError::Estimator { source, .. } => anyhow::Error::new(source),
-                other => anyhow::Error::new(other),
-            })
+            .map_err(flight_error)
     }
 
     /// The current estimate of [Z, Vz].

@@ -124,6 +124,16 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     }
 }
 
+/// A refused sample as the user reads it: the estimator's own error (the
+/// loop's wrapping only adds the time, which the caller names by its row),
+/// any other loop error as it is.
+pub fn flight_error(error: FlightError) -> anyhow::Error {
+    match error {
+        FlightError::Estimator { source, .. } => anyhow::Error::new(source),
+        other => anyhow::Error::new(other),
+    }
+}
+
 /// File extensions taken for a video, not a measurements log.
 const VIDEO_EXTENSIONS: [&str; 7] = ["mp4", "mkv", "avi", "mov", "webm", "m4v", "h264"];
 
@@ -176,10 +186,7 @@ fn run_log(args: &EstimateArgs, config: &EstimatorConfig) -> Result<()> {
         flight.pilot_mut().set(row.accel_mps2);
         let step = flight
             .on_sample(row.t_s, row.divergence_per_s)
-            .map_err(|error| match error {
-                FlightError::Estimator { source, .. } => anyhow::Error::new(source),
-                other => anyhow::Error::new(other),
-            })
+            .map_err(flight_error)
             .with_context(|| format!("{name} line {}", row.line))?;
         let out = step.estimate;
         let state = out.state;

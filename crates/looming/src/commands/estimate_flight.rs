@@ -20,14 +20,14 @@ use std::fmt::Write as _;
 
 use anyhow::{Context, Result};
 use looming_core::estimation::{Estimator, EstimatorConfig};
-use looming_core::flight::{Autopilot, ExternalInput, FlightError, LoopConfig};
+use looming_core::flight::{Autopilot, ExternalInput, LoopConfig};
 
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::frames;
 use crate::io::imu::ImuLog;
 
-use super::estimate::EstimateArgs;
+use super::estimate::{EstimateArgs, flight_error};
 use super::frame_vision::FrameVision;
 use super::simulate::progress_bar;
 
@@ -80,14 +80,14 @@ pub fn run(
                 .with_context(|| origin.clone())?;
             flight
                 .hold_measured_input(motion.mean_accel_mps2)
-                .map_err(estimator_error)
+                .map_err(flight_error)
                 .with_context(|| origin.clone())?;
         }
         previous_t_s = Some(t_s);
         previous_sample_t_s = Some(sample_t_s);
         let step = flight
             .on_sample(sample_t_s, divergence_per_s)
-            .map_err(estimator_error)
+            .map_err(flight_error)
             .with_context(|| origin.clone())?;
         let state = step.estimate.state;
         let covariance = state.covariance;
@@ -134,12 +134,4 @@ pub fn run(
         ),
     }
     Ok(())
-}
-
-/// The estimator's own error, without the loop's wrapping.
-fn estimator_error(error: FlightError) -> anyhow::Error {
-    match error {
-        FlightError::Estimator { source, .. } => anyhow::Error::new(source),
-        other => anyhow::Error::new(other),
-    }
 }
