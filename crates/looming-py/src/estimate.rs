@@ -19,7 +19,9 @@
 
 use anyhow::{Context, Result, bail};
 use looming::commands::estimate::flight_error;
-use looming_core::estimation::{BiasConfig, EkfConfig, EkfError, Estimator, EstimatorConfig};
+use looming_core::estimation::{
+    BiasConfig, EkfConfig, EkfError, Estimator, EstimatorConfig, StateForm,
+};
 use looming_core::flight::{Autopilot, ExternalInput, FlightStep, LoopConfig};
 use numpy::PyArray2;
 use pyo3::prelude::*;
@@ -38,7 +40,8 @@ pub const DEFAULT_VAR_VELOCITY0: f64 = 1.0;
 /// Everything that defines an estimator, as the CLI's options.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EstimatorOptions {
-    /// `"ekf"` (the paper's) or `"ekf-bias"`.
+    /// `"ekf"` (the paper's), `"ekf-bias"`, `"inverse-depth"` or
+    /// `"inverse-depth-bias"` (the CLI's `--filter`).
     pub filter: String,
     /// Initial height (m).
     pub height0_m: f64,
@@ -69,14 +72,19 @@ impl EstimatorOptions {
     /// acceleration is the input, the divergence is used as logged), or
     /// the CLI's error (`invalid filter settings: …`).
     pub fn build(&self) -> Result<EstimatorLoop> {
-        let accel_bias = match self.filter.as_str() {
-            "ekf" => None,
-            "ekf-bias" => Some(BiasConfig {
-                bias0_mps2: 0.0,
-                var_bias0: self.var_bias0,
-                bias_noise_density: self.bias_noise,
-            }),
-            other => bail!("unknown filter `{other}` (possible values: ekf, ekf-bias)"),
+        let bias = BiasConfig {
+            bias0_mps2: 0.0,
+            var_bias0: self.var_bias0,
+            bias_noise_density: self.bias_noise,
+        };
+        let (accel_bias, state_form) = match self.filter.as_str() {
+            "ekf" => (None, StateForm::HeightVelocity),
+            "ekf-bias" => (Some(bias), StateForm::HeightVelocity),
+            "inverse-depth" => (None, StateForm::InverseDepth),
+            "inverse-depth-bias" => (Some(bias), StateForm::InverseDepth),
+            other => bail!(
+                "unknown filter `{other}` (possible values: ekf, ekf-bias, inverse-depth, inverse-depth-bias)"
+            ),
         };
         let config = EstimatorConfig {
             height_m: self.height0_m,
@@ -88,6 +96,7 @@ impl EstimatorOptions {
             height_floor_m: self.height_floor_m,
             accel_bias,
             update_iterations: self.update_iterations,
+            state_form,
         };
         let estimator = Estimator::new(&config).context("invalid filter settings")?;
         let flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())

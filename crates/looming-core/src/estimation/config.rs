@@ -3,11 +3,29 @@
 
 use super::{
     BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, EkfError, Estimator,
-    StateAndCovariance,
+    InverseDepthEkf, StateAndCovariance,
 };
 
+/// The coordinates a filter estimates in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+pub enum StateForm {
+    /// [Z, Vz] (and b): the paper's EKF, or [`BiasEkf`].
+    #[default]
+    HeightVelocity,
+    /// [D, 1/Z] (and b): [`InverseDepthEkf`], whose measurement is linear
+    /// and which stays unbiased and honest where the height is only weakly
+    /// observable.
+    InverseDepth,
+}
+
 /// The estimator's tuning and initial guess: the paper's EKF, or the
-/// three-state filter when `accel_bias` is set.
+/// three-state filter when `accel_bias` is set; in inverse depth when
+/// `state_form` says so.
 ///
 /// # Examples
 ///
@@ -57,6 +75,10 @@ pub struct EstimatorConfig {
     /// [`DivergenceEkf::with_update_iterations`]).
     #[cfg_attr(feature = "serde", serde(default = "one_iteration"))]
     pub update_iterations: u32,
+    /// The filter's coordinates ([Z, Vz] by default). The inverse-depth
+    /// filter's update is linear: `update_iterations` does not apply to it.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub state_form: StateForm,
 }
 
 #[cfg(feature = "serde")]
@@ -79,6 +101,7 @@ impl Default for EstimatorConfig {
             height_floor_m: ekf.height_floor_m,
             accel_bias: None,
             update_iterations: 1,
+            state_form: StateForm::HeightVelocity,
         }
     }
 }
@@ -106,13 +129,20 @@ impl EstimatorConfig {
 impl Estimator {
     /// The estimator `config` describes; every value is checked.
     pub fn new(config: &EstimatorConfig) -> Result<Self, EkfError> {
-        Ok(match config.accel_bias {
-            None => DivergenceEkf::new(config.ekf(), config.initial())?
-                .with_update_iterations(config.update_iterations)?
-                .into(),
-            Some(bias) => BiasEkf::new(config.ekf(), bias, config.initial())?
-                .with_update_iterations(config.update_iterations)?
-                .into(),
+        Ok(match (config.state_form, config.accel_bias) {
+            (StateForm::InverseDepth, bias) => {
+                InverseDepthEkf::new(config.ekf(), bias, config.initial())?.into()
+            }
+            (StateForm::HeightVelocity, None) => {
+                DivergenceEkf::new(config.ekf(), config.initial())?
+                    .with_update_iterations(config.update_iterations)?
+                    .into()
+            }
+            (StateForm::HeightVelocity, Some(bias)) => {
+                BiasEkf::new(config.ekf(), bias, config.initial())?
+                    .with_update_iterations(config.update_iterations)?
+                    .into()
+            }
         })
     }
 }

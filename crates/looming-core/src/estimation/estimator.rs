@@ -1,8 +1,9 @@
 //! Either filter behind one type, for code that lets its user choose.
 
-use super::{BiasEkf, DivergenceEkf, EkfError, StateAndCovariance, StepOutput};
+use super::{BiasEkf, DivergenceEkf, EkfError, InverseDepthEkf, StateAndCovariance, StepOutput};
 
-/// The paper's EKF or the three-state one, with the same step API.
+/// The paper's EKF, the three-state one or the inverse-depth one, with the
+/// same step API.
 ///
 /// # Examples
 ///
@@ -29,6 +30,14 @@ pub enum Estimator {
     Paper(DivergenceEkf),
     /// [Z, Vz, b], also estimating the acceleration bias.
     Bias(BiasEkf),
+    /// [D, 1/Z, b] in inverse depth, with or without the bias.
+    InverseDepth(InverseDepthEkf),
+}
+
+impl From<InverseDepthEkf> for Estimator {
+    fn from(filter: InverseDepthEkf) -> Self {
+        Self::InverseDepth(filter)
+    }
 }
 
 impl From<DivergenceEkf> for Estimator {
@@ -53,6 +62,7 @@ impl Estimator {
         match self {
             Self::Paper(filter) => filter.step(t_s, divergence_per_s),
             Self::Bias(filter) => filter.step(t_s, divergence_per_s),
+            Self::InverseDepth(filter) => filter.step(t_s, divergence_per_s),
         }
     }
 
@@ -61,6 +71,7 @@ impl Estimator {
         match self {
             Self::Paper(filter) => filter.hold_input(accel_mps2),
             Self::Bias(filter) => filter.hold_input(accel_mps2),
+            Self::InverseDepth(filter) => filter.hold_input(accel_mps2),
         }
     }
 
@@ -70,6 +81,7 @@ impl Estimator {
         match self {
             Self::Paper(_) => None,
             Self::Bias(filter) => Some(filter.accel_bias()),
+            Self::InverseDepth(filter) => filter.estimates_bias().then(|| filter.accel_bias()),
         }
     }
 
@@ -78,6 +90,7 @@ impl Estimator {
         match self {
             Self::Paper(filter) => filter.state(),
             Self::Bias(filter) => filter.state(),
+            Self::InverseDepth(filter) => filter.state(),
         }
     }
 }

@@ -9,11 +9,13 @@ mod config;
 mod ekf;
 mod error;
 mod estimator;
+mod inverse_depth;
 mod state;
 
 pub use bias_ekf::{BiasConfig, BiasEkf};
-pub use config::EstimatorConfig;
+pub use config::{EstimatorConfig, StateForm};
 pub use ekf::{DivergenceEkf, EkfConfig, MAX_UPDATE_ITERATIONS, StepOutput};
 pub use error::EkfError;
 pub use estimator::Estimator;
+pub use inverse_depth::{InverseDepthEkf, MAX_SUBSTEP_S};
 pub use state::{Covariance2, StateAndCovariance};

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use looming_core::estimation::{BiasConfig, EkfConfig, Estimator, EstimatorConfig};
+use looming_core::estimation::{BiasConfig, EkfConfig, Estimator, EstimatorConfig, StateForm};
 use looming_core::flight::{Autopilot, ExternalInput, FlightError, LoopConfig};
 
 use crate::args::camera::CameraArgs;
@@ -90,6 +90,19 @@ enum Filter {
     /// The three-state EKF [Z, Vz, b] that also estimates an acceleration
     /// bias b (trim error, drag); adds an `accel_bias` column (m/s²).
     EkfBias,
+    /// The EKF in inverse depth [D, 1/Z]: a linear update, unbiased and
+    /// honest where the height is only weakly observable.
+    InverseDepth,
+    /// The inverse-depth EKF with the bias state [D, 1/Z, b]; adds an
+    /// `accel_bias` column (m/s²).
+    InverseDepthBias,
+}
+
+impl Filter {
+    /// Whether the filter estimates an acceleration bias.
+    fn has_bias(self) -> bool {
+        matches!(self, Self::EkfBias | Self::InverseDepthBias)
+    }
 }
 
 /// Runs `looming estimate`.
@@ -147,7 +160,7 @@ fn estimator_config(args: &EstimateArgs, filter: Filter, is_log: bool) -> Estima
         accel_noise_var: args.q,
         divergence_noise_var: args.r,
         height_floor_m: args.height_floor,
-        accel_bias: (filter == Filter::EkfBias).then_some(BiasConfig {
+        accel_bias: filter.has_bias().then_some(BiasConfig {
             bias0_mps2: 0.0,
             var_bias0: args.var_bias0,
             bias_noise_density: args.bias_noise,
@@ -157,6 +170,10 @@ fn estimator_config(args: &EstimateArgs, filter: Filter, is_log: bool) -> Estima
         } else {
             FLIGHT_UPDATE_ITERATIONS
         }),
+        state_form: match filter {
+            Filter::Ekf | Filter::EkfBias => StateForm::HeightVelocity,
+            Filter::InverseDepth | Filter::InverseDepthBias => StateForm::InverseDepth,
+        },
     }
 }
 
