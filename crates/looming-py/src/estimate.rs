@@ -97,6 +97,7 @@ impl EstimatorOptions {
             accel_bias,
             update_iterations: self.update_iterations,
             state_form,
+            gate: None,
         };
         let estimator = Estimator::new(&config).context("invalid filter settings")?;
         let flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())

@@ -296,3 +296,82 @@ fn bias_filter_adds_a_bias_column_and_finds_the_bias() {
     assert_eq!(last.len(), 8);
     assert!((last[7] - 0.05).abs() < 0.01, "bias estimate {}", last[7]);
 }
+
+/// The heights of `looming estimate LOG` with the extra options, and its
+/// standard error.
+fn estimated_heights(log: &Path, extra: &[&str]) -> (Vec<f64>, Vec<String>, String) {
+    let mut args = vec!["estimate", log.to_str().unwrap(), "--height0", "3"];
+    args.extend_from_slice(extra);
+    let output = looming(&args);
+    assert!(output.status.success(), "{output:?}");
+    let text = String::from_utf8(output.stdout.clone()).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let height = header.iter().position(|c| *c == "height").unwrap();
+    let rejected = header.iter().position(|c| *c == "rejected");
+    let (mut heights, mut flags) = (Vec::new(), Vec::new());
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        heights.push(cells[height].parse().unwrap());
+        if let Some(column) = rejected {
+            flags.push(cells[column].to_owned());
+        }
+    }
+    (heights, flags, String::from_utf8(output.stderr).unwrap())
+}
+
+#[test]
+fn the_gate_keeps_the_height_of_a_log_with_five_percent_outliers_within_one_percent() {
+    let dir = tempfile::tempdir().unwrap();
+    let clean = dir.path().join("clean.csv");
+    let rows = write_log(&clean);
+    // 5 % of the measured rows replaced by ±1 1/s.
+    let mut rng = SplitMix64::new(17);
+    let mut csv = String::from("t,divergence,accel\n");
+    let mut outliers = Vec::new();
+    for (k, (t, d, a)) in rows.iter().enumerate() {
+        let d = match d {
+            Some(_) if k > 20 && rng.next_below(20) == 0 => {
+                outliers.push(k);
+                Some(if rng.next_below(2) == 0 { 1.0 } else { -1.0 })
+            }
+            other => *other,
+        };
+        let d = d.map(|d| format!("{d:e}")).unwrap_or_default();
+        writeln!(csv, "{t},{d},{a}").unwrap();
+    }
+    let dirty = dir.path().join("dirty.csv");
+    std::fs::write(&dirty, csv).unwrap();
+
+    let (reference, _, _) = estimated_heights(&clean, &["--gate"]);
+    let (gated, flags, stderr) = estimated_heights(&dirty, &["--gate"]);
+    // Without the gate the first outlier drives the paper's filter through
+    // zero height; with a floor it runs, and is far off.
+    let (ungated, _, _) = estimated_heights(&dirty, &["--height-floor", "0.05"]);
+    // After the first 20 s (the filter's convergence from 3 m).
+    let worst = |heights: &[f64]| {
+        reference
+            .iter()
+            .zip(heights)
+            .skip(400)
+            .map(|(a, b)| (a - b).abs() / a)
+            .fold(0.0, f64::max)
+    };
+    assert!(worst(&gated) < 0.01, "gated: {}", worst(&gated));
+    assert!(worst(&ungated) > 0.05, "ungated: {}", worst(&ungated));
+    // Every outlier is flagged, and few good samples are.
+    let flagged: Vec<usize> = (0..flags.len()).filter(|&k| flags[k] == "1").collect();
+    assert!(
+        outliers.iter().all(|k| flagged.contains(k)),
+        "{outliers:?} vs {flagged:?}"
+    );
+    assert!(
+        flagged.len() < outliers.len() + 30,
+        "{} flagged",
+        flagged.len()
+    );
+    assert!(
+        stderr.contains(&format!("gate: rejected {} of", flagged.len())),
+        "{stderr}"
+    );
+}

@@ -159,6 +159,11 @@ impl BiasEkf {
         }
     }
 
+    /// The tuning.
+    pub fn config(&self) -> &EkfConfig {
+        &self.config
+    }
+
     /// The bias estimate b (m/s²) and its variance (m²/s⁴).
     pub fn accel_bias(&self) -> (f64, f64) {
         (self.x[2], self.p[(2, 2)])

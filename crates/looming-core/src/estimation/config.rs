@@ -2,7 +2,7 @@
 //! value (what a scenario's `[estimator]` table holds).
 
 use super::{
-    BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, EkfError, Estimator,
+    BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, EkfError, Estimator, GateConfig,
     InverseDepthEkf, StateAndCovariance,
 };
 
@@ -79,6 +79,11 @@ pub struct EstimatorConfig {
     /// filter's update is linear: `update_iterations` does not apply to it.
     #[cfg_attr(feature = "serde", serde(default))]
     pub state_form: StateForm,
+    /// Reject measurements whose innovation the filter finds implausible
+    /// ([`super::InnovationGate`]); none: every measurement is used, as in
+    /// the paper.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub gate: Option<GateConfig>,
 }
 
 #[cfg(feature = "serde")]
@@ -102,6 +107,7 @@ impl Default for EstimatorConfig {
             accel_bias: None,
             update_iterations: 1,
             state_form: StateForm::HeightVelocity,
+            gate: None,
         }
     }
 }
@@ -129,7 +135,7 @@ impl EstimatorConfig {
 impl Estimator {
     /// The estimator `config` describes; every value is checked.
     pub fn new(config: &EstimatorConfig) -> Result<Self, EkfError> {
-        Ok(match (config.state_form, config.accel_bias) {
+        let estimator: Estimator = match (config.state_form, config.accel_bias) {
             (StateForm::InverseDepth, bias) => {
                 InverseDepthEkf::new(config.ekf(), bias, config.initial())?.into()
             }
@@ -143,6 +149,10 @@ impl Estimator {
                     .with_update_iterations(config.update_iterations)?
                     .into()
             }
-        })
+        };
+        match config.gate {
+            None => Ok(estimator),
+            Some(gate) => estimator.with_gate(gate),
+        }
     }
 }

@@ -1,9 +1,13 @@
-//! Either filter behind one type, for code that lets its user choose.
+//! Either filter behind one type, for code that lets its user choose, with
+//! an optional innovation gate in front of it.
 
-use super::{BiasEkf, DivergenceEkf, EkfError, InverseDepthEkf, StateAndCovariance, StepOutput};
+use super::{
+    BiasEkf, DivergenceEkf, EkfError, GateConfig, InnovationGate, InverseDepthEkf,
+    StateAndCovariance, StepOutput,
+};
 
 /// The paper's EKF, the three-state one or the inverse-depth one, with the
-/// same step API.
+/// same step API, and optionally an [`InnovationGate`].
 ///
 /// # Examples
 ///
@@ -25,7 +29,14 @@ use super::{BiasEkf, DivergenceEkf, EkfError, InverseDepthEkf, StateAndCovarianc
 /// # Ok::<(), looming_core::estimation::EkfError>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
-pub enum Estimator {
+pub struct Estimator {
+    filter: Filter,
+    gate: Option<InnovationGate>,
+}
+
+/// The filters [`Estimator`] can run.
+#[derive(Debug, Clone, PartialEq)]
+enum Filter {
     /// Eqs. 7–13 of the paper.
     Paper(DivergenceEkf),
     /// [Z, Vz, b], also estimating the acceleration bias.
@@ -34,63 +45,179 @@ pub enum Estimator {
     InverseDepth(InverseDepthEkf),
 }
 
-impl From<InverseDepthEkf> for Estimator {
-    fn from(filter: InverseDepthEkf) -> Self {
-        Self::InverseDepth(filter)
-    }
-}
-
 impl From<DivergenceEkf> for Estimator {
     fn from(filter: DivergenceEkf) -> Self {
-        Self::Paper(filter)
+        Self::ungated(Filter::Paper(filter))
     }
 }
 
 impl From<BiasEkf> for Estimator {
     fn from(filter: BiasEkf) -> Self {
-        Self::Bias(filter)
+        Self::ungated(Filter::Bias(filter))
     }
 }
 
-impl Estimator {
-    /// See [`DivergenceEkf::step`].
-    pub fn step(
-        &mut self,
-        t_s: f64,
-        divergence_per_s: Option<f64>,
-    ) -> Result<StepOutput, EkfError> {
+impl From<InverseDepthEkf> for Estimator {
+    fn from(filter: InverseDepthEkf) -> Self {
+        Self::ungated(Filter::InverseDepth(filter))
+    }
+}
+
+impl Filter {
+    fn config(&self) -> &super::EkfConfig {
+        match self {
+            Self::Paper(filter) => filter.config(),
+            Self::Bias(filter) => filter.config(),
+            Self::InverseDepth(filter) => filter.config(),
+        }
+    }
+
+    fn step(&mut self, t_s: f64, divergence_per_s: Option<f64>) -> Result<StepOutput, EkfError> {
         match self {
             Self::Paper(filter) => filter.step(t_s, divergence_per_s),
             Self::Bias(filter) => filter.step(t_s, divergence_per_s),
             Self::InverseDepth(filter) => filter.step(t_s, divergence_per_s),
         }
     }
+}
+
+impl Estimator {
+    fn ungated(filter: Filter) -> Self {
+        Self { filter, gate: None }
+    }
+
+    /// The same estimator with an innovation gate (see
+    /// [`super::InnovationGate`]); refuses settings out of range.
+    pub fn with_gate(mut self, config: GateConfig) -> Result<Self, EkfError> {
+        let gate = InnovationGate::new(config)
+            .map_err(|(parameter, value)| EkfError::InvalidConfig { parameter, value })?;
+        self.gate = Some(gate);
+        Ok(self)
+    }
+
+    /// The gate, when there is one: what it rejected.
+    pub fn gate(&self) -> Option<&InnovationGate> {
+        self.gate.as_ref()
+    }
+
+    /// See [`DivergenceEkf::step`]. With a gate, a measurement it rejects
+    /// is not used (the step only predicts); the output still carries the
+    /// rejected sample's innovation and its variance.
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        divergence_per_s: Option<f64>,
+    ) -> Result<StepOutput, EkfError> {
+        let (Some(gate), Some(divergence_per_s)) = (self.gate.as_mut(), divergence_per_s) else {
+            return self.filter.step(t_s, divergence_per_s);
+        };
+        // The innovation at the prediction and its variance
+        // S = H P Hᵀ + r, H = [−Vz/Z², 1/Z] (the same for every filter:
+        // each reports its estimate in [Z, Vz]).
+        let mut predicted = self.filter.clone();
+        let prior = predicted.step(t_s, None)?;
+        let StateAndCovariance {
+            height_m: z,
+            velocity_mps: v,
+            covariance: p,
+        } = prior.state;
+        let h = [-v / (z * z), 1.0 / z];
+        let innovation_per_s = divergence_per_s - v / z;
+        let innovation_var = h[0] * h[0] * p.var_height
+            + 2.0 * h[0] * h[1] * p.cov_height_velocity
+            + h[1] * h[1] * p.var_velocity
+            + self.filter.config().divergence_noise_var;
+        if gate.admits(innovation_per_s, innovation_var) {
+            return self.filter.step(t_s, Some(divergence_per_s));
+        }
+        self.filter = predicted;
+        Ok(StepOutput {
+            innovation_per_s: Some(innovation_per_s),
+            innovation_var: Some(innovation_var),
+            ..prior
+        })
+    }
 
     /// See [`DivergenceEkf::hold_input`].
     pub fn hold_input(&mut self, accel_mps2: f64) -> Result<(), EkfError> {
-        match self {
-            Self::Paper(filter) => filter.hold_input(accel_mps2),
-            Self::Bias(filter) => filter.hold_input(accel_mps2),
-            Self::InverseDepth(filter) => filter.hold_input(accel_mps2),
+        match &mut self.filter {
+            Filter::Paper(filter) => filter.hold_input(accel_mps2),
+            Filter::Bias(filter) => filter.hold_input(accel_mps2),
+            Filter::InverseDepth(filter) => filter.hold_input(accel_mps2),
         }
     }
 
     /// The acceleration-bias estimate and its variance (m/s², m²/s⁴), for
-    /// the filter that has one.
+    /// the filters that have one.
     pub fn accel_bias(&self) -> Option<(f64, f64)> {
-        match self {
-            Self::Paper(_) => None,
-            Self::Bias(filter) => Some(filter.accel_bias()),
-            Self::InverseDepth(filter) => filter.estimates_bias().then(|| filter.accel_bias()),
+        match &self.filter {
+            Filter::Paper(_) => None,
+            Filter::Bias(filter) => Some(filter.accel_bias()),
+            Filter::InverseDepth(filter) => filter.estimates_bias().then(|| filter.accel_bias()),
         }
     }
 
     /// The estimate of [Z, Vz].
     pub fn state(&self) -> StateAndCovariance {
-        match self {
-            Self::Paper(filter) => filter.state(),
-            Self::Bias(filter) => filter.state(),
-            Self::InverseDepth(filter) => filter.state(),
+        match &self.filter {
+            Filter::Paper(filter) => filter.state(),
+            Filter::Bias(filter) => filter.state(),
+            Filter::InverseDepth(filter) => filter.state(),
         }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::estimation::{Covariance2, EkfConfig};
+    use crate::model::DoubleIntegrator;
+    use crate::rng::SplitMix64;
+
+    #[test]
+    fn a_gated_estimator_ignores_outliers_and_matches_the_clean_run() {
+        let initial = StateAndCovariance {
+            height_m: 3.0,
+            velocity_mps: 0.0,
+            covariance: Covariance2::diagonal(1.0, 0.1),
+        };
+        let make = || {
+            Estimator::from(DivergenceEkf::new(EkfConfig::default(), initial).unwrap())
+                .with_gate(GateConfig::default())
+                .unwrap()
+        };
+        let (mut clean, mut dirty) = (make(), make());
+        let mut vehicle = DoubleIntegrator::new(2.0, 0.0);
+        let mut noise = SplitMix64::new(5);
+        let dt_s = 1.0 / 30.0;
+        let mut outliers = 0;
+        for k in 0..900 {
+            let t_s = k as f64 * dt_s;
+            let accel = -0.5 * (core::f64::consts::TAU * t_s / 2.0).cos();
+            let measured = vehicle.divergence_per_s() + 0.01 * noise.next_gaussian();
+            let corrupted = if k > 30 && noise.next_below(20) == 0 {
+                outliers += 1;
+                if noise.next_below(2) == 0 { 1.0 } else { -1.0 }
+            } else {
+                measured
+            };
+            clean.step(t_s, Some(measured)).unwrap();
+            dirty.step(t_s, Some(corrupted)).unwrap();
+            clean.hold_input(accel).unwrap();
+            dirty.hold_input(accel).unwrap();
+            vehicle.step(accel, dt_s);
+        }
+        let (a, b) = (clean.state().height_m, dirty.state().height_m);
+        assert!((a - b).abs() / a < 0.01, "{a} vs {b}");
+        let rejected = dirty.gate().unwrap().rejected();
+        assert!(
+            rejected >= outliers,
+            "{rejected} rejected of {outliers} outliers"
+        );
+        assert!(
+            rejected < outliers + 10,
+            "{rejected} rejected of {outliers} outliers"
+        );
     }
 }

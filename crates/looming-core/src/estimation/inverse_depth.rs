@@ -158,6 +158,11 @@ impl InverseDepthEkf {
         }
     }
 
+    /// The tuning.
+    pub fn config(&self) -> &EkfConfig {
+        &self.config
+    }
+
     /// The bias estimate b (m/s²) and its variance (m²/s⁴); (0, 0) for a
     /// filter without a bias.
     pub fn accel_bias(&self) -> (f64, f64) {

@@ -9,6 +9,7 @@ mod config;
 mod ekf;
 mod error;
 mod estimator;
+mod gate;
 mod inverse_depth;
 mod state;
 
@@ -17,5 +18,6 @@ pub use config::{EstimatorConfig, StateForm};
 pub use ekf::{DivergenceEkf, EkfConfig, MAX_UPDATE_ITERATIONS, StepOutput};
 pub use error::EkfError;
 pub use estimator::Estimator;
+pub use gate::{GateConfig, InnovationGate};
 pub use inverse_depth::{InverseDepthEkf, MAX_SUBSTEP_S};
 pub use state::{Covariance2, StateAndCovariance};

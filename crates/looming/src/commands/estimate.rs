@@ -12,7 +12,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
-use looming_core::estimation::{BiasConfig, EkfConfig, Estimator, EstimatorConfig, StateForm};
+use looming_core::estimation::{
+    BiasConfig, EkfConfig, Estimator, EstimatorConfig, GateConfig, StateForm,
+};
 use looming_core::flight::{Autopilot, ExternalInput, FlightError, LoopConfig};
 
 use crate::args::camera::CameraArgs;
@@ -74,6 +76,11 @@ pub struct EstimateArgs {
     /// CSV, ITERATIONS_FLIGHT on a flight with --imu.
     #[arg(long)]
     update_iterations: Option<u32>,
+    /// Reject measurements whose normalised innovation squared ν²/S exceeds
+    /// NIS (default 9: 3 σ), at most 5 in a row; adds a `rejected` column
+    /// (1 for a rejected row) and a count on standard error.
+    #[arg(long, value_name = "NIS", num_args = 0..=1, default_missing_value = "9")]
+    pub(super) gate: Option<f64>,
     /// `--filter ekf-bias`: initial bias variance (m²/s⁴).
     #[arg(long, default_value_t = BiasConfig::default().var_bias0)]
     var_bias0: f64,
@@ -170,6 +177,10 @@ fn estimator_config(args: &EstimateArgs, filter: Filter, is_log: bool) -> Estima
         } else {
             FLIGHT_UPDATE_ITERATIONS
         }),
+        gate: args.gate.map(|nis_threshold| GateConfig {
+            nis_threshold,
+            ..GateConfig::default()
+        }),
         state_form: match filter {
             Filter::Ekf | Filter::EkfBias => StateForm::HeightVelocity,
             Filter::InverseDepth | Filter::InverseDepthBias => StateForm::InverseDepth,
@@ -191,8 +202,11 @@ fn run_log(args: &EstimateArgs, config: &EstimatorConfig) -> Result<()> {
 
     let mut csv = String::with_capacity(rows.len() * 112);
     csv.push_str("t,height,velocity,innovation,var_height,cov_height_velocity,var_velocity");
-    csv.push_str(if config.accel_bias.is_some() {
-        ",accel_bias\n"
+    if config.accel_bias.is_some() {
+        csv.push_str(",accel_bias");
+    }
+    csv.push_str(if config.gate.is_some() {
+        ",rejected\n"
     } else {
         "\n"
     });
@@ -223,7 +237,23 @@ fn run_log(args: &EstimateArgs, config: &EstimatorConfig) -> Result<()> {
         if let Some((bias, _)) = step.accel_bias {
             let _ = write!(csv, ",{bias}");
         }
+        if let Some(gate) = flight.estimator().gate() {
+            let rejected = row.divergence_per_s.is_some() && gate.last_rejected();
+            let _ = write!(csv, ",{}", u8::from(rejected));
+        }
         csv.push('\n');
     }
-    write_atomically(&args.output, csv.as_bytes())
+    write_atomically(&args.output, csv.as_bytes())?;
+    if let Some(gate) = flight.estimator().gate() {
+        let measured = rows
+            .iter()
+            .filter(|row| row.divergence_per_s.is_some())
+            .count();
+        eprintln!(
+            "gate: rejected {} of {measured} measurements (ν²/S > {})",
+            gate.rejected(),
+            gate.config().nis_threshold
+        );
+    }
+    Ok(())
 }

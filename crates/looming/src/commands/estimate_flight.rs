@@ -133,5 +133,12 @@ pub fn run(
             100.0 * last_rel_std
         ),
     }
+    if let Some(gate) = flight.estimator().gate() {
+        eprintln!(
+            "gate: rejected {} measurements (ν²/S > {})",
+            gate.rejected(),
+            gate.config().nis_threshold
+        );
+    }
     Ok(())
 }
