@@ -91,9 +91,10 @@ pub use ekf::{
 };
 pub use pipeline::{
     LOOMING_QUALITY_ESTIMATE_FAILED, LOOMING_QUALITY_FIRST_FRAME, LOOMING_QUALITY_GOOD,
-    LOOMING_QUALITY_TEXTURELESS, LOOMING_QUALITY_TOO_FEW_CORNERS, LOOMING_QUALITY_TOO_FEW_TRACKS,
-    LoomingMeasurement, LoomingPipeline, looming_pipeline_free, looming_pipeline_new,
-    looming_pipeline_process, looming_pipeline_reset,
+    LOOMING_QUALITY_TEXTURELESS, LOOMING_QUALITY_TOO_FEW_CORNERS,
+    LOOMING_QUALITY_TOO_FEW_GRAY_LEVELS, LOOMING_QUALITY_TOO_FEW_TRACKS, LoomingMeasurement,
+    LoomingPipeline, looming_pipeline_free, looming_pipeline_new, looming_pipeline_process,
+    looming_pipeline_reset,
 };
 pub use status::{
     LOOMING_ERR_BAD_FRAME, LOOMING_ERR_ESTIMATE_DIVERGED, LOOMING_ERR_INVALID_ARGUMENT,

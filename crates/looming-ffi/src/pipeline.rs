@@ -35,6 +35,9 @@ pub const LOOMING_QUALITY_TEXTURELESS: i32 = 3;
 pub const LOOMING_QUALITY_TOO_FEW_TRACKS: i32 = 4;
 /// Quality: enough tracks, but no consistent divergence estimate.
 pub const LOOMING_QUALITY_ESTIMATE_FAILED: i32 = 5;
+/// Quality: this frame or the previous one has too few gray levels
+/// (1-bit dithered or binary): its flow does not follow the ground.
+pub const LOOMING_QUALITY_TOO_FEW_GRAY_LEVELS: i32 = 6;
 
 /// Opaque handle on a vision pipeline (default settings). Create with
 /// `looming_pipeline_new`, release with `looming_pipeline_free`.
@@ -103,6 +106,7 @@ fn quality_code(quality: Quality) -> i32 {
         Quality::Textureless => LOOMING_QUALITY_TEXTURELESS,
         Quality::TooFewTracks => LOOMING_QUALITY_TOO_FEW_TRACKS,
         Quality::EstimateFailed => LOOMING_QUALITY_ESTIMATE_FAILED,
+        Quality::TooFewGrayLevels => LOOMING_QUALITY_TOO_FEW_GRAY_LEVELS,
     }
 }
 
@@ -280,6 +284,7 @@ mod tests {
             Quality::Textureless,
             Quality::TooFewTracks,
             Quality::EstimateFailed,
+            Quality::TooFewGrayLevels,
         ];
         let codes: Vec<i32> = all.iter().map(|&q| quality_code(q)).collect();
         for (i, a) in codes.iter().enumerate() {

@@ -77,6 +77,7 @@ pub mod derotation;
 pub mod divergence;
 mod error;
 pub mod fast;
+pub mod gray_levels;
 mod image;
 pub mod lk;
 pub mod motion;

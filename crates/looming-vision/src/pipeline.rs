@@ -25,6 +25,7 @@
 
 use crate::derotation::{PairRotation, correct_tracks};
 use crate::error::require;
+use crate::gray_levels::GrayLevelSample;
 use crate::{
     CameraModel, Corner, DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FastConfig,
     FastDetector, FrameRotation, GrayImage, LkConfig, LkTracker, Pyramid, Rotation3, Track,
@@ -109,6 +110,10 @@ pub enum Quality {
     Textureless,
     /// Too few corners survived tracking and the forward–backward check.
     TooFewTracks,
+    /// This frame or the previous one has too few gray levels changing
+    /// from pixel to pixel: 1-bit dithered or binary (see
+    /// [`crate::gray_levels`]); its flow does not follow the ground.
+    TooFewGrayLevels,
     /// Enough tracks, but the estimator found no consistent solution
     /// (degenerate geometry, too few inliers, or a non-finite value from a
     /// vanishing `dt`).
@@ -125,6 +130,7 @@ impl Quality {
             Self::Textureless => "textureless image",
             Self::TooFewTracks => "too few corners tracked",
             Self::EstimateFailed => "no consistent divergence estimate",
+            Self::TooFewGrayLevels => "too few gray levels (dithered or binary image)",
         }
     }
 }
@@ -187,6 +193,7 @@ pub struct Pipeline {
     previous_t_s: Option<f64>,
     frame_size: Option<(usize, usize)>,
     previous_textureless: bool,
+    previous_dithered: bool,
 }
 
 impl Pipeline {
@@ -209,6 +216,7 @@ impl Pipeline {
             previous_t_s: None,
             frame_size: None,
             previous_textureless: false,
+            previous_dithered: false,
         })
     }
 
@@ -296,6 +304,7 @@ impl Pipeline {
                 got: size,
             });
         }
+        let dithered = GrayLevelSample::of(&frame).is_dithered();
         self.current.build(frame, self.config.lk.levels);
 
         let mut measurement = Measurement {
@@ -313,7 +322,9 @@ impl Pipeline {
             measurement.dt_s = dt_s;
             let corners = self.detector.corners();
             measurement.corners = corners.len();
-            if corners.len() < self.config.min_corners {
+            if dithered || self.previous_dithered {
+                measurement.quality = Quality::TooFewGrayLevels;
+            } else if corners.len() < self.config.min_corners {
                 measurement.quality = if self.previous_textureless {
                     Quality::Textureless
                 } else {
@@ -370,6 +381,7 @@ impl Pipeline {
         self.previous_attitude = rotation.and_then(|(_, rotation)| rotation.attitude);
         self.previous_t_s = Some(t_s);
         self.frame_size = Some(size);
+        self.previous_dithered = dithered;
         Ok(measurement)
     }
 
@@ -385,6 +397,7 @@ impl Pipeline {
         self.previous_t_s = None;
         self.frame_size = None;
         self.previous_textureless = false;
+        self.previous_dithered = false;
     }
 
     /// The tracks of the last frame pair, in image pixels (empty on a

@@ -9,6 +9,7 @@
 pub mod camera;
 
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Parser;
 use clap::error::ErrorKind;
@@ -34,6 +35,50 @@ pub fn parse<T: Parser>(failure: ExitCode) -> Result<T, ExitCode> {
     Err(failure)
 }
 
+/// A number for a message: as Rust prints it when that is short, else in
+/// scientific notation (`1e308`, not 309 digits).
+pub fn number(value: f64) -> String {
+    let plain = value.to_string();
+    if plain.len() <= 16 {
+        plain
+    } else {
+        format!("{value:e}")
+    }
+}
+
+/// Whether `--verbose` was given.
+static VERBOSE: AtomicBool = AtomicBool::new(false);
+
+/// Records `--verbose` (the binary calls this once after parsing).
+pub fn set_verbose(verbose: bool) {
+    VERBOSE.store(verbose, Ordering::Relaxed);
+}
+
+/// Whether `--verbose` was given: errors then add detail (a TOML
+/// snippet) on further lines.
+pub fn verbose() -> bool {
+    VERBOSE.load(Ordering::Relaxed)
+}
+
+/// An error and its causes on one line, `context: cause: cause`, each
+/// cause once: a cause whose text the line already ends with (a library
+/// error that prints its source and also reports it as its source) is not
+/// repeated.
+pub fn error_line(error: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in error.chain() {
+        let text = cause.to_string();
+        if text.is_empty() || line.ends_with(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
+}
+
 /// clap's message and tip on one line, without the usage block.
 fn one_line(rendered: &str) -> String {
     let parts: Vec<&str> = rendered
@@ -53,6 +98,43 @@ fn one_line(rendered: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn long_numbers_are_printed_short() {
+        assert_eq!(number(0.25), "0.25");
+        assert_eq!(number(-1.0), "-1");
+        assert_eq!(number(1e308), "1e308");
+        assert_eq!(number(1.5e-30), "1.5e-30");
+    }
+
+    #[test]
+    fn error_line_names_each_cause_once() {
+        #[derive(Debug)]
+        struct Inner;
+        impl std::fmt::Display for Inner {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("height estimate 0 m is not positive")
+            }
+        }
+        impl std::error::Error for Inner {}
+        #[derive(Debug)]
+        struct Outer(Inner);
+        impl std::fmt::Display for Outer {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "estimator at t = 1.000 s: {}", self.0)
+            }
+        }
+        impl std::error::Error for Outer {
+            fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+                Some(&self.0)
+            }
+        }
+        let error = anyhow::Error::new(Outer(Inner)).context("scenario fig3");
+        assert_eq!(
+            error_line(&error),
+            "scenario fig3: estimator at t = 1.000 s: height estimate 0 m is not positive"
+        );
+    }
 
     #[test]
     fn keeps_message_and_tip_drops_usage() {

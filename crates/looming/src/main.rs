@@ -16,22 +16,33 @@ use looming::{args, commands};
 #[derive(Debug, Parser)]
 #[command(name = "looming", version, about, long_about = None)]
 struct Cli {
+    /// Longer error messages (a scenario's TOML error with the line it is on).
+    #[arg(long, global = true)]
+    verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
 
+// Every subcommand takes negative numbers as values the same way
+// (`--height-floor -1` reaches the command's own range check, as
+// `--q -1` does); no subcommand has a short flag that is a digit.
 #[derive(Debug, Subcommand)]
 enum Command {
     /// The main job: a camera-in-the-loop landing (the paper's Fig. 8) with plots.
+    #[command(allow_negative_numbers = true)]
     Demo(commands::demo::DemoArgs),
     /// Estimate height and velocity from a measurements log (t,divergence,accel),
     /// or from a recorded flight (frames or video) with its IMU log.
+    #[command(allow_negative_numbers = true)]
     Estimate(commands::estimate::EstimateArgs),
     /// Render a synthetic downward-camera sequence with ground truth.
+    #[command(allow_negative_numbers = true)]
     Render(Box<commands::render::RenderArgs>),
     /// Flow divergence of every frame pair of a sequence directory or video.
+    #[command(allow_negative_numbers = true)]
     Divergence(commands::divergence::DivergenceArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
+    #[command(allow_negative_numbers = true)]
     Simulate(commands::simulate::SimulateArgs),
 }
 
@@ -43,6 +54,8 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(code) => return code,
     };
+    args::set_verbose(cli.verbose);
+    looming::io::cleanup::install_interrupt_handler();
     let result = match cli.command {
         Command::Demo(args) => commands::demo::run(&args),
         Command::Estimate(args) => commands::estimate::run(&args),
@@ -50,11 +63,32 @@ fn main() -> ExitCode {
         Command::Divergence(args) => commands::divergence::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
     };
+    looming::io::cleanup::wait_if_interrupted();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", args::error_line(&error));
             ExitCode::from(EXIT_FAILURE)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory as _;
+
+    use super::Cli;
+
+    /// Negative numbers parse the same way in every subcommand.
+    #[test]
+    fn every_subcommand_takes_negative_numbers() {
+        let cli = Cli::command();
+        for subcommand in cli.get_subcommands() {
+            assert!(
+                subcommand.is_allow_negative_numbers_set(),
+                "looming {} does not take negative numbers",
+                subcommand.get_name()
+            );
         }
     }
 }

@@ -75,17 +75,23 @@ impl fmt::Display for EkfError {
                     "divergence {divergence_per_s} 1/s is not a finite number"
                 )
             }
+            Self::HeightNotPositive { height_m } if !height_m.is_finite() => write!(
+                f,
+                "height estimate {height_m} m is not a finite number: the step overflowed (an input far out of range?)"
+            ),
             Self::HeightNotPositive { height_m } => write!(
                 f,
-                "height estimate {height_m} m is not positive: divergence Vz/Z is undefined"
+                "height estimate {height_m:.4} m is not positive: divergence Vz/Z is undefined"
             ),
+            // Four significant digits: enough to see which entry collapsed
+            // or overflowed, short enough for one line.
             Self::CovarianceNotPositiveDefinite {
                 var_height,
                 cov_height_velocity,
                 var_velocity,
             } => write!(
                 f,
-                "covariance [[{var_height}, {cov_height_velocity}], [{cov_height_velocity}, {var_velocity}]] is not positive definite"
+                "covariance (height variance {var_height:.3e} m², covariance {cov_height_velocity:.3e} m²/s, velocity variance {var_velocity:.3e} m²/s²) is not positive definite"
             ),
             Self::InvalidConfig { parameter, value } => {
                 write!(f, "invalid {parameter}: {value}")
@@ -96,3 +102,27 @@ impl fmt::Display for EkfError {
 
 #[cfg(feature = "std")]
 impl std::error::Error for EkfError {}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_short_and_say_what_broke() {
+        let collapsed = EkfError::CovarianceNotPositiveDefinite {
+            var_height: 1.570_123_456_7e-23,
+            cov_height_velocity: -2.0e-24,
+            var_velocity: 0.0,
+        }
+        .to_string();
+        assert!(
+            collapsed.contains("height variance 1.570e-23 m²"),
+            "{collapsed}"
+        );
+        assert!(collapsed.len() < 160, "{collapsed}");
+        let overflowed = EkfError::HeightNotPositive { height_m: f64::NAN }.to_string();
+        assert!(overflowed.contains("not a finite number"), "{overflowed}");
+        let negative = EkfError::HeightNotPositive { height_m: -0.1 }.to_string();
+        assert!(negative.contains("-0.1000 m is not positive"), "{negative}");
+    }
+}

@@ -16,8 +16,25 @@ pub enum RenderError {
         /// Image height requested, pixels.
         height_px: usize,
     },
-    /// The horizontal field of view is not in (0, π) radians.
-    #[error("horizontal field of view {fov_rad} rad is not between 0 and π")]
+    /// The camera has more pixels than
+    /// [`crate::camera::MAX_CAMERA_PIXELS`].
+    #[error(
+        "camera size {width_px}×{height_px} pixels is more than the limit of {max_pixels} pixels per frame"
+    )]
+    TooManyPixels {
+        /// Image width requested, pixels.
+        width_px: usize,
+        /// Image height requested, pixels.
+        height_px: usize,
+        /// The limit.
+        max_pixels: usize,
+    },
+    /// The horizontal field of view is not in (0, π) radians (shown in
+    /// degrees, the unit of every field-of-view setting).
+    #[error(
+        "horizontal field of view {}° is not between 0° and 180°",
+        fov_rad.to_degrees()
+    )]
     InvalidFieldOfView {
         /// The rejected field of view, radians.
         fov_rad: f64,

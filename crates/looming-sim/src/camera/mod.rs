@@ -19,7 +19,10 @@ mod texture;
 
 pub use error::RenderError;
 pub use options::{BrightnessChange, MAX_BLUR_SIGMA_PX, MAX_SUPERSAMPLING, RenderOptions};
-pub use pinhole::{DEFAULT_HEIGHT_PX, DEFAULT_HORIZONTAL_FOV_RAD, DEFAULT_WIDTH_PX, PinholeCamera};
+pub use pinhole::{
+    DEFAULT_HEIGHT_PX, DEFAULT_HORIZONTAL_FOV_RAD, DEFAULT_WIDTH_PX, MAX_CAMERA_PIXELS,
+    PinholeCamera,
+};
 pub use pose::CameraPose;
 pub use procedural::{
     DEFAULT_PROCEDURAL_SIZE_PX, DEFAULT_TEXTURE_WIDTH_M, MIN_PROCEDURAL_SIZE_PX, TextureKind,

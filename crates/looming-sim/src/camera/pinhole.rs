@@ -69,6 +69,10 @@ impl Default for PinholeCamera {
     }
 }
 
+/// Most pixels of a rendered frame (4096 × 4096, 16 MB of gray): the
+/// renderer allocates a frame, and `looming render` encodes it, whole.
+pub const MAX_CAMERA_PIXELS: usize = crate::scenario::MAX_FRAME_PIXELS;
+
 impl PinholeCamera {
     /// A camera of `width_px × height_px` pixels and the given horizontal
     /// field of view (radians), checked.
@@ -92,6 +96,13 @@ impl PinholeCamera {
             return Err(RenderError::EmptyCamera {
                 width_px: self.width_px,
                 height_px: self.height_px,
+            });
+        }
+        if self.width_px.saturating_mul(self.height_px) > MAX_CAMERA_PIXELS {
+            return Err(RenderError::TooManyPixels {
+                width_px: self.width_px,
+                height_px: self.height_px,
+                max_pixels: MAX_CAMERA_PIXELS,
             });
         }
         let fov = self.horizontal_fov_rad;

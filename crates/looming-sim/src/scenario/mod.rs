@@ -22,7 +22,10 @@ pub use config::{
     EstimatorInput, GustConfig, HeightGains, ImuConfig, RunOverride, Scenario, SensorConfig,
     Strategy, TouchdownConfig, VehicleConfig,
 };
-pub use validate::ScenarioError;
+pub use validate::{
+    MAX_FRAME_PIXELS, MAX_PHYSICS_STEPS_PER_RUN, MAX_RUNS, MAX_SAMPLES_PER_RUN, MAX_TOTAL_SAMPLES,
+    ScenarioError, TomlError,
+};
 
 impl Scenario {
     /// Parses and validates a TOML scenario.
@@ -37,8 +40,8 @@ impl Scenario {
     /// # Ok::<(), looming_sim::scenario::ScenarioError>(())
     /// ```
     pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
-        let scenario: Scenario =
-            toml::from_str(text).map_err(|error| ScenarioError::Parse(error.to_string()))?;
+        let scenario: Scenario = toml::from_str(text)
+            .map_err(|error| ScenarioError::Parse(TomlError::new(text, &error)))?;
         scenario.validate()?;
         Ok(scenario)
     }

@@ -8,7 +8,7 @@ pub enum ScenarioError {
     /// The TOML did not parse, a key is unknown, or a value is missing or
     /// of the wrong type (the message names the key and the line).
     #[error("{0}")]
-    Parse(String),
+    Parse(TomlError),
     /// `sensor.texture` names no built-in texture.
     #[error(
         "`sensor.texture` = {0:?} is not a built-in texture (fine, coarse, low-contrast, checker)"
@@ -23,6 +23,16 @@ pub enum ScenarioError {
     /// The `[estimator]` settings are refused by the estimator.
     #[error("`estimator`: {0}")]
     Estimator(looming_core::estimation::EkfError),
+    /// The scenario is larger than a documented limit.
+    #[error("{value:.0} {what} is more than the limit of {limit:.0}")]
+    TooLarge {
+        /// What is counted.
+        what: &'static str,
+        /// How many the scenario asks for.
+        value: f64,
+        /// The limit.
+        limit: f64,
+    },
     /// A value is out of its domain.
     #[error("`{key}` = {value} is impossible: {reason}")]
     Invalid {
@@ -34,6 +44,93 @@ pub enum ScenarioError {
         reason: &'static str,
     },
 }
+
+/// A TOML error on one line (`line L, column C: message`), with the
+/// snippet that shows where kept apart ([`TomlError::snippet`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TomlError {
+    /// Line of the error (from 1), when the parser knows it.
+    pub line: Option<usize>,
+    /// Column of the error (from 1), when the parser knows it.
+    pub column: Option<usize>,
+    /// The parser's message, on one line.
+    pub message: String,
+    /// The offending line of the file and a caret under the column.
+    snippet: String,
+}
+
+impl TomlError {
+    /// The error `error` found in `text`.
+    pub fn new(text: &str, error: &toml::de::Error) -> Self {
+        let message = error
+            .message()
+            .lines()
+            .map(str::trim)
+            .filter(|line| !line.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ");
+        let Some(start) = error.span().map(|span| span.start.min(text.len())) else {
+            return Self {
+                line: None,
+                column: None,
+                message,
+                snippet: String::new(),
+            };
+        };
+        let before = &text[..start];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map_or(0, |index| index + 1);
+        let column = before[line_start..].chars().count() + 1;
+        let line_text = text[line_start..].lines().next().unwrap_or("");
+        let snippet = format!(
+            "{line:>5} | {line_text}\n      | {}^",
+            " ".repeat(column - 1)
+        );
+        Self {
+            line: Some(line),
+            column: Some(column),
+            message,
+            snippet,
+        }
+    }
+
+    /// The offending line and a caret (for `--verbose`); empty when the
+    /// parser gave no position.
+    pub fn snippet(&self) -> &str {
+        &self.snippet
+    }
+}
+
+impl core::fmt::Display for TomlError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match (self.line, self.column) {
+            (Some(line), Some(column)) => {
+                write!(f, "line {line}, column {column}: {}", self.message)
+            }
+            _ => f.write_str(&self.message),
+        }
+    }
+}
+
+/// Most sensor samples (camera frames, estimator steps) one run may take:
+/// a run's trace holds one row per sample (about 180 bytes each), so this
+/// bounds it to about 180 MB; 1,000,000 samples are 9 hours at 30 Hz.
+pub const MAX_SAMPLES_PER_RUN: f64 = 1_000_000.0;
+
+/// Most physics steps one run may take (`duration_s · physics_rate_hz`):
+/// about a minute of integration.
+pub const MAX_PHYSICS_STEPS_PER_RUN: f64 = 1e9;
+
+/// Most `[[runs]]` one scenario may have (a sweep of many runs is
+/// `looming sweep`).
+pub const MAX_RUNS: usize = 1000;
+
+/// Most samples over all runs of a scenario (every run's trace is kept
+/// for the plot): about 900 MB of trace.
+pub const MAX_TOTAL_SAMPLES: f64 = 5_000_000.0;
+
+/// Most pixels of a simulated camera frame (4096 × 4096).
+pub const MAX_FRAME_PIXELS: usize = 4096 * 4096;
 
 fn check(
     key: &'static str,
@@ -127,6 +224,7 @@ impl Scenario {
             self.physics_rate_hz >= self.sample_rate_hz,
             "must be at least sample_rate_hz",
         )?;
+        self.validate_size()?;
         let vehicle = &self.vehicle;
         positive("vehicle.height_m", vehicle.height_m)?;
         finite("vehicle.velocity_mps", vehicle.velocity_mps)?;
@@ -211,6 +309,53 @@ impl Scenario {
         Ok(())
     }
 
+    /// The documented limits on a run's size (samples, physics steps,
+    /// runs, camera pixels), checked before anything is allocated.
+    fn validate_size(&self) -> Result<(), ScenarioError> {
+        let samples = self.duration_s * self.sample_rate_hz;
+        if samples > MAX_SAMPLES_PER_RUN {
+            return Err(ScenarioError::TooLarge {
+                what: "sensor samples per run (duration_s × sample_rate_hz)",
+                value: samples,
+                limit: MAX_SAMPLES_PER_RUN,
+            });
+        }
+        let steps = self.duration_s * self.physics_rate_hz;
+        if steps > MAX_PHYSICS_STEPS_PER_RUN {
+            return Err(ScenarioError::TooLarge {
+                what: "physics steps per run (duration_s × physics_rate_hz)",
+                value: steps,
+                limit: MAX_PHYSICS_STEPS_PER_RUN,
+            });
+        }
+        if self.runs.len() > MAX_RUNS {
+            return Err(ScenarioError::TooLarge {
+                what: "[[runs]] (use `looming sweep` for many runs)",
+                value: self.runs.len() as f64,
+                limit: MAX_RUNS as f64,
+            });
+        }
+        let total = samples * self.runs.len().max(1) as f64;
+        if total > MAX_TOTAL_SAMPLES {
+            return Err(ScenarioError::TooLarge {
+                what: "sensor samples over all runs",
+                value: total,
+                limit: MAX_TOTAL_SAMPLES,
+            });
+        }
+        if let SensorConfig::Camera(camera) = &self.sensor {
+            let pixels = camera.width_px.saturating_mul(camera.height_px);
+            if pixels > MAX_FRAME_PIXELS {
+                return Err(ScenarioError::TooLarge {
+                    what: "pixels per frame (sensor.width_px × sensor.height_px)",
+                    value: pixels as f64,
+                    limit: MAX_FRAME_PIXELS as f64,
+                });
+            }
+        }
+        Ok(())
+    }
+
     fn validate_strategy(&self) -> Result<(), ScenarioError> {
         match &self.strategy {
             Strategy::OpenLoop { inputs } => {
@@ -268,7 +413,7 @@ impl Scenario {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
-    use crate::scenario::{Scenario, builtin};
+    use crate::scenario::{MAX_RUNS, Scenario, ScenarioError, SensorConfig, builtin};
 
     fn fig3_with(replace: &str, by: &str) -> String {
         builtin("fig3").unwrap().replacen(replace, by, 1)
@@ -351,5 +496,66 @@ mod tests {
             1,
         );
         assert!(Scenario::from_toml(&real).is_ok());
+    }
+
+    #[test]
+    fn sizes_beyond_the_limits_are_refused_up_front() {
+        let fig3 = builtin("fig3").unwrap();
+        for (key, value, named) in [
+            ("duration_s", "1e9", "sensor samples per run"),
+            ("physics_rate_hz", "1e12", "physics steps per run"),
+        ] {
+            let text = fig3
+                .lines()
+                .map(|line| {
+                    if line.starts_with(&format!("{key} =")) {
+                        format!("{key} = {value}")
+                    } else {
+                        line.to_owned()
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join("\n");
+            let error = Scenario::from_toml(&text).unwrap_err().to_string();
+            assert!(
+                error.contains(named) && error.contains("limit"),
+                "{key}: {error}"
+            );
+        }
+        let mut many = Scenario::from_toml(fig3).unwrap();
+        let run = crate::scenario::RunOverride {
+            name: "run".to_owned(),
+            vehicle_height_m: None,
+            setpoint_per_s: None,
+            seed: None,
+        };
+        many.runs = vec![run; MAX_RUNS + 1];
+        let error = many.validate().unwrap_err().to_string();
+        assert!(
+            error.contains("[[runs]]") && error.contains("1000"),
+            "{error}"
+        );
+        let mut camera = Scenario::from_toml(builtin("fig6").unwrap()).unwrap();
+        if let SensorConfig::Camera(sensor) = &mut camera.sensor {
+            sensor.width_px = 100_000;
+            sensor.height_px = 100_000;
+        }
+        let error = camera.validate().unwrap_err().to_string();
+        assert!(error.contains("pixels per frame"), "{error}");
+    }
+
+    #[test]
+    fn toml_errors_are_one_line_with_the_snippet_apart() {
+        let text = builtin("fig3")
+            .unwrap()
+            .replacen("duration_s =", "duration_s = = ", 1);
+        let error = Scenario::from_toml(&text).unwrap_err();
+        let line = error.to_string();
+        assert!(!line.contains('\n') && line.starts_with("line "), "{line}");
+        let snippet = match &error {
+            ScenarioError::Parse(toml_error) => toml_error.snippet().to_owned(),
+            _ => String::new(),
+        };
+        assert!(snippet.contains("duration_s"), "{line}: {snippet}");
     }
 }

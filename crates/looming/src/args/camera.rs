@@ -55,6 +55,11 @@ impl CameraArgs {
                 "--principal-point and --distortion need the focal length: give --hfov-deg A or --focal-px F"
             ),
             (Some(hfov_deg), _) => {
+                if !(hfov_deg > 0.0 && hfov_deg < 180.0) {
+                    bail!(
+                        "--hfov-deg {hfov_deg}: the field of view must be between 0 and 180 degrees"
+                    );
+                }
                 CameraModel::from_hfov(width_px, height_px, hfov_deg.to_radians())
                     .with_context(|| format!("--hfov-deg {hfov_deg}"))?
             }

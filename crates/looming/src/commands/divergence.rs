@@ -40,6 +40,7 @@ use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::frames::{self, FrameTruth};
 use crate::io::imu::ImuLog;
+use crate::io::overwrite::refuse_overwriting_inputs;
 
 use super::frame_vision::FrameVision;
 
@@ -82,13 +83,20 @@ pub struct DivergenceArgs {
     /// error.
     #[arg(long)]
     timing: bool,
+    /// frames.csv may name images outside the sequence folder (an absolute
+    /// path or `..`), refused otherwise.
+    #[arg(long)]
+    allow_outside: bool,
 }
 
 /// Runs `looming divergence`.
 pub fn run(args: &DivergenceArgs) -> Result<()> {
     let imu = args.imu.as_deref().map(ImuLog::read).transpose()?;
     let mut vision = FrameVision::new(args.camera.clone(), imu)?;
-    let mut source = frames::open(&args.input, args.fps)?;
+    let mut source = frames::open_with(&args.input, args.fps, args.allow_outside)?;
+    let mut inputs = source.input_files();
+    inputs.extend(args.imu.iter().cloned());
+    refuse_overwriting_inputs(&args.output, &inputs)?;
     let has_truth = source.has_truth();
     let frame_count = source.frame_count_hint().unwrap_or(0);
     let mut csv = String::with_capacity(frame_count * 80);

@@ -19,6 +19,9 @@ use crate::args::camera::CameraArgs;
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::measurements::read_measurements;
+use crate::io::overwrite::refuse_overwriting_inputs;
+
+use super::estimator_failure::explain;
 
 /// Arguments of `looming estimate`.
 #[derive(Debug, Args)]
@@ -64,8 +67,9 @@ pub struct EstimateArgs {
     /// Divergence noise variance r (1/s²).
     #[arg(long, allow_negative_numbers = true, default_value_t = EkfConfig::default().divergence_noise_var)]
     r: f64,
-    /// Clamp the height estimate to at least this height (m) instead of
-    /// stopping with an error when it reaches zero.
+    /// Clamp the height estimate to at least this height (m, > 0, at most
+    /// 10 m and below --height0) instead of stopping with an error when it
+    /// reaches zero.
     #[arg(long)]
     height_floor: Option<f64>,
     /// Gauss–Newton iterations of each measurement update (1..=50). 1 is
@@ -80,6 +84,101 @@ pub struct EstimateArgs {
     /// `--filter ekf-bias`: random-walk spectral density of the bias (m²/s⁵).
     #[arg(long, default_value_t = BiasConfig::default().bias_noise_density)]
     bias_noise: f64,
+    /// A sequence's frames.csv may name images outside its folder (an
+    /// absolute path or `..`), refused otherwise.
+    #[arg(long)]
+    pub(super) allow_outside: bool,
+}
+
+/// Largest height the estimator is started at or floored to (m): far above
+/// where a downward camera sees ground texture.
+pub const MAX_HEIGHT_M: f64 = 10_000.0;
+
+/// Largest speed the estimator is started at (m/s).
+pub const MAX_SPEED_MPS: f64 = 100.0;
+
+/// Largest height floor (m): the floor is a guard near the ground.
+pub const MAX_HEIGHT_FLOOR_M: f64 = 10.0;
+
+/// Largest noise variance (q, r, the bias's) accepted: a standard
+/// deviation of 100 in the variable's unit.
+pub const MAX_NOISE_VAR: f64 = 1e4;
+
+/// Refuses physically absurd estimator flags, naming the flag and the
+/// limit.
+fn check_limits(args: &EstimateArgs) -> Result<()> {
+    let within = |name: &str, value: f64, low: f64, low_open: bool, high: f64, unit: &str| {
+        let above_low = if low_open { value > low } else { value >= low };
+        if value.is_finite() && above_low && value <= high {
+            Ok(())
+        } else {
+            let relation = if low_open { "above" } else { "at least" };
+            Err(anyhow::anyhow!(
+                "{name} {}: must be {relation} {low} and at most {high} {unit}",
+                crate::args::number(value)
+            ))
+        }
+    };
+    within("--height0", args.height0, 0.0, true, MAX_HEIGHT_M, "m")?;
+    within(
+        "--velocity0",
+        args.velocity0,
+        -MAX_SPEED_MPS,
+        false,
+        MAX_SPEED_MPS,
+        "m/s",
+    )?;
+    within(
+        "--var-height0",
+        args.var_height0,
+        0.0,
+        true,
+        MAX_HEIGHT_M * MAX_HEIGHT_M,
+        "m²",
+    )?;
+    within(
+        "--var-velocity0",
+        args.var_velocity0,
+        0.0,
+        true,
+        MAX_SPEED_MPS * MAX_SPEED_MPS,
+        "m²/s²",
+    )?;
+    within("--q", args.q, 0.0, false, MAX_NOISE_VAR, "m²/s⁴")?;
+    within("--r", args.r, 0.0, true, MAX_NOISE_VAR, "1/s²")?;
+    within(
+        "--var-bias0",
+        args.var_bias0,
+        0.0,
+        true,
+        MAX_NOISE_VAR,
+        "m²/s⁴",
+    )?;
+    within(
+        "--bias-noise",
+        args.bias_noise,
+        0.0,
+        false,
+        MAX_NOISE_VAR,
+        "m²/s⁵",
+    )?;
+    if let Some(floor_m) = args.height_floor {
+        within(
+            "--height-floor",
+            floor_m,
+            0.0,
+            true,
+            MAX_HEIGHT_FLOOR_M,
+            "m",
+        )?;
+        if floor_m >= args.height0 {
+            bail!(
+                "--height-floor {floor_m} m must be below the initial height (--height0 {} m)",
+                args.height0
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Available estimators.
@@ -94,6 +193,7 @@ enum Filter {
 
 /// Runs `looming estimate`.
 pub fn run(args: &EstimateArgs) -> Result<()> {
+    check_limits(args)?;
     // A measurements log is a CSV file (or, without --imu, any path that is
     // not a directory: its reader then says what is wrong with it).
     let extension = args
@@ -165,6 +265,7 @@ const FLIGHT_UPDATE_ITERATIONS: u32 = 5;
 
 /// The estimator over a measurements log.
 fn run_log(args: &EstimateArgs, config: &EstimatorConfig) -> Result<()> {
+    refuse_overwriting_inputs(&args.output, std::slice::from_ref(&args.input))?;
     let rows = read_measurements(&args.input)?;
     let estimator = Estimator::new(config).context("invalid filter settings")?;
     // The log's acceleration is the input: the loop only estimates, with
@@ -184,9 +285,10 @@ fn run_log(args: &EstimateArgs, config: &EstimatorConfig) -> Result<()> {
         // Row k: predicted with accel(k−1) held, updated with D(k); then
         // accel(k) is held until row k+1.
         flight.pilot_mut().set(row.accel_mps2);
+        let before = flight.estimator().state();
         let step = flight
             .on_sample(row.t_s, row.divergence_per_s)
-            .map_err(flight_error)
+            .map_err(|error| explain(error, &before, config))
             .with_context(|| format!("{name} line {}", row.line))?;
         let out = step.estimate;
         let state = out.state;

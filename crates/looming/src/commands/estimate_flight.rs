@@ -26,6 +26,7 @@ use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::frames;
 use crate::io::imu::ImuLog;
+use crate::io::overwrite::refuse_overwriting_inputs;
 
 use super::estimate::{EstimateArgs, flight_error};
 use super::frame_vision::FrameVision;
@@ -48,7 +49,10 @@ pub fn run(
     let estimator = Estimator::new(config).context("invalid filter settings")?;
     let mut flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())
         .context("invalid filter settings")?;
-    let mut source = frames::open(&args.input, None)?;
+    let mut source = frames::open_with(&args.input, None, args.allow_outside)?;
+    let mut inputs = source.input_files();
+    inputs.push(imu_path.to_path_buf());
+    refuse_overwriting_inputs(&args.output, &inputs)?;
     let frame_count = source.frame_count_hint().unwrap_or(0);
     let progress = progress_bar(frame_count as u64, "estimating");
 

@@ -4,6 +4,7 @@ pub mod demo;
 pub mod divergence;
 pub mod estimate;
 mod estimate_flight;
+mod estimator_failure;
 pub mod frame_vision;
 pub mod render;
 pub mod simulate;

@@ -30,7 +30,7 @@ use looming_sim::camera::{
 use looming_sim::imu::{DEFAULT_IMU_RATE_HZ, Imu, ImuConfig, ImuSample};
 use looming_sim::trajectory::{Drift, Flight, FlightState, Trajectory, Wobble};
 
-use crate::io::sequence::{SequenceWriter, TruthRow, frame_file_name};
+use crate::io::sequence::{SequenceWriter, TruthRow, decode_gray, frame_file_name};
 
 /// Most frames one call renders (about 9 hours at 30 fps).
 const MAX_FRAMES: usize = 1_000_000;
@@ -188,7 +188,9 @@ pub struct RenderArgs {
     /// Seed of the procedural texture and of the pixel noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Replace OUT_DIR if it exists and is not empty (once the new one is complete).
+    /// Replace OUT_DIR if it exists and is not empty (once the new one is
+    /// complete) — only a folder a previous `looming render` wrote: one
+    /// with its `.looming-render` manifest and nothing it does not list.
     #[arg(long)]
     force: bool,
 }
@@ -483,19 +485,14 @@ fn load_texture(args: &RenderArgs) -> Result<Texture> {
     }
     let path = Path::new(&args.texture);
     let name = path.display();
-    let image = image::ImageReader::open(path)
-        .with_context(|| {
-            let kinds: Vec<&str> = TextureKind::ALL.iter().map(|kind| kind.name()).collect();
-            format!(
-                "--texture {name}: not one of {}, and cannot open it as an image",
-                kinds.join(", ")
-            )
-        })?
-        .with_guessed_format()
-        .with_context(|| format!("cannot read texture image {name}"))?
-        .decode()
-        .with_context(|| format!("cannot decode texture image {name}"))?
-        .into_luma8();
+    if !path.is_file() {
+        let kinds: Vec<&str> = TextureKind::ALL.iter().map(|kind| kind.name()).collect();
+        bail!(
+            "--texture {name}: not one of {}, and not an image file",
+            kinds.join(", ")
+        );
+    }
+    let image = decode_gray(path).with_context(|| format!("--texture {name}"))?;
     let (width, height) = (image.width() as usize, image.height() as usize);
     Texture::from_gray(image.as_raw(), width, height, args.texture_size_m)
         .with_context(|| format!("texture image {name}"))

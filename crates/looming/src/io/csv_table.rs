@@ -16,32 +16,45 @@ pub fn optional_cell<T: std::fmt::Display>(value: Option<T>) -> String {
 pub struct CsvRow {
     /// Line number in the file.
     pub line: u64,
-    record: csv::StringRecord,
+    record: csv::ByteRecord,
 }
 
-/// A parsed CSV file: header and rows, cells trimmed.
+/// A parsed CSV file: header and rows, cells trimmed. Cells are bytes until
+/// a column is read: only the columns a reader uses must be UTF-8 text, so
+/// an ignored column may hold anything (a Latin-1 comment, binary junk).
 #[derive(Debug, Clone)]
 pub struct CsvTable {
     name: String,
-    headers: csv::StringRecord,
+    headers: Vec<String>,
     rows: Vec<CsvRow>,
 }
 
 impl CsvTable {
     /// Reads `path`, whose header must have the `required` columns (checked
     /// before any row is read, so that a wrong file is reported as such);
-    /// a missing file, a broken header, a missing column or a ragged or
-    /// non-UTF-8 row is an error naming the file (and the line).
+    /// a missing or empty file, a broken header, a missing column or a
+    /// ragged row is an error naming the file (and the line).
     pub fn read(path: &Path, required: &[&str]) -> Result<Self> {
         let name = path.display().to_string();
+        if std::fs::metadata(path).is_ok_and(|metadata| metadata.is_dir()) {
+            bail!("{name} is a folder, not a CSV file");
+        }
         let bytes = std::fs::read(path).with_context(|| format!("cannot read {name}"))?;
+        if bytes.iter().all(u8::is_ascii_whitespace) {
+            bail!(
+                "{name} is empty: expected a header row with the columns {}",
+                required.join(",")
+            );
+        }
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .from_reader(bytes.as_slice());
         let headers = reader
-            .headers()
+            .byte_headers()
             .with_context(|| format!("{name}: cannot read the header row"))?
-            .clone();
+            .iter()
+            .map(|header| String::from_utf8_lossy(header).into_owned())
+            .collect();
         let mut table = Self {
             name,
             headers,
@@ -52,7 +65,7 @@ impl CsvTable {
         }
         let name = &table.name;
         table.rows = reader
-            .records()
+            .byte_records()
             .map(|record| {
                 let record = record.map_err(|error| {
                     let line = error.position().map_or(0, csv::Position::line);
@@ -86,7 +99,7 @@ impl CsvTable {
             anyhow!(
                 "{}: missing column `{wanted}` (the header has: {})",
                 self.name,
-                self.headers.iter().collect::<Vec<_>>().join(", ")
+                self.headers.join(", ")
             )
         })
     }
@@ -96,15 +109,24 @@ impl CsvTable {
         format!("{} line {}", self.name, row.line)
     }
 
-    /// The text of a cell ("" when the row is short).
-    pub fn text<'a>(&self, row: &'a CsvRow, index: usize) -> &'a str {
-        row.record.get(index).unwrap_or("")
+    /// The text of a cell ("" when the row is short), or an error naming
+    /// the line and column when it is not UTF-8.
+    pub fn text<'a>(&self, row: &'a CsvRow, index: usize) -> Result<&'a str> {
+        let bytes = row.record.get(index).unwrap_or(b"");
+        std::str::from_utf8(bytes).map_err(|_| {
+            let column = self.headers.get(index).map_or("?", String::as_str);
+            anyhow!(
+                "{}: column `{column}` is not UTF-8 text ({})",
+                self.at(row),
+                String::from_utf8_lossy(bytes)
+            )
+        })
     }
 
     /// A numeric cell: `None` when empty, an error when it is not a finite
     /// number.
     pub fn number(&self, row: &CsvRow, index: usize, column: &str) -> Result<Option<f64>> {
-        let text = self.text(row, index);
+        let text = self.text(row, index)?;
         if text.is_empty() {
             return Ok(None);
         }

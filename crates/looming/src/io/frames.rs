@@ -9,12 +9,16 @@
 //! stamps), and never holds more than the current frame in memory.
 
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
 use crate::io::sequence::SequenceFrames;
 use crate::io::video::VideoFrames;
+
+/// Most pixels of a frame looming reads (8192 × 8192), from a sequence's
+/// images or a video: refused from the file's header, before decoding.
+pub const MAX_FRAME_PIXELS: usize = 1 << 26;
 
 /// Ground truth that comes with a frame (a rendered sequence's
 /// `frames.csv`); empty for video.
@@ -81,6 +85,10 @@ pub trait FrameSource {
     /// The number of frames when it is known before decoding (sequence
     /// directories), for progress reports and buffer sizes.
     fn frame_count_hint(&self) -> Option<usize>;
+
+    /// The files this source reads (an output must not replace one; see
+    /// [`crate::io::overwrite`]).
+    fn input_files(&self) -> Vec<PathBuf>;
 }
 
 /// Opens `path` as frames: a directory is a sequence directory (`fps` then
@@ -97,10 +105,24 @@ pub trait FrameSource {
 /// }
 /// ```
 pub fn open(path: &Path, fps: Option<f64>) -> Result<Box<dyn FrameSource>> {
+    open_with(path, fps, false)
+}
+
+/// [`open`]; `allow_outside` lets a sequence's `frames.csv` name images
+/// outside its folder (see [`crate::io::sequence::read_sequence_index_with`]).
+pub fn open_with(
+    path: &Path,
+    fps: Option<f64>,
+    allow_outside: bool,
+) -> Result<Box<dyn FrameSource>> {
     let name = path.display();
     let metadata = std::fs::metadata(path).with_context(|| format!("cannot read {name}"))?;
     if metadata.is_dir() {
-        return Ok(Box::new(SequenceFrames::open(path, fps)?));
+        return Ok(Box::new(SequenceFrames::open_with(
+            path,
+            fps,
+            allow_outside,
+        )?));
     }
     if let Some(fps) = fps {
         anyhow::bail!(

@@ -26,6 +26,7 @@ use anyhow::{Context, Result, bail};
 use image::ImageEncoder as _;
 
 use crate::io::atomic::write_atomically;
+use crate::io::cleanup::Registration;
 use crate::io::csv_table::CsvTable;
 use crate::io::frames::{Frame, FrameOrigin, FrameSource, FrameTruth};
 
@@ -62,6 +63,17 @@ pub struct SequenceIndex {
 /// Lists a sequence directory's frames: from `frames.csv`, or without it
 /// every image at `fps` frames per second.
 pub fn read_sequence_index(dir: &Path, fps: Option<f64>) -> Result<SequenceIndex> {
+    read_sequence_index_with(dir, fps, false)
+}
+
+/// [`read_sequence_index`]; `allow_outside` accepts `frames.csv` entries
+/// that leave the folder (an absolute path, or `..`), which are refused
+/// otherwise.
+pub fn read_sequence_index_with(
+    dir: &Path,
+    fps: Option<f64>,
+    allow_outside: bool,
+) -> Result<SequenceIndex> {
     let name = dir.display();
     let metadata = std::fs::metadata(dir).with_context(|| format!("cannot read {name}"))?;
     if !metadata.is_dir() {
@@ -69,7 +81,7 @@ pub fn read_sequence_index(dir: &Path, fps: Option<f64>) -> Result<SequenceIndex
     }
     let csv_path = dir.join(FRAMES_CSV);
     if csv_path.exists() {
-        return read_frames_csv(dir, &csv_path);
+        return read_frames_csv(dir, &csv_path, allow_outside);
     }
     let Some(fps) = fps else {
         bail!(
@@ -112,7 +124,7 @@ pub fn read_sequence_index(dir: &Path, fps: Option<f64>) -> Result<SequenceIndex
 }
 
 /// Reads and checks `frames.csv`.
-fn read_frames_csv(dir: &Path, csv_path: &Path) -> Result<SequenceIndex> {
+fn read_frames_csv(dir: &Path, csv_path: &Path, allow_outside: bool) -> Result<SequenceIndex> {
     let table = CsvTable::read(csv_path, &["file", "t"])?;
     let (file_column, t_column) = (table.required_column("file")?, table.required_column("t")?);
     let (height_column, divergence_column) = (table.column("height"), table.column("divergence"));
@@ -122,9 +134,15 @@ fn read_frames_csv(dir: &Path, csv_path: &Path) -> Result<SequenceIndex> {
 
     let mut frames: Vec<FrameEntry> = Vec::with_capacity(table.rows().len());
     for row in table.rows() {
-        let file = table.text(row, file_column);
+        let file = table.text(row, file_column)?;
         if file.is_empty() {
             bail!("{}: column `file` is empty", table.at(row));
+        }
+        if !allow_outside && leaves_folder(Path::new(file)) {
+            bail!(
+                "{}: file {file:?} is outside the sequence folder (an absolute path or `..`): give --allow-outside to read it",
+                table.at(row)
+            );
         }
         let t_s = table.required_number(row, t_column, "t")?;
         table.check_increasing(row, frames.last().map(|previous| previous.t_s), t_s)?;
@@ -142,6 +160,19 @@ fn read_frames_csv(dir: &Path, csv_path: &Path) -> Result<SequenceIndex> {
     Ok(SequenceIndex { frames })
 }
 
+/// Whether a relative image path leaves its folder: absolute, or with a
+/// `..` component anywhere.
+fn leaves_folder(file: &Path) -> bool {
+    file.components().any(|component| {
+        matches!(
+            component,
+            std::path::Component::ParentDir
+                | std::path::Component::RootDir
+                | std::path::Component::Prefix(_)
+        )
+    })
+}
+
 /// A decoded 8-bit gray frame, rows packed (stride = width).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct GrayFrame {
@@ -151,6 +182,46 @@ pub struct GrayFrame {
     pub width: usize,
     /// Height, pixels.
     pub height: usize,
+}
+
+/// Most pixels of an image looming decodes (a frame or a texture):
+/// 8192 × 8192. The size is read from the file's header and refused before
+/// anything is decoded.
+pub const MAX_IMAGE_PIXELS: usize = crate::io::frames::MAX_FRAME_PIXELS;
+
+/// Most bytes the image decoder may allocate for one image (a 64-megapixel
+/// 16-bit RGBA image needs 512 MiB).
+const MAX_DECODE_BYTES: u64 = 512 << 20;
+
+/// Decodes the image file `path` to 8-bit gray, refusing one larger than
+/// [`MAX_IMAGE_PIXELS`] from its header, before decoding.
+pub fn decode_gray(path: &Path) -> Result<image::GrayImage> {
+    let name = path.display();
+    let open =
+        |limits: image::Limits| -> Result<image::ImageReader<std::io::BufReader<std::fs::File>>> {
+            let mut reader = image::ImageReader::open(path)
+                .with_context(|| format!("cannot open image {name}"))?
+                .with_guessed_format()
+                .with_context(|| format!("cannot read image {name}"))?;
+            reader.limits(limits);
+            Ok(reader)
+        };
+    // The header first, read without limits, for a message with the size.
+    let (width, height) = open(image::Limits::no_limits())?
+        .into_dimensions()
+        .with_context(|| format!("cannot decode image {name}"))?;
+    let pixels = u64::from(width) * u64::from(height);
+    if pixels > MAX_IMAGE_PIXELS as u64 {
+        bail!(
+            "image {name} is {width}×{height} pixels, more than the limit of {MAX_IMAGE_PIXELS} pixels"
+        );
+    }
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(MAX_DECODE_BYTES);
+    Ok(open(limits)?
+        .decode()
+        .with_context(|| format!("cannot decode image {name}"))?
+        .into_luma8())
 }
 
 /// Decodes frames one by one and checks they all have the first one's size.
@@ -164,13 +235,7 @@ impl FrameLoader {
     pub fn load(&mut self, entry: &FrameEntry) -> Result<GrayFrame> {
         let origin = &entry.origin;
         let path = entry.path.display();
-        let decoded = image::ImageReader::open(&entry.path)
-            .with_context(|| format!("{origin}: cannot open image {path}"))?
-            .with_guessed_format()
-            .with_context(|| format!("{origin}: cannot read image {path}"))?
-            .decode()
-            .with_context(|| format!("{origin}: cannot decode image {path}"))?
-            .into_luma8();
+        let decoded = decode_gray(&entry.path).with_context(|| origin.clone())?;
         let (width, height) = (decoded.width() as usize, decoded.height() as usize);
         match self.size {
             None => self.size = Some((width, height)),
@@ -196,6 +261,8 @@ impl FrameLoader {
 /// images decoded one at a time.
 #[derive(Debug)]
 pub struct SequenceFrames {
+    /// `frames.csv`, when the sequence has one.
+    index_file: Option<PathBuf>,
     frames: Vec<FrameEntry>,
     loader: FrameLoader,
     next_index: usize,
@@ -207,12 +274,20 @@ impl SequenceFrames {
     /// Reads the index of the sequence directory `dir` (see
     /// [`read_sequence_index`]); images are decoded as they are read.
     pub fn open(dir: &Path, fps: Option<f64>) -> Result<Self> {
-        let index = read_sequence_index(dir, fps)?;
+        Self::open_with(dir, fps, false)
+    }
+
+    /// [`Self::open`], with `allow_outside` as in
+    /// [`read_sequence_index_with`].
+    pub fn open_with(dir: &Path, fps: Option<f64>, allow_outside: bool) -> Result<Self> {
+        let index = read_sequence_index_with(dir, fps, allow_outside)?;
+        let csv_path = dir.join(FRAMES_CSV);
         let has_truth = index
             .frames
             .iter()
             .any(|frame| frame.height_m.is_some() || frame.divergence_per_s.is_some());
         Ok(Self {
+            index_file: csv_path.is_file().then_some(csv_path),
             frames: index.frames,
             loader: FrameLoader::default(),
             next_index: 0,
@@ -249,6 +324,14 @@ impl FrameSource for SequenceFrames {
     fn frame_count_hint(&self) -> Option<usize> {
         Some(self.frames.len())
     }
+
+    fn input_files(&self) -> Vec<PathBuf> {
+        self.index_file
+            .iter()
+            .cloned()
+            .chain(self.frames.iter().map(|frame| frame.path.clone()))
+            .collect()
+    }
 }
 
 /// Ground truth of one rendered frame, a row of `frames.csv`.
@@ -274,23 +357,33 @@ pub struct TruthRow {
     pub yaw_rad: f64,
 }
 
+/// The file `looming render` writes into every sequence it makes: the
+/// names of the files it wrote, one per line. `render --force` replaces a
+/// folder only when it has this file and nothing the file does not list.
+pub const RENDER_MANIFEST: &str = ".looming-render";
+
 /// Writes a sequence directory whole or not at all.
 ///
 /// Frames go to a hidden temporary folder next to the destination;
-/// [`SequenceWriter::finish`] writes `frames.csv` and renames the folder
-/// into place. Dropped without `finish`, the temporary folder is removed.
+/// [`SequenceWriter::finish`] writes `frames.csv` and the manifest
+/// ([`RENDER_MANIFEST`]) and renames the folder into place. Dropped without
+/// `finish`, or on Ctrl-C, the temporary folder is removed.
 #[derive(Debug)]
 pub struct SequenceWriter {
     destination: PathBuf,
     replace: bool,
     staging: tempfile::TempDir,
     csv: String,
+    written: Vec<String>,
+    _registration: Registration,
 }
 
 impl SequenceWriter {
     /// Prepares to write `destination`, which must not exist or be an
-    /// empty folder — unless `replace`, when an existing folder is
-    /// replaced (only once the new one is complete).
+    /// empty folder — unless `replace`, when a folder that a previous
+    /// `looming render` wrote (it has the manifest, and nothing else than
+    /// what the manifest lists) is replaced, only once the new one is
+    /// complete. Any other folder is refused.
     pub fn create(destination: &Path, replace: bool) -> Result<Self> {
         let name = destination.display();
         if let Ok(metadata) = std::fs::symlink_metadata(destination) {
@@ -304,20 +397,31 @@ impl SequenceWriter {
             if !empty && !replace {
                 bail!("{name} exists and is not empty (give --force to replace it)");
             }
+            if !empty {
+                check_rendered_folder(destination)?;
+            }
         }
-        let parent = match destination.parent() {
-            Some(parent) if !parent.as_os_str().is_empty() => parent,
-            _ => Path::new("."),
-        };
-        let staging = tempfile::Builder::new()
-            .prefix(".looming-sequence-")
-            .tempdir_in(parent)
-            .with_context(|| format!("cannot create a folder in {}", parent.display()))?;
+        let parent = crate::io::atomic::parent_folder(destination);
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".looming-sequence-");
+        if let Some(permissions) = crate::io::atomic::new_folder_permissions() {
+            builder.permissions(permissions);
+        }
+        let staging = builder.tempdir_in(parent).map_err(|error| {
+            anyhow::anyhow!(
+                "cannot write {name}: cannot create a folder in {}: {}",
+                parent.display(),
+                crate::io::atomic::plain(&error)
+            )
+        })?;
+        let registration = Registration::new(staging.path());
         Ok(Self {
             destination: destination.to_path_buf(),
             replace,
             staging,
             csv: String::from("file,t,height,velocity,divergence,x,y,roll,pitch,yaw\n"),
+            written: Vec::new(),
+            _registration: registration,
         })
     }
 
@@ -336,6 +440,7 @@ impl SequenceWriter {
             .write_image(gray, width_u32, height_u32, image::ExtendedColorType::L8)
             .with_context(|| format!("cannot encode {file_name}"))?;
         write_atomically(&self.staging.path().join(file_name), &png)?;
+        self.written.push(file_name.to_owned());
         self.csv.push_str(&format!(
             "{file_name},{},{},{},{},{},{},{},{},{}\n",
             truth.t_s,
@@ -353,13 +458,25 @@ impl SequenceWriter {
 
     /// Writes another file of the sequence (e.g. `imu.csv`) into the folder.
     pub fn write_file(&mut self, file_name: &str, contents: &[u8]) -> Result<()> {
-        write_atomically(&self.staging.path().join(file_name), contents)
+        write_atomically(&self.staging.path().join(file_name), contents)?;
+        self.written.push(file_name.to_owned());
+        Ok(())
     }
 
     /// Writes `frames.csv` and moves the finished folder into place.
     pub fn finish(self) -> Result<()> {
         let name = self.destination.display();
         write_atomically(&self.staging.path().join(FRAMES_CSV), self.csv.as_bytes())?;
+        let mut manifest = String::from(FRAMES_CSV);
+        manifest.push('\n');
+        for file in &self.written {
+            manifest.push_str(file);
+            manifest.push('\n');
+        }
+        write_atomically(
+            &self.staging.path().join(RENDER_MANIFEST),
+            manifest.as_bytes(),
+        )?;
         let non_empty =
             std::fs::read_dir(&self.destination).is_ok_and(|mut listing| listing.next().is_some());
         if !(self.replace && non_empty) {
@@ -367,6 +484,8 @@ impl SequenceWriter {
             return std::fs::rename(self.staging.path(), &self.destination)
                 .with_context(|| format!("cannot write {name}"));
         }
+        // Checked again: files may have appeared since `create`.
+        check_rendered_folder(&self.destination)?;
         // Move the old folder aside, the new one in, then delete the old one
         // (dropping `aside`); put the old one back if the swap fails.
         let aside = tempfile::Builder::new()
@@ -382,6 +501,30 @@ impl SequenceWriter {
         }
         Ok(())
     }
+}
+
+/// Refuses to replace the non-empty folder `folder` unless a previous
+/// `looming render` wrote everything in it (see [`RENDER_MANIFEST`]).
+fn check_rendered_folder(folder: &Path) -> Result<()> {
+    let name = folder.display();
+    let manifest_path = folder.join(RENDER_MANIFEST);
+    let Ok(manifest) = std::fs::read_to_string(&manifest_path) else {
+        bail!(
+            "{name} was not written by looming render (it has no {RENDER_MANIFEST}): --force only replaces a rendered sequence; delete the folder yourself or choose another"
+        );
+    };
+    let listed: std::collections::HashSet<&str> = manifest.lines().collect();
+    for item in std::fs::read_dir(folder).with_context(|| format!("cannot list {name}"))? {
+        let item = item.with_context(|| format!("cannot list {name}"))?;
+        let file_name = item.file_name();
+        let file_name = file_name.to_string_lossy();
+        if file_name != RENDER_MANIFEST && !listed.contains(file_name.as_ref()) {
+            bail!(
+                "{name} holds {file_name}, which looming render did not write: not replacing the folder (move that file out, or choose another folder)"
+            );
+        }
+    }
+    Ok(())
 }
 
 /// File name of frame `index` of `count`: `frame_00042.png`, zero-padded

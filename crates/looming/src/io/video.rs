@@ -33,7 +33,7 @@ use std::thread::JoinHandle;
 
 use anyhow::{Context, Result, anyhow, bail};
 
-use crate::io::frames::{Frame, FrameOrigin, FrameSource, FrameTruth};
+use crate::io::frames::{Frame, FrameOrigin, FrameSource, FrameTruth, MAX_FRAME_PIXELS};
 
 /// The probing and time-stamp program.
 const FFPROBE: &str = "ffprobe";
@@ -41,9 +41,6 @@ const FFPROBE: &str = "ffprobe";
 const FFMPEG: &str = "ffmpeg";
 /// What to tell a user without FFmpeg.
 const INSTALL_HINT: &str = "install FFmpeg to read video files (Debian/Ubuntu: `apt-get install ffmpeg`, macOS: `brew install ffmpeg`) or give a sequence directory";
-/// Largest frame read (pixels: 16384 × 16384); the frame buffer is this
-/// many bytes at most.
-const MAX_FRAME_PIXELS: usize = 1 << 28;
 /// Most decoder message lines kept for the error report.
 const MAX_MESSAGE_LINES: usize = 4;
 /// Most characters kept of one decoder message line.
@@ -179,6 +176,10 @@ impl VideoFrames {
 }
 
 impl FrameSource for VideoFrames {
+    fn input_files(&self) -> Vec<std::path::PathBuf> {
+        vec![std::path::PathBuf::from(&self.name)]
+    }
+
     fn next_frame(&mut self) -> Result<Option<Frame<'_>>> {
         if self.finished {
             return Ok(None);

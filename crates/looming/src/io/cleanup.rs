@@ -1,0 +1,155 @@
+//! Temporary files and folders removed on error and on Ctrl-C.
+//!
+//! Every output is first written to a temporary file or folder beside its
+//! destination (see [`crate::io::atomic`] and [`crate::io::staging`]). The
+//! owner of such a path registers it here for as long as it exists
+//! ([`Registration`], unregistered on drop); on an error the owner's drop
+//! removes it. [`install_interrupt_handler`] makes Ctrl-C (SIGINT, and
+//! SIGTERM) remove every registered path, then exit with status 130 (the
+//! shell's convention for a process stopped by SIGINT), so an interrupted
+//! `render` or `simulate` leaves neither a hidden folder nor a `.tmp` file.
+//! A SIGKILL cannot be caught: that one leaves its temporary behind.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Exit status after an interrupt: 128 + SIGINT.
+pub const EXIT_INTERRUPTED: i32 = 130;
+
+/// The paths to remove on an interrupt, by registration id.
+static REGISTERED: Mutex<Vec<(u64, PathBuf)>> = Mutex::new(Vec::new());
+
+/// Set by the interrupt handler before it removes anything.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Held by the interrupt handler from the start of its cleanup until it
+/// exits the process.
+static CLEANING: Mutex<()> = Mutex::new(());
+
+/// The next registration id.
+static NEXT_ID: Mutex<u64> = Mutex::new(0);
+
+/// A temporary path that an interrupt removes while this value lives.
+#[derive(Debug)]
+pub struct Registration {
+    id: u64,
+}
+
+impl Registration {
+    /// Registers `path` (a file or a folder) for removal on an interrupt.
+    pub fn new(path: &Path) -> Self {
+        let id = {
+            let mut next = NEXT_ID
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            *next += 1;
+            *next
+        };
+        REGISTERED
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .push((id, path.to_path_buf()));
+        Self { id }
+    }
+}
+
+impl Drop for Registration {
+    fn drop(&mut self) {
+        REGISTERED
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .retain(|(id, _)| *id != self.id);
+    }
+}
+
+/// Removes every registered path (files and folders, best effort).
+pub fn remove_registered() {
+    let paths: Vec<PathBuf> = REGISTERED
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .drain(..)
+        .map(|(_, path)| path)
+        .collect();
+    remove_paths(&paths);
+}
+
+/// The registered paths, oldest first.
+pub fn registered_paths() -> Vec<PathBuf> {
+    REGISTERED
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .iter()
+        .map(|(_, path)| path.clone())
+        .collect()
+}
+
+/// Removes files and folders (best effort; a missing one is fine).
+fn remove_paths(paths: &[PathBuf]) {
+    for path in paths {
+        let removed = match std::fs::symlink_metadata(path) {
+            Ok(metadata) if metadata.is_dir() => std::fs::remove_dir_all(path),
+            Ok(_) => std::fs::remove_file(path),
+            Err(_) => Ok(()),
+        };
+        if let Err(error) = removed {
+            eprintln!("warning: cannot remove {}: {error}", path.display());
+        }
+    }
+}
+
+/// Installs the Ctrl-C (and SIGTERM) handler: remove what is registered,
+/// then exit with [`EXIT_INTERRUPTED`]. Failing to install it is not an
+/// error (the outputs stay whole; only temporaries could be left).
+pub fn install_interrupt_handler() {
+    let installed = ctrlc::set_handler(|| {
+        let _cleaning = CLEANING
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        INTERRUPTED.store(true, Ordering::SeqCst);
+        remove_registered();
+        eprintln!("interrupted: temporary files removed, no output written");
+        std::process::exit(EXIT_INTERRUPTED);
+    });
+    if let Err(error) = installed {
+        eprintln!("warning: cannot install the Ctrl-C handler: {error}");
+    }
+}
+
+/// Called by the binary before it exits: after an interrupt the command
+/// may have failed because its temporary folder was removed under it;
+/// that error is not reported, and the handler's exit (status 130) is
+/// waited for instead.
+pub fn wait_if_interrupted() {
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        // Blocks until the handler exits the process.
+        let _cleaning = CLEANING
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        std::process::exit(EXIT_INTERRUPTED);
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    // `remove_registered` itself is tested end to end (an interrupted
+    // `render`, tests/safety.rs): called here it would remove the
+    // temporaries of tests running in parallel.
+    #[test]
+    fn registers_while_alive_and_removes_files_and_folders() {
+        let dir = tempfile::tempdir().unwrap();
+        let (file, folder) = (dir.path().join("file"), dir.path().join("folder"));
+        std::fs::write(&file, b"x").unwrap();
+        std::fs::create_dir(&folder).unwrap();
+        std::fs::write(folder.join("inside"), b"x").unwrap();
+        let registration = Registration::new(&file);
+        assert!(registered_paths().contains(&file));
+        drop(registration);
+        assert!(!registered_paths().contains(&file));
+        remove_paths(&[file.clone(), folder.clone(), dir.path().join("missing")]);
+        assert!(!file.exists() && !folder.exists());
+    }
+}
