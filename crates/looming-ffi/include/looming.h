@@ -59,6 +59,10 @@
 // Quality: enough tracks, but no consistent divergence estimate.
 #define LOOMING_QUALITY_ESTIMATE_FAILED 5
 
+// Quality: this frame or the previous one has too few gray levels
+// (1-bit dithered or binary): its flow does not follow the ground.
+#define LOOMING_QUALITY_TOO_FEW_GRAY_LEVELS 6
+
 // Success.
 #define LOOMING_OK 0
 
