@@ -54,6 +54,7 @@ fn writes_frames_and_ground_truth() {
     assert_eq!(
         entries(&out),
         [
+            ".looming-render",
             "frame_00000.png",
             "frame_00001.png",
             "frame_00002.png",
@@ -461,13 +462,24 @@ fn refuses_bad_input_and_leaves_nothing_behind() {
     assert_eq!(entries(parent.path()), ["broken.png"]);
     std::fs::remove_file(&broken).unwrap();
 
-    // An existing, non-empty destination is kept unless --force.
+    // An existing, non-empty destination is kept unless --force, and
+    // --force only replaces what a previous render wrote.
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("keep.txt"), "mine").unwrap();
     assert_fails(&render(&out, &["--frames", "1"]), &[&out_text, "--force"]);
     assert_eq!(entries(&out), ["keep.txt"]);
+    assert_fails(
+        &render(&out, &["--frames", "1", "--force"]),
+        &["not written by looming render"],
+    );
+    assert_eq!(entries(&out), ["keep.txt"]);
+    std::fs::remove_file(out.join("keep.txt")).unwrap();
+    assert!(render(&out, &["--frames", "2"]).status.success());
     assert!(render(&out, &["--frames", "1", "--force"]).status.success());
-    assert_eq!(entries(&out), ["frame_00000.png", "frames.csv"]);
+    assert_eq!(
+        entries(&out),
+        [".looming-render", "frame_00000.png", "frames.csv"]
+    );
     assert_eq!(entries(parent.path()), ["seq"]);
 }
 

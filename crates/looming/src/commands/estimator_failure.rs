@@ -88,7 +88,7 @@ fn explain_estimator(
                 "; give --height-floor M to clamp it near the ground and keep running".to_owned()
             };
             format!(
-                "the height estimate reached {new_height_m:.3} m (from {height_m:.3} m at the previous row), where divergence Vz/Z is undefined: the estimate has reached the ground; check that `divergence` is < 0 while approaching and `accel` up-positive with gravity removed{hint}"
+                "the height estimate reached {new_height_m:.3} m (from {height_m:.3} m at the previous row), which is not positive: divergence Vz/Z is undefined there and the estimate has reached the ground; check that `divergence` is < 0 while approaching and `accel` up-positive with gravity removed{hint}"
             )
         }
         _ => error.to_string(),

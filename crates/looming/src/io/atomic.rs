@@ -166,7 +166,7 @@ mod tests {
             error.contains("no-such-folder") && error.contains("does not exist"),
             "{error}"
         );
-        assert!(!error.contains(".tmp"), "{error}");
+        assert!(!error.contains(".looming-"), "{error}");
         let error = format!("{:#}", write_atomically(dir.path(), b"x").unwrap_err());
         assert!(error.contains("is a folder"), "{error}");
     }
