@@ -20,6 +20,10 @@
 //!   whole flights: attitude wobble and sideways drift on top of them.
 //! - [`imu`] — a simulated IMU: gyro, attitude and vertical acceleration
 //!   with noise and bias, at its own rate.
+//! - [`timing`] — the sample clock, with timing jitter.
+//! - [`sweep`] — Monte Carlo sweeps: settings drawn per run from
+//!   distributions, each run's randomness from (seed, run index), its
+//!   outcome and figures kept without its trace.
 //! - [`tilt_dynamics`] — a vehicle that tilts: velocity hold, tilted
 //!   thrust, gusts, attitude wobble (`[vehicle.attitude]`).
 #![deny(missing_docs)]
@@ -32,7 +36,9 @@ pub mod metrics;
 pub mod run;
 pub mod scenario;
 pub mod sensor;
+pub mod sweep;
 pub mod tilt_dynamics;
+pub mod timing;
 pub mod trace;
 pub mod trajectory;
 pub mod vehicle;

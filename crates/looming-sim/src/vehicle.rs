@@ -6,13 +6,15 @@
 //!
 //! ```text
 //! ȧ  = (μ_cmd − a) / τ                       first-order actuator lag (τ ≥ 0)
-//! V̇z = a + b − c·Vz + g(t)                    trim bias b, linear drag c, gust g
+//! V̇z = a + b − c·(Vz − w) + g(t)              trim bias b, linear drag c, wind w, gust g
 //! Ż  = Vz
 //! ```
 //!
 //! `b` is the hover-trim error (the real acceleration at a zero command, as
 //! on a drone whose hover throttle is a little off), `c` (1/s) the linear
-//! drag, and `g` an Ornstein–Uhlenbeck gust acceleration with standard
+//! drag on the velocity relative to the air, `w` (m/s, > 0 up) a constant
+//! vertical wind (an updraft pushes a descending vehicle up by `c·w`; with
+//! no drag the air does not move it), and `g` an Ornstein–Uhlenbeck gust acceleration with standard
 //! deviation σ_g (m/s²) and correlation time T_g (s), seeded and
 //! reproducible. Ground contact is at Z = 0: [`Vehicle::step`] stops there
 //! and reports the contact time and speed.
@@ -57,6 +59,10 @@ pub struct VehicleConfig {
     /// Linear drag coefficient c (1/s, ≥ 0).
     #[serde(default)]
     pub drag_per_s: f64,
+    /// Constant vertical wind w (m/s, > 0 an updraft), acting through the
+    /// drag.
+    #[serde(default)]
+    pub wind_mps: f64,
     /// Hover-trim error b (m/s²): real minus commanded acceleration.
     #[serde(default)]
     pub trim_bias_mps2: f64,
@@ -90,7 +96,7 @@ pub struct Contact {
 ///
 /// let config = VehicleConfig {
 ///     height_m: 1.0, velocity_mps: -1.0, actuator_time_constant_s: 0.0,
-///     drag_per_s: 0.0, trim_bias_mps2: 0.0, gusts: None, seed: 0, attitude: None,
+///     drag_per_s: 0.0, wind_mps: 0.0, trim_bias_mps2: 0.0, gusts: None, seed: 0, attitude: None,
 /// };
 /// let mut vehicle = Vehicle::new(&config);
 /// assert!(vehicle.step(0.0, 0.5).is_none());
@@ -170,7 +176,7 @@ impl Vehicle {
     /// [`crate::tilt_dynamics`]).
     pub fn accel_mps2(&self) -> f64 {
         self.actuator_accel_mps2 + self.config.trim_bias_mps2
-            - self.config.drag_per_s * self.velocity_mps
+            - self.config.drag_per_s * (self.velocity_mps - self.config.wind_mps)
             + self.gust_mps2
     }
 
@@ -239,6 +245,7 @@ mod tests {
             velocity_mps: 0.0,
             actuator_time_constant_s: 0.0,
             drag_per_s: 0.0,
+            wind_mps: 0.0,
             trim_bias_mps2: 0.0,
             gusts: None,
             seed: 1,
@@ -269,6 +276,17 @@ mod tests {
             vehicle.step(-1.0, 0.002);
         }
         assert!((vehicle.velocity_mps + 2.0).abs() < 1e-3);
+        let mut updraft = Vehicle::new(&VehicleConfig {
+            drag_per_s: 0.5,
+            wind_mps: 1.0,
+            height_m: 1000.0,
+            ..config()
+        });
+        for _ in 0..20_000 {
+            updraft.step(-1.0, 0.002);
+        }
+        // −1 − 0.5·(Vz − 1) = 0 at Vz = −1.
+        assert!((updraft.velocity_mps + 1.0).abs() < 1e-3);
         let mut biased = Vehicle::new(&VehicleConfig {
             trim_bias_mps2: -0.2,
             ..config()

@@ -14,6 +14,7 @@ fn ideal(name: &str) -> Scenario {
     let mut scenario = Scenario::from_toml(builtin(name).unwrap()).unwrap();
     scenario.sensor = SensorConfig::Ideal {
         noise_std_per_s: 0.01,
+        noise_proportional: 0.0,
         seed: 11,
     };
     scenario

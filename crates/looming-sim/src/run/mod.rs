@@ -22,15 +22,23 @@
 //! noise included.
 //!
 //! A scenario with several runs runs them in parallel (rayon).
+//!
+//! [`fly`] runs one landing and hands each sample to a [`SampleSink`]
+//! as it is made, so a caller decides what to keep: the whole trace
+//! ([`simulate`] collects a `Vec<Sample>`), running figures only (a
+//! sweep), or a file written as it goes.
 
 mod strategy;
 
 pub use crate::error::SimError;
 
+use std::ops::ControlFlow;
+
 use rayon::prelude::*;
 
 use crate::scenario::{EstimatorInput, Scenario};
 use crate::sensor::{ImuFeed, Sensor};
+use crate::timing::SampleClock;
 use crate::trace::{RunTrace, Sample, Touchdown};
 use crate::vehicle::{Contact, Vehicle};
 use looming_core::estimation::Estimator;
@@ -80,12 +88,65 @@ fn simulate_run(
     name: &str,
     on_samples: &(dyn Fn(u64) + Sync),
 ) -> Result<RunTrace, SimError> {
+    let mut samples = Vec::with_capacity(sample_count(scenario));
+    let end = fly(scenario, &mut samples, on_samples)?;
+    Ok(RunTrace {
+        name: name.to_owned(),
+        samples,
+        touchdown: end.touchdown,
+    })
+}
+
+/// Where the samples of a run go, one at a time, in time order.
+pub trait SampleSink {
+    /// Takes one sample; [`ControlFlow::Break`] ends the run after it
+    /// (e.g. a sweep that has seen the vehicle fly away).
+    fn record(&mut self, sample: &Sample) -> ControlFlow<()>;
+}
+
+impl SampleSink for Vec<Sample> {
+    fn record(&mut self, sample: &Sample) -> ControlFlow<()> {
+        self.push(*sample);
+        ControlFlow::Continue(())
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunEnd {
+    /// Ground contact, if the vehicle touched down.
+    pub touchdown: Option<Touchdown>,
+    /// Samples made.
+    pub samples: usize,
+    /// Time of the last sample (s).
+    pub last_sample_s: f64,
+    /// The sink ended the run early.
+    pub stopped: bool,
+}
+
+/// Flies one run of `scenario` (the scenario as given: its `[[runs]]`
+/// are not expanded, see [`Scenario::expand_runs`]), handing every
+/// sample to `sink`; `on_samples(n)` is called as samples are done.
+/// Divergence-valued settings are taken in the scenario's
+/// [`crate::scenario::DivergenceConvention`].
+pub fn fly(
+    scenario: &Scenario,
+    sink: &mut impl SampleSink,
+    on_samples: &(dyn Fn(u64) + Sync),
+) -> Result<RunEnd, SimError> {
+    let converted;
+    let scenario = if scenario.divergence_convention.scale() == 1.0 {
+        scenario
+    } else {
+        converted = scenario.in_project_convention();
+        &converted
+    };
     let sample_dt_s = 1.0 / scenario.sample_rate_hz;
     let substeps = (scenario.physics_rate_hz / scenario.sample_rate_hz)
         .round()
         .max(1.0) as usize;
-    let physics_dt_s = sample_dt_s / substeps as f64;
     let total = sample_count(scenario);
+    let mut clock = SampleClock::new(&scenario.timing, scenario.sample_rate_hz);
 
     let mut vehicle = Vehicle::new(&scenario.vehicle);
     let mut sensor = Sensor::new(&scenario.sensor)?;
@@ -98,11 +159,14 @@ fn simulate_run(
     let mut autopilot = Autopilot::new(estimator, ScenarioPilot::new(scenario), loop_config)
         .map_err(flight_error)?;
 
-    let mut samples = Vec::with_capacity(total);
     let mut touchdown = None;
     let mut reported = 0u64;
+    let mut made = 0usize;
+    let mut last_sample_s = 0.0;
+    let mut stopped = false;
+    let mut previous_s = 0.0;
     for sample_index in 0..total {
-        let t_s = sample_index as f64 * sample_dt_s;
+        let t_s = clock.sample_time_s(sample_index);
         if let Some(imu) = sensor.imu_mut() {
             while imu.next_time_s() <= t_s {
                 imu.record(&vehicle.imu_truth());
@@ -110,9 +174,14 @@ fn simulate_run(
         }
         if scenario.estimator_input == EstimatorInput::Imu
             && sample_index > 0
-            && let Some(accel_mps2) = sensor
-                .imu_mut()
-                .and_then(|imu| imu.mean_accel_mps2(t_s - sample_dt_s, t_s))
+            && let Some(accel_mps2) = sensor.imu_mut().and_then(|imu| {
+                let from_s = if clock.is_regular() {
+                    t_s - sample_dt_s
+                } else {
+                    previous_s
+                };
+                imu.mean_accel_mps2(from_s, t_s)
+            })
         {
             autopilot
                 .hold_measured_input(accel_mps2)
@@ -123,7 +192,7 @@ fn simulate_run(
             .on_sample(t_s, reading.divergence_per_s)
             .map_err(flight_error)?;
         let command = step.command;
-        samples.push(Sample {
+        let flow = sink.record(&Sample {
             t_s,
             height_m: vehicle.height_m,
             velocity_mps: vehicle.velocity_mps,
@@ -139,13 +208,21 @@ fn simulate_run(
             corners: reading.corners,
             tracked: reading.tracked,
         });
+        made += 1;
+        last_sample_s = t_s;
+        previous_s = t_s;
         if sample_index % 16 == 15 {
             on_samples(16);
             reported += 16;
         }
+        if flow.is_break() {
+            stopped = true;
+            break;
+        }
         if sample_index + 1 == total {
             break;
         }
+        let physics_dt_s = clock.interval_s(sample_index, t_s) / substeps as f64;
         for substep in 0..substeps {
             let substep_s = t_s + substep as f64 * physics_dt_s;
             let contact = advance(
@@ -170,10 +247,11 @@ fn simulate_run(
     // Account for every sample of the run, including those it skipped by
     // touching down early.
     on_samples(total as u64 - reported);
-    Ok(RunTrace {
-        name: name.to_owned(),
-        samples,
+    Ok(RunEnd {
         touchdown,
+        samples: made,
+        last_sample_s,
+        stopped,
     })
 }
 

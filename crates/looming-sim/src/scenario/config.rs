@@ -2,7 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::convention::DivergenceConvention;
 pub use crate::imu::ImuConfig;
+pub use crate::timing::TimingConfig;
 pub use crate::vehicle::{AttitudeDynamicsConfig, GustConfig, VehicleConfig};
 pub use looming_core::control::HeightGains;
 pub use looming_core::estimation::{BiasConfig, EstimatorConfig};
@@ -24,6 +26,15 @@ pub struct Scenario {
     pub sample_rate_hz: f64,
     /// Rate of the physics integration (Hz), at least the sample rate.
     pub physics_rate_hz: f64,
+    /// The sample clock's jitter (`[timing]`; none: evenly spaced samples).
+    #[serde(default)]
+    pub timing: TimingConfig,
+    /// The convention the divergence-valued settings are written in
+    /// (`"vz-over-z"`, looming's, by default; `"two-vz-over-z"` for
+    /// parameters imported from gym-quad): see
+    /// [`DivergenceConvention`].
+    #[serde(default)]
+    pub divergence_convention: DivergenceConvention,
     /// The vehicle: initial state and dynamics.
     pub vehicle: VehicleConfig,
     /// The divergence sensor.
@@ -47,6 +58,11 @@ pub struct Scenario {
     /// scenario.
     #[serde(default)]
     pub runs: Vec<RunOverride>,
+    /// The distributions a Monte Carlo sweep draws each run's settings
+    /// from (`[sweep]`, read by `looming sweep`, see [`crate::sweep`]);
+    /// `looming simulate` flies the scenario as written and ignores it.
+    #[serde(default, skip_serializing)]
+    pub sweep: Option<toml::Table>,
 }
 
 /// What the estimator's prediction integrates over each interval.
@@ -66,10 +82,15 @@ pub enum EstimatorInput {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum SensorConfig {
-    /// `D = Vz/Z` plus white Gaussian noise (the paper's Section 4).
+    /// `D = Vz/Z` plus white Gaussian noise (the paper's Section 4), and
+    /// optionally noise proportional to |D| (gym-quad's).
     Ideal {
         /// Noise standard deviation (1/s, ≥ 0).
         noise_std_per_s: f64,
+        /// Standard deviation of the proportional noise, as a fraction of
+        /// |D| (≥ 0; 0.1: 10 % of the true divergence).
+        #[serde(default)]
+        noise_proportional: f64,
         /// Seed of the noise.
         #[serde(default)]
         seed: u64,

@@ -13,14 +13,15 @@
 
 mod builtin;
 mod config;
+mod convention;
 mod runs;
 mod validate;
 
 pub use builtin::{BUILTIN_NAMES, builtin};
 pub use config::{
-    AttitudeDynamicsConfig, BiasConfig, CameraSensorConfig, CosineInput, EstimatorConfig,
-    EstimatorInput, GustConfig, HeightGains, ImuConfig, RunOverride, Scenario, SensorConfig,
-    Strategy, TouchdownConfig, VehicleConfig,
+    AttitudeDynamicsConfig, BiasConfig, CameraSensorConfig, CosineInput, DivergenceConvention,
+    EstimatorConfig, EstimatorInput, GustConfig, HeightGains, ImuConfig, RunOverride, Scenario,
+    SensorConfig, Strategy, TimingConfig, TouchdownConfig, VehicleConfig,
 };
 pub use validate::ScenarioError;
 

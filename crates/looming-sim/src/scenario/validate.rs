@@ -127,8 +127,10 @@ impl Scenario {
             self.physics_rate_hz >= self.sample_rate_hz,
             "must be at least sample_rate_hz",
         )?;
+        non_negative("timing.jitter_std_s", self.timing.jitter_std_s)?;
         let vehicle = &self.vehicle;
         positive("vehicle.height_m", vehicle.height_m)?;
+        finite("vehicle.wind_mps", vehicle.wind_mps)?;
         finite("vehicle.velocity_mps", vehicle.velocity_mps)?;
         non_negative(
             "vehicle.actuator_time_constant_s",
@@ -145,8 +147,13 @@ impl Scenario {
         }
         match &self.sensor {
             SensorConfig::Ideal {
-                noise_std_per_s, ..
-            } => non_negative("sensor.noise_std_per_s", *noise_std_per_s)?,
+                noise_std_per_s,
+                noise_proportional,
+                ..
+            } => {
+                non_negative("sensor.noise_std_per_s", *noise_std_per_s)?;
+                non_negative("sensor.noise_proportional", *noise_proportional)?;
+            }
             SensorConfig::Camera(camera) => {
                 positive("sensor.width_px", camera.width_px as f64)?;
                 positive("sensor.height_px", camera.height_px as f64)?;

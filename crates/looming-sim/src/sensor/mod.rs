@@ -42,8 +42,11 @@ impl Sensor {
         Ok(match config {
             SensorConfig::Ideal {
                 noise_std_per_s,
+                noise_proportional,
                 seed,
-            } => Self::Ideal(IdealSensor::new(*noise_std_per_s, *seed)),
+            } => Self::Ideal(
+                IdealSensor::new(*noise_std_per_s, *seed).with_proportional(*noise_proportional),
+            ),
             SensorConfig::Camera(camera) => Self::Camera(Box::new(CameraSensor::new(camera)?)),
         })
     }
