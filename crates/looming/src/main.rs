@@ -33,6 +33,8 @@ enum Command {
     Divergence(commands::divergence::DivergenceArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
     Simulate(commands::simulate::SimulateArgs),
+    /// Monte Carlo sweep of a scenario: N landings with settings drawn from its [sweep] table.
+    Sweep(Box<commands::sweep::SweepArgs>),
 }
 
 /// Exit status for any failure: bad input, unreadable or unwritable files.
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Render(args) => commands::render::run(&args),
         Command::Divergence(args) => commands::divergence::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
+        Command::Sweep(args) => commands::sweep::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,3 +7,4 @@ mod estimate_flight;
 pub mod frame_vision;
 pub mod render;
 pub mod simulate;
+pub mod sweep;

@@ -5,6 +5,7 @@ pub mod csv_table;
 pub mod frames;
 pub mod imu;
 pub mod measurements;
+pub mod runs_csv;
 pub mod sequence;
 pub mod trace_csv;
 pub mod video;

@@ -41,6 +41,8 @@ pub struct Panel {
 pub struct Figure {
     /// Title above the panels.
     pub title: String,
+    /// Label of the shared x axis, with unit.
+    pub x_label: String,
     /// The panels, top to bottom.
     pub panels: Vec<Panel>,
 }

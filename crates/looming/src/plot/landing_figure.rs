@@ -81,6 +81,7 @@ pub fn landing_figure(title: &str, runs: &[RunTrace]) -> Figure {
         y_fit: None,
     };
     Figure {
+        x_label: "time t (s)".to_owned(),
         title: title.to_owned(),
         panels: vec![
             panel("(a) height", "Z (m)", height),

@@ -114,7 +114,7 @@ fn draw(
             .label_style((FONT_FAMILY, 12))
             .light_line_style(RGBColor(235, 235, 235));
         if index == last_panel {
-            mesh.x_desc("time t (s)");
+            mesh.x_desc(figure.x_label.as_str());
         }
         mesh.draw()?;
         let mut labelled = false;
