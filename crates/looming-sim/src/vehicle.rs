@@ -120,6 +120,10 @@ pub struct Vehicle {
     /// Attitude and horizontal motion, with `[vehicle.attitude]`.
     pub attitude: Option<AttitudeDynamics>,
     rng: SplitMix64,
+    /// The step length of the last step (s) and its decay factors of the
+    /// actuator lag and the gusts: a run's physics steps are nearly all
+    /// of one length, and `exp` was a sixth of a sweep's time.
+    decay: Option<(f64, f64, f64)>,
 }
 
 impl Vehicle {
@@ -136,7 +140,26 @@ impl Vehicle {
                 .attitude
                 .map(|attitude| AttitudeDynamics::new(&attitude, config.seed)),
             rng: SplitMix64::new(config.seed),
+            decay: None,
         }
+    }
+
+    /// e^(−dt/τ) of the actuator and e^(−dt/T_g) of the gusts (1 when
+    /// absent), computed once per step length.
+    fn decay_factors(&mut self, dt_s: f64) -> (f64, f64) {
+        if let Some((cached_dt_s, actuator, gust)) = self.decay
+            && cached_dt_s == dt_s
+        {
+            return (actuator, gust);
+        }
+        let tau = self.config.actuator_time_constant_s;
+        let actuator = if tau > 0.0 { (-dt_s / tau).exp() } else { 0.0 };
+        let gust = self
+            .config
+            .gusts
+            .map_or(1.0, |gusts| (-dt_s / gusts.correlation_time_s).exp());
+        self.decay = Some((dt_s, actuator, gust));
+        (actuator, gust)
     }
 
     /// Where the camera is: the true position, height and attitude (level
@@ -183,14 +206,14 @@ impl Vehicle {
     /// Advances `dt_s` seconds under the command `accel_cmd_mps2`; returns
     /// the contact if Z reached 0 (the state is then at the contact).
     pub fn step(&mut self, accel_cmd_mps2: f64, dt_s: f64) -> Option<Contact> {
-        let tau = self.config.actuator_time_constant_s;
-        self.actuator_accel_mps2 = if tau > 0.0 {
-            accel_cmd_mps2 + (self.actuator_accel_mps2 - accel_cmd_mps2) * (-dt_s / tau).exp()
+        let (actuator_decay, gust_decay) = self.decay_factors(dt_s);
+        self.actuator_accel_mps2 = if self.config.actuator_time_constant_s > 0.0 {
+            accel_cmd_mps2 + (self.actuator_accel_mps2 - accel_cmd_mps2) * actuator_decay
         } else {
             accel_cmd_mps2
         };
         if let Some(gusts) = self.config.gusts {
-            let decay = (-dt_s / gusts.correlation_time_s).exp();
+            let decay = gust_decay;
             self.gust_mps2 = self.gust_mps2 * decay
                 + gusts.std_mps2 * (1.0 - decay * decay).sqrt() * self.rng.next_gaussian();
         }
