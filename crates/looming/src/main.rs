@@ -44,6 +44,9 @@ enum Command {
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
     #[command(allow_negative_numbers = true)]
     Simulate(commands::simulate::SimulateArgs),
+    /// Monte Carlo sweep of a scenario: N landings with settings drawn from its [sweep] table.
+    #[command(allow_negative_numbers = true)]
+    Sweep(Box<commands::sweep::SweepArgs>),
 }
 
 /// Exit status for any failure: bad input, unreadable or unwritable files.
@@ -62,6 +65,7 @@ fn main() -> ExitCode {
         Command::Render(args) => commands::render::run(&args),
         Command::Divergence(args) => commands::divergence::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
+        Command::Sweep(args) => commands::sweep::run(&args),
     };
     looming::io::cleanup::wait_if_interrupted();
     match result {

@@ -8,3 +8,4 @@ mod estimator_failure;
 pub mod frame_vision;
 pub mod render;
 pub mod simulate;
+pub mod sweep;

@@ -98,11 +98,36 @@ fn remove_paths(paths: &[PathBuf]) {
     }
 }
 
+/// Set by a command that stops by itself on an interrupt
+/// ([`finish_on_interrupt`]).
+static GRACEFUL: AtomicBool = AtomicBool::new(false);
+
+/// Set by the first interrupt in graceful mode.
+static STOP_REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// Makes the first Ctrl-C only request a stop ([`stop_requested`]), for a
+/// command that then finishes its work in flight and writes what it has
+/// (`looming sweep`); a second Ctrl-C removes the temporaries and exits as
+/// usual.
+pub fn finish_on_interrupt() {
+    GRACEFUL.store(true, Ordering::SeqCst);
+}
+
+/// Whether an interrupt asked a graceful command to stop.
+pub fn stop_requested() -> bool {
+    STOP_REQUESTED.load(Ordering::SeqCst)
+}
+
 /// Installs the Ctrl-C (and SIGTERM) handler: remove what is registered,
-/// then exit with [`EXIT_INTERRUPTED`]. Failing to install it is not an
-/// error (the outputs stay whole; only temporaries could be left).
+/// then exit with [`EXIT_INTERRUPTED`] (in graceful mode, the first one
+/// only requests a stop). Failing to install it is not an error (the
+/// outputs stay whole; only temporaries could be left).
 pub fn install_interrupt_handler() {
     let installed = ctrlc::set_handler(|| {
+        if GRACEFUL.load(Ordering::SeqCst) && !STOP_REQUESTED.swap(true, Ordering::SeqCst) {
+            eprintln!("interrupted: finishing the runs in flight (Ctrl-C again to quit now)");
+            return;
+        }
         let _cleaning = CLEANING
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);

@@ -7,6 +7,7 @@ pub mod frames;
 pub mod imu;
 pub mod measurements;
 pub mod overwrite;
+pub mod runs_csv;
 pub mod sequence;
 pub mod staging;
 pub mod trace_csv;
