@@ -27,6 +27,8 @@
 //! - [`guidance`] — height profiles to track.
 //! - [`landing`] — the landing state machine (the paper's strategies).
 //! - [`model`] — the vertical double integrator (Eq. 3).
+//! - [`oscillation`] — self-induced oscillations: detection, the
+//!   critical gain of the loop, and the height it reveals.
 //! - [`rng`] — a seeded `no_std` random generator.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
@@ -38,4 +40,5 @@ pub mod flight;
 pub mod guidance;
 pub mod landing;
 pub mod model;
+pub mod oscillation;
 pub mod rng;

@@ -37,6 +37,11 @@ pub const LOOMING_PHASE_CONSTANT_DIVERGENCE: u32 = 1;
 pub const LOOMING_PHASE_TRACK_PROFILE: u32 = 2;
 /// `phase`: near the ground, damping and lowering the trim.
 pub const LOOMING_PHASE_TOUCHDOWN: u32 = 3;
+/// `phase`: hovering while the gain grows to the oscillation onset (a
+/// gain strategy; not configurable through this API yet).
+pub const LOOMING_PHASE_GAIN_RAMP: u32 = 4;
+/// `phase`: hovering with a reduced gain after the onset.
+pub const LOOMING_PHASE_HOVER: u32 = 5;
 
 /// Everything a landing needs (see `looming_autopilot_config_default`).
 #[repr(C)]
@@ -352,5 +357,7 @@ fn phase_code(phase: Phase) -> u32 {
         Phase::ConstantDivergence => LOOMING_PHASE_CONSTANT_DIVERGENCE,
         Phase::TrackProfile => LOOMING_PHASE_TRACK_PROFILE,
         Phase::Touchdown => LOOMING_PHASE_TOUCHDOWN,
+        Phase::GainRamp => LOOMING_PHASE_GAIN_RAMP,
+        Phase::Hover => LOOMING_PHASE_HOVER,
     }
 }

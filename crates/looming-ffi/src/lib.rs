@@ -79,11 +79,12 @@ pub mod status;
 mod version;
 
 pub use autopilot::{
-    LOOMING_PHASE_CONSTANT_DIVERGENCE, LOOMING_PHASE_EXCITATION, LOOMING_PHASE_TOUCHDOWN,
-    LOOMING_PHASE_TRACK_PROFILE, LOOMING_STRATEGY_CONSTANT_DIVERGENCE,
-    LOOMING_STRATEGY_DIVERGENCE_START, LOOMING_STRATEGY_EXCITATION_START, LoomingAutopilot,
-    LoomingAutopilotConfig, LoomingCommand, looming_autopilot_config_default,
-    looming_autopilot_free, looming_autopilot_new, looming_autopilot_on_sample,
+    LOOMING_PHASE_CONSTANT_DIVERGENCE, LOOMING_PHASE_EXCITATION, LOOMING_PHASE_GAIN_RAMP,
+    LOOMING_PHASE_HOVER, LOOMING_PHASE_TOUCHDOWN, LOOMING_PHASE_TRACK_PROFILE,
+    LOOMING_STRATEGY_CONSTANT_DIVERGENCE, LOOMING_STRATEGY_DIVERGENCE_START,
+    LOOMING_STRATEGY_EXCITATION_START, LoomingAutopilot, LoomingAutopilotConfig, LoomingCommand,
+    looming_autopilot_config_default, looming_autopilot_free, looming_autopilot_new,
+    looming_autopilot_on_sample,
 };
 pub use ekf::{
     LoomingEkf, LoomingEkfConfig, LoomingEkfEstimate, looming_ekf_config_default, looming_ekf_free,

@@ -74,7 +74,7 @@ impl Autopilot {
                 low_pass_time_constant_s: scenario.sensor.low_pass_time_constant_s(),
                 first_step_s: 1.0 / scenario.sample_rate_hz,
             };
-            let pilot = ScenarioPilot::new(&scenario);
+            let pilot = ScenarioPilot::new(&scenario)?;
             FlightLoop::new(estimator, pilot, config)
                 .with_context(|| format!("scenario {}: flight loop", scenario.name))
         };

@@ -43,6 +43,12 @@ fn seeded(scenario: &Scenario, seed: Option<u64>) -> Result<Scenario> {
             scenario.name
         );
     }
+    if run.sensor.delay_samples() > 0 {
+        bail!(
+            "scenario {}: [sensor] delay_samples is not supported by the step-wise simulator",
+            scenario.name
+        );
+    }
     if let Some(seed) = seed {
         run.vehicle.seed = seed;
         match &mut run.sensor {

@@ -32,6 +32,35 @@ pub struct RunSummary {
     pub final_height_m: Option<f64>,
     /// Samples in the run.
     pub samples: usize,
+    /// The first height a gain strategy measured from its gain (the
+    /// oscillation onset), with the truth and the estimate then.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_height_observation: Option<HeightAtObservation>,
+    /// How many heights the strategy handed to the estimator.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub height_observations: Option<usize>,
+}
+
+/// A height measured from the loop's gain, beside the truth.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct HeightAtObservation {
+    /// When (s).
+    pub t_s: f64,
+    /// The gain it came from (m/s).
+    pub gain: Option<f64>,
+    /// The height from the gain (m).
+    pub height_observed_m: f64,
+    /// The true height then (m).
+    pub height_true_m: f64,
+    /// The estimate after observing it (m).
+    pub height_est_m: f64,
+}
+
+impl HeightAtObservation {
+    /// `(observed − true)/true`.
+    pub fn relative_error(&self) -> f64 {
+        (self.height_observed_m - self.height_true_m) / self.height_true_m
+    }
 }
 
 /// RMS of the values, `None` when empty.
@@ -88,6 +117,24 @@ impl RunSummary {
             innovation_std_per_s: std,
             final_height_m: run.samples.last().map(|s| s.height_m),
             samples: run.samples.len(),
+            first_height_observation: run.samples.iter().find_map(|s| {
+                s.height_observed_m
+                    .map(|height_observed_m| HeightAtObservation {
+                        t_s: s.t_s,
+                        gain: s.gain,
+                        height_observed_m,
+                        height_true_m: s.height_m,
+                        height_est_m: s.height_est_m,
+                    })
+            }),
+            height_observations: {
+                let count = run
+                    .samples
+                    .iter()
+                    .filter(|s| s.height_observed_m.is_some())
+                    .count();
+                (count > 0).then_some(count)
+            },
         }
     }
 }

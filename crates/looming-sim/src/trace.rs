@@ -33,6 +33,13 @@ pub struct Sample {
     pub corners: Option<usize>,
     /// Corners tracked by the vision (camera sensor only).
     pub tracked: Option<usize>,
+    /// Divergence gain flown (m/s), for the gain strategies.
+    pub gain: Option<f64>,
+    /// The oscillation detector's covariance, for the gain strategies.
+    pub oscillation_covariance: Option<f64>,
+    /// Height the strategy measured from its gain at this sample (m),
+    /// handed to the estimator.
+    pub height_observed_m: Option<f64>,
 }
 
 /// Ground contact.

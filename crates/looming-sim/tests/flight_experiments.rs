@@ -15,6 +15,7 @@ fn ideal(name: &str) -> Scenario {
     scenario.sensor = SensorConfig::Ideal {
         noise_std_per_s: 0.01,
         seed: 11,
+        delay_samples: 0,
     };
     scenario
 }

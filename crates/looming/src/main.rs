@@ -33,6 +33,9 @@ enum Command {
     Divergence(commands::divergence::DivergenceArgs),
     /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
     Simulate(commands::simulate::SimulateArgs),
+    /// Fit the height-from-oscillation-onset relation from hover tests
+    /// (logs with columns gain,height, or simulated scenarios).
+    CalibrateOscillation(commands::calibrate_oscillation::CalibrateOscillationArgs),
 }
 
 /// Exit status for any failure: bad input, unreadable or unwritable files.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Render(args) => commands::render::run(&args),
         Command::Divergence(args) => commands::divergence::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
+        Command::CalibrateOscillation(args) => commands::calibrate_oscillation::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -242,6 +242,18 @@ impl BiasEkf {
         })
     }
 
+    /// See [`super::DivergenceEkf::observe_height`].
+    pub fn observe_height(&mut self, height_m: f64, var_m2: f64) -> Result<(), EkfError> {
+        (self.x, self.p) = super::height_measurement::updated_three_state(
+            &self.x,
+            &self.p,
+            height_m,
+            var_m2,
+            self.config.height_floor_m,
+        )?;
+        Ok(())
+    }
+
     fn guard_height(&self, height_m: f64) -> Result<f64, EkfError> {
         guarded_height(self.config.height_floor_m, height_m)
     }

@@ -64,6 +64,15 @@ impl Estimator {
         }
     }
 
+    /// Observes the height directly (m) with variance `var_m2` (m²): see
+    /// [`DivergenceEkf::observe_height`].
+    pub fn observe_height(&mut self, height_m: f64, var_m2: f64) -> Result<(), EkfError> {
+        match self {
+            Self::Paper(filter) => filter.observe_height(height_m, var_m2),
+            Self::Bias(filter) => filter.observe_height(height_m, var_m2),
+        }
+    }
+
     /// The acceleration-bias estimate and its variance (m/s², m²/s⁴), for
     /// the filter that has one.
     pub fn accel_bias(&self) -> Option<(f64, f64)> {

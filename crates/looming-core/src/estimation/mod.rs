@@ -9,6 +9,7 @@ mod config;
 mod ekf;
 mod error;
 mod estimator;
+mod height_measurement;
 mod state;
 
 pub use bias_ekf::{BiasConfig, BiasEkf};

@@ -198,6 +198,13 @@ impl<P: Pilot> Autopilot<P> {
             .pilot
             .command(t_s, dt_s, divergence_per_s, &estimate.state)
             .map_err(|source| FlightError::Controller { t_s, source })?;
+        let mut estimate = estimate;
+        if let Some(observation) = command.height_observation {
+            self.estimator
+                .observe_height(observation.height_m, observation.var_m2)
+                .map_err(estimator_error)?;
+            estimate.state = self.estimator.state();
+        }
         self.estimator
             .hold_input(command.accel_mps2)
             .map_err(estimator_error)?;

@@ -19,7 +19,11 @@
 //!    compensated) from the filtered divergence and the posterior, over a
 //!    control step `dt = t_k − t_(k−1)` (the first step uses
 //!    [`LoopConfig::first_step_s`]);
-//! 4. the estimator is told μ_k is held until `t_(k+1)` (the efference
+//! 4. if the pilot measured a height (a gain strategy's oscillation
+//!    onset, [`crate::landing::HeightObservation`]), the estimator
+//!    observes it ([`crate::estimation::Estimator::observe_height`]) and
+//!    the step reports the posterior after it;
+//! 5. the estimator is told μ_k is held until `t_(k+1)` (the efference
 //!    copy), and the command is returned for the vehicle to fly.
 //!
 //! Nothing here allocates: an [`Autopilot`] lives on the stack of a

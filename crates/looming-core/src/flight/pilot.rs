@@ -3,7 +3,7 @@
 
 use crate::control::ControlError;
 use crate::estimation::StateAndCovariance;
-use crate::landing::{Lander, Phase};
+use crate::landing::{HeightObservation, Lander, Phase};
 
 /// One command of a [`Pilot`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -15,6 +15,27 @@ pub struct PilotCommand {
     pub height_ref_m: Option<f64>,
     /// Name of the phase that produced the command (for traces).
     pub phase: &'static str,
+    /// The divergence gain flown (m/s), when the pilot has one.
+    pub gain: Option<f64>,
+    /// The oscillation detector's covariance, when the pilot has one.
+    pub oscillation_covariance: Option<f64>,
+    /// A height the pilot measured (from its gain), which the loop hands
+    /// to the estimator before holding the command.
+    pub height_observation: Option<HeightObservation>,
+}
+
+impl PilotCommand {
+    /// A command with only an acceleration, a reference and a phase.
+    pub const fn plain(accel_mps2: f64, height_ref_m: Option<f64>, phase: &'static str) -> Self {
+        Self {
+            accel_mps2,
+            height_ref_m,
+            phase,
+            gain: None,
+            oscillation_covariance: None,
+            height_observation: None,
+        }
+    }
 }
 
 /// Decides the acceleration command at each sample.
@@ -52,6 +73,9 @@ impl Pilot for Lander {
             accel_mps2: command.accel_mps2,
             height_ref_m: command.height_ref_m,
             phase: command.phase.name(),
+            gain: command.gain,
+            oscillation_covariance: command.oscillation_covariance,
+            height_observation: command.height_observation,
         })
     }
 
@@ -104,10 +128,6 @@ impl Pilot for ExternalInput {
                 value: self.accel_mps2,
             });
         }
-        Ok(PilotCommand {
-            accel_mps2: self.accel_mps2,
-            height_ref_m: None,
-            phase: "external",
-        })
+        Ok(PilotCommand::plain(self.accel_mps2, None, "external"))
     }
 }

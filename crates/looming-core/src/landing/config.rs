@@ -2,6 +2,8 @@
 
 use crate::control::{HeightGains, PiGains};
 
+use super::{AdaptiveGainConfig, ExponentialGainConfig, FixedGainConfig, ScheduledGainConfig};
+
 /// Which landing strategy, with its own parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum LandingStrategy {
@@ -39,6 +41,18 @@ pub enum LandingStrategy {
         /// Height controller gains.
         gains: HeightGains,
     },
+    /// Constant divergence with a fixed gain; the oscillation onset
+    /// gives the height and starts the final landing.
+    FixedGain(FixedGainConfig),
+    /// Constant divergence with the gain adapted to a covariance
+    /// set-point; the gain gives the height all the way down.
+    AdaptiveGain(AdaptiveGainConfig),
+    /// Gain ramp at hover to the onset, hover, descent with an
+    /// exponentially decreasing gain.
+    ExponentialGain(ExponentialGainConfig),
+    /// Constant divergence with the gain scheduled from the estimated
+    /// height.
+    ScheduledGain(ScheduledGainConfig),
 }
 
 /// Touchdown handling near the ground.

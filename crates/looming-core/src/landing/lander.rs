@@ -6,6 +6,7 @@ use crate::control::{
 use crate::estimation::StateAndCovariance;
 use crate::guidance::{ExponentialProfile, HeightProfile, RampProfile};
 
+use super::gain::{GainLoop, HeightObservation};
 use super::{LandingConfig, LandingStrategy, TouchdownConfig};
 
 /// Phase of a landing.
@@ -19,6 +20,10 @@ pub enum Phase {
     TrackProfile,
     /// Near the ground: damping and lowering the trim until contact.
     Touchdown,
+    /// Hovering while the gain grows to the oscillation onset.
+    GainRamp,
+    /// Hovering with a reduced gain after the onset.
+    Hover,
 }
 
 impl Phase {
@@ -29,6 +34,8 @@ impl Phase {
             Self::ConstantDivergence => "constant-divergence",
             Self::TrackProfile => "track-profile",
             Self::Touchdown => "touchdown",
+            Self::GainRamp => "gain-ramp",
+            Self::Hover => "hover",
         }
     }
 }
@@ -42,6 +49,13 @@ pub struct LandingCommand {
     pub height_ref_m: Option<f64>,
     /// The phase that produced the command.
     pub phase: Phase,
+    /// The divergence gain flown (m/s), for the gain strategies.
+    pub gain: Option<f64>,
+    /// The oscillation detector's covariance, for the gain strategies
+    /// once its window is full.
+    pub oscillation_covariance: Option<f64>,
+    /// A height from the loop's gain at this sample, for the estimator.
+    pub height_observation: Option<HeightObservation>,
 }
 
 /// The height profile of the tracking phase.
@@ -100,6 +114,8 @@ enum Stage {
         controller: HeightController,
         profile: Profile,
     },
+    /// A gain strategy's constant-divergence loop.
+    Gain(GainLoop),
     /// Near the ground: damping, trim lowered.
     Touchdown {
         config: TouchdownConfig,
@@ -115,6 +131,7 @@ impl Stage {
             Self::ConstantDivergence { .. } => Phase::ConstantDivergence,
             Self::TrackProfile { .. } => Phase::TrackProfile,
             Self::Touchdown { .. } => Phase::Touchdown,
+            Self::Gain(gain) => gain.phase(),
         }
     }
 }
@@ -199,6 +216,16 @@ impl Lander {
                 controller: DivergenceController::new(setpoint_per_s, divergence_gains, limits),
                 then: Some((duration_s, gains)),
             },
+            LandingStrategy::FixedGain(config) => Stage::Gain(GainLoop::fixed(config, limits)),
+            LandingStrategy::AdaptiveGain(config) => {
+                Stage::Gain(GainLoop::adaptive(config, limits))
+            }
+            LandingStrategy::ExponentialGain(config) => {
+                Stage::Gain(GainLoop::exponential(config, limits))
+            }
+            LandingStrategy::ScheduledGain(config) => {
+                Stage::Gain(GainLoop::scheduled(config, limits))
+            }
         };
         Self {
             config,
@@ -302,6 +329,26 @@ impl Lander {
         }
 
         let limit = self.config.accel_limit_mps2;
+        if let Stage::Gain(gain_loop) = &mut self.stage {
+            let phase = gain_loop.phase();
+            let output = gain_loop.update(dt_s, divergence_per_s, estimate)?;
+            if output.finished {
+                // The fixed gain's onset: the final landing.
+                let stage = Stage::Touchdown {
+                    config: self.config.touchdown.unwrap_or_default(),
+                    trim_offset_mps2: 0.0,
+                };
+                self.enter(stage, t_s);
+            }
+            return Ok(LandingCommand {
+                accel_mps2: output.accel_mps2,
+                height_ref_m: None,
+                phase,
+                gain: Some(output.gain),
+                oscillation_covariance: output.covariance,
+                height_observation: output.observation,
+            });
+        }
         let (accel_mps2, height_ref_m) = match &mut self.stage {
             Stage::Excitation { block, .. } => {
                 let second_half = in_phase_s >= 0.5 * block.duration_s;
@@ -341,11 +388,16 @@ impl Lander {
                     config.velocity_gain_per_s * (config.velocity_mps - estimate.velocity_mps);
                 ((damping + *trim_offset_mps2).clamp(-limit, limit), None)
             }
+            // Handled above.
+            Stage::Gain(_) => (0.0, None),
         };
         Ok(LandingCommand {
             accel_mps2,
             height_ref_m,
             phase: self.stage.phase(),
+            gain: None,
+            oscillation_covariance: None,
+            height_observation: None,
         })
     }
 }

@@ -22,11 +22,25 @@
 //! the estimated velocity towards `touchdown_velocity_mps`, and lowers the
 //! trim steadily (`trim_decrease_rate_mps3`) until ground contact.
 //!
+//! Beyond the paper, constant-divergence landings whose gain carries the
+//! height ([`gain`]; de Croon 2016, Ho et al. 2018): a fixed gain whose
+//! oscillation onset starts the final landing, an adaptive gain held at
+//! the edge of oscillation, an exponential gain after a ramp to the onset
+//! at hover, and a gain scheduled from the estimated height. Each onset or
+//! adapted gain gives a height ([`HeightObservation`]) that the flight
+//! loop hands to the estimator.
+//!
 //! Commands are vertical accelerations μ (m/s², > 0 up, gravity
 //! compensated), limited to ±`accel_limit_mps2`.
 
 mod config;
+pub mod gain;
+mod gain_config;
 mod lander;
 
 pub use config::{LandingConfig, LandingStrategy, TouchdownConfig};
+pub use gain::HeightObservation;
+pub use gain_config::{
+    AdaptiveGainConfig, ExponentialGainConfig, FixedGainConfig, ScheduledGainConfig,
+};
 pub use lander::{Lander, LandingCommand, Phase};

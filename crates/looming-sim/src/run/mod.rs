@@ -21,6 +21,11 @@
 //! ([`Autopilot::hold_measured_input`], just before the sample), bias and
 //! noise included.
 //!
+//! With `[sensor] delay_samples = n`, each reading reaches the loop `n`
+//! samples after it was taken ([`DelayLine`]): the processing delay of a
+//! real vision pipeline, which sets (with the frame pair, the command hold
+//! and the lags) the gain at which a divergence loop oscillates.
+//!
 //! A scenario with several runs runs them in parallel (rayon).
 
 mod strategy;
@@ -30,7 +35,7 @@ pub use crate::error::SimError;
 use rayon::prelude::*;
 
 use crate::scenario::{EstimatorInput, Scenario};
-use crate::sensor::{ImuFeed, Sensor};
+use crate::sensor::{DelayLine, ImuFeed, Sensor};
 use crate::trace::{RunTrace, Sample, Touchdown};
 use crate::vehicle::{Contact, Vehicle};
 use looming_core::estimation::Estimator;
@@ -95,8 +100,9 @@ fn simulate_run(
         low_pass_time_constant_s: scenario.sensor.low_pass_time_constant_s(),
         first_step_s: sample_dt_s,
     };
-    let mut autopilot = Autopilot::new(estimator, ScenarioPilot::new(scenario), loop_config)
+    let mut autopilot = Autopilot::new(estimator, ScenarioPilot::new(scenario)?, loop_config)
         .map_err(flight_error)?;
+    let mut delay = DelayLine::new(scenario.sensor.delay_samples());
 
     let mut samples = Vec::with_capacity(total);
     let mut touchdown = None;
@@ -118,7 +124,7 @@ fn simulate_run(
                 .hold_measured_input(accel_mps2)
                 .map_err(flight_error)?;
         }
-        let reading = sensor.measure(t_s, &vehicle)?;
+        let reading = delay.pass(sensor.measure(t_s, &vehicle)?);
         let step = autopilot
             .on_sample(t_s, reading.divergence_per_s)
             .map_err(flight_error)?;
@@ -138,6 +144,9 @@ fn simulate_run(
             phase: command.phase,
             corners: reading.corners,
             tracked: reading.tracked,
+            gain: command.gain,
+            oscillation_covariance: command.oscillation_covariance,
+            height_observed_m: command.height_observation.map(|o| o.height_m),
         });
         if sample_index % 16 == 15 {
             on_samples(16);

@@ -6,7 +6,7 @@ use looming_core::estimation::StateAndCovariance;
 use looming_core::flight::{Pilot, PilotCommand};
 use looming_core::landing::{Lander, LandingConfig, LandingStrategy};
 
-use crate::scenario::{CosineInput, Scenario, Strategy};
+use crate::scenario::{CosineInput, Scenario, ScenarioError, Strategy};
 
 /// The pilot of a scenario: what `looming simulate` flies, usable on
 /// other data (the Python `looming.Autopilot`).
@@ -19,10 +19,11 @@ pub enum ScenarioPilot {
 }
 
 impl ScenarioPilot {
-    /// The scenario's strategy and touchdown handling, at its start.
-    pub fn new(scenario: &Scenario) -> Self {
+    /// The scenario's strategy and touchdown handling, at its start
+    /// (refused when a gain strategy's settings are).
+    pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
         let (strategy, accel_limit_mps2) = match &scenario.strategy {
-            Strategy::OpenLoop { inputs } => return Self::OpenLoop(inputs.clone()),
+            Strategy::OpenLoop { inputs } => return Ok(Self::OpenLoop(inputs.clone())),
             Strategy::ConstantDivergence {
                 setpoint_per_s,
                 kp,
@@ -68,13 +69,35 @@ impl ScenarioPilot {
                 },
                 *accel_limit_mps2,
             ),
+            Strategy::FixedGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::AdaptiveGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::ExponentialGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::ScheduledGain {
+                accel_limit_mps2, ..
+            } => {
+                let strategy = scenario
+                    .gain_strategy()
+                    .map_err(ScenarioError::Strategy)?
+                    .ok_or(ScenarioError::Invalid {
+                        key: "strategy.kind",
+                        value: f64::NAN,
+                        reason: "is not a gain strategy",
+                    })?;
+                (strategy, *accel_limit_mps2)
+            }
         };
         let touchdown = scenario.touchdown;
-        Self::Landing(Box::new(Lander::new(LandingConfig {
+        Ok(Self::Landing(Box::new(Lander::new(LandingConfig {
             strategy,
             touchdown,
             accel_limit_mps2,
-        })))
+        }))))
     }
 }
 
@@ -90,8 +113,8 @@ impl Pilot for ScenarioPilot {
             // Sampled at the middle of the hold interval: a cosine held from
             // its value at the interval's start would carry a mean offset of
             // amplitude·dt/2 into the velocity and make the vehicle drift.
-            Self::OpenLoop(inputs) => Ok(PilotCommand {
-                accel_mps2: inputs
+            Self::OpenLoop(inputs) => Ok(PilotCommand::plain(
+                inputs
                     .iter()
                     .map(|input| {
                         input.amplitude_mps2
@@ -100,9 +123,9 @@ impl Pilot for ScenarioPilot {
                                 .cos()
                     })
                     .sum(),
-                height_ref_m: None,
-                phase: "open-loop",
-            }),
+                None,
+                "open-loop",
+            )),
             Self::Landing(lander) => lander.command(t_s, dt_s, divergence_per_s, estimate),
         }
     }

@@ -1,6 +1,8 @@
 //! The built-in scenarios: the repository's `scenarios/*.toml`, compiled in
 //! (the paper's figures, and `fig7-real`/`fig8-real`: the same flights on a
-//! vehicle that tilts, wobbles and drifts, with an IMU in the loop).
+//! vehicle that tilts, wobbles and drifts, with an IMU in the loop; the
+//! oscillation-based strategies and `fig7-bias`, fig7 on a vehicle whose
+//! efference copy lies).
 
 /// Names accepted by [`builtin`].
 pub const BUILTIN_NAMES: &[&str] = &[
@@ -12,6 +14,12 @@ pub const BUILTIN_NAMES: &[&str] = &[
     "fig9",
     "fig7-real",
     "fig8-real",
+    "fig7-bias",
+    "oscillation-hover",
+    "fixed-gain",
+    "adaptive-gain",
+    "exponential-gain",
+    "scheduled-gain",
 ];
 
 /// The TOML text of a built-in scenario, by name.
@@ -25,6 +33,12 @@ pub fn builtin(name: &str) -> Option<&'static str> {
         "fig9" => Some(include_str!("../../../../scenarios/fig9.toml")),
         "fig7-real" => Some(include_str!("../../../../scenarios/fig7-real.toml")),
         "fig8-real" => Some(include_str!("../../../../scenarios/fig8-real.toml")),
+        "fig7-bias" => Some(include_str!("../../../../scenarios/fig7-bias.toml")),
+        "oscillation-hover" => Some(include_str!("../../../../scenarios/oscillation-hover.toml")),
+        "fixed-gain" => Some(include_str!("../../../../scenarios/fixed-gain.toml")),
+        "adaptive-gain" => Some(include_str!("../../../../scenarios/adaptive-gain.toml")),
+        "exponential-gain" => Some(include_str!("../../../../scenarios/exponential-gain.toml")),
+        "scheduled-gain" => Some(include_str!("../../../../scenarios/scheduled-gain.toml")),
         _ => None,
     }
 }

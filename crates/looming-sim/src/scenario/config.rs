@@ -7,6 +7,7 @@ pub use crate::vehicle::{AttitudeDynamicsConfig, GustConfig, VehicleConfig};
 pub use looming_core::control::HeightGains;
 pub use looming_core::estimation::{BiasConfig, EstimatorConfig};
 pub use looming_core::landing::TouchdownConfig;
+pub use looming_core::oscillation::{CovarianceMethod, OnsetCalibration, OscillationConfig};
 
 /// One simulation: vehicle, sensor, estimator and strategy, and optionally
 /// several runs that vary them.
@@ -73,6 +74,11 @@ pub enum SensorConfig {
         /// Seed of the noise.
         #[serde(default)]
         seed: u64,
+        /// Processing delay: each reading reaches the loop this many
+        /// samples after it was taken (0..=30; the first ones deliver no
+        /// measurement).
+        #[serde(default)]
+        delay_samples: usize,
     },
     /// A downward camera rendering the textured ground, through the vision
     /// pipeline (the camera in the loop).
@@ -88,6 +94,14 @@ impl SensorConfig {
             Self::Ideal { .. } => 0.0,
             Self::Camera(camera) if camera.use_filtered => camera.low_pass_time_constant_s,
             Self::Camera(_) => 0.0,
+        }
+    }
+
+    /// The processing delay (samples) between a reading and the loop.
+    pub fn delay_samples(&self) -> usize {
+        match self {
+            Self::Ideal { delay_samples, .. } => *delay_samples,
+            Self::Camera(camera) => camera.delay_samples,
         }
     }
 }
@@ -147,6 +161,11 @@ pub struct CameraSensorConfig {
     /// what derotation removes).
     #[serde(default = "default_true")]
     pub derotate: bool,
+    /// Processing delay: each frame's divergence reaches the loop this
+    /// many frames after its frame pair (0..=30; the first ones deliver
+    /// no measurement).
+    #[serde(default)]
+    pub delay_samples: usize,
 }
 
 /// A frame pair's divergence from a handful of tracks is dominated by the
@@ -245,6 +264,102 @@ pub enum Strategy {
         duration_s: f64,
         /// Height controller gains.
         height_gains: HeightGains,
+        /// Command limit |μ| (m/s², > 0).
+        accel_limit_mps2: f64,
+    },
+    /// Constant divergence with a fixed gain; the oscillation onset gives
+    /// the estimator the height and starts the final landing
+    /// ([`looming_core::landing::FixedGainConfig`]).
+    FixedGain {
+        /// Divergence set-point D* (1/s, < 0).
+        setpoint_per_s: f64,
+        /// Gain K (m/s, > 0).
+        gain: f64,
+        /// Integral gain (m, ≥ 0).
+        #[serde(default)]
+        ki: f64,
+        /// The onset detector (none: the loop's default).
+        #[serde(default)]
+        detector: Option<OscillationConfig>,
+        /// Height from the onset gain (none: the loop model's).
+        #[serde(default)]
+        calibration: Option<OnsetCalibration>,
+        /// Command limit |μ| (m/s², > 0).
+        accel_limit_mps2: f64,
+    },
+    /// Constant divergence with the gain adapted to a covariance
+    /// set-point ([`looming_core::landing::AdaptiveGainConfig`]).
+    AdaptiveGain {
+        /// Divergence set-point D* (1/s, < 0).
+        setpoint_per_s: f64,
+        /// Gain at the start (m/s, > 0).
+        initial_gain: f64,
+        /// Integral gain (m, ≥ 0).
+        #[serde(default)]
+        ki: f64,
+        /// Covariance set-point (< 0).
+        covariance_setpoint: f64,
+        /// Adaptation rate (1/s, > 0).
+        adaptation_rate_per_s: f64,
+        /// Proportional part of the adaptation (0 ≤ p < 1).
+        #[serde(default)]
+        proportional: f64,
+        /// Lowest gain (m/s, > 0).
+        min_gain: f64,
+        /// Highest gain (m/s).
+        max_gain: f64,
+        /// Interval between heights handed to the estimator (s, > 0).
+        observe_every_s: f64,
+        /// The covariance detector (none: the loop's default).
+        #[serde(default)]
+        detector: Option<OscillationConfig>,
+        /// Height from the adapted gain (none: the loop model's).
+        #[serde(default)]
+        calibration: Option<OnsetCalibration>,
+        /// Command limit |μ| (m/s², > 0).
+        accel_limit_mps2: f64,
+    },
+    /// Gain ramp at hover to the onset, hover, descent with an
+    /// exponentially decreasing gain
+    /// ([`looming_core::landing::ExponentialGainConfig`]).
+    ExponentialGain {
+        /// Divergence set-point of the descent (1/s, < 0).
+        setpoint_per_s: f64,
+        /// Gain at the start of the ramp (m/s, > 0).
+        initial_gain: f64,
+        /// Growth rate of the ramp (1/s, > 0).
+        ramp_rate_per_s: f64,
+        /// Gain after the onset as a fraction of the onset's (0..1).
+        reduction: f64,
+        /// Hover after the onset (s, ≥ 0).
+        hover_s: f64,
+        /// Integral gain (m, ≥ 0).
+        #[serde(default)]
+        ki: f64,
+        /// The onset detector (none: the loop's default).
+        #[serde(default)]
+        detector: Option<OscillationConfig>,
+        /// Height from the onset gain (none: the loop model's).
+        #[serde(default)]
+        calibration: Option<OnsetCalibration>,
+        /// Command limit |μ| (m/s², > 0).
+        accel_limit_mps2: f64,
+    },
+    /// Constant divergence with the gain scheduled from the estimated
+    /// height, `K = gain_per_m · Ẑ`
+    /// ([`looming_core::landing::ScheduledGainConfig`]).
+    ScheduledGain {
+        /// Divergence set-point D* (1/s, < 0).
+        setpoint_per_s: f64,
+        /// Gain per metre of estimated height (1/s, > 0).
+        gain_per_m: f64,
+        /// Integral gain (m, ≥ 0).
+        #[serde(default)]
+        ki: f64,
+        /// Lowest gain (m/s, > 0).
+        min_gain: f64,
+        /// Highest gain (m/s).
+        max_gain: f64,
         /// Command limit |μ| (m/s², > 0).
         accel_limit_mps2: f64,
     },

@@ -13,15 +13,18 @@
 
 mod builtin;
 mod config;
+mod gain;
 mod runs;
 mod validate;
 
 pub use builtin::{BUILTIN_NAMES, builtin};
 pub use config::{
-    AttitudeDynamicsConfig, BiasConfig, CameraSensorConfig, CosineInput, EstimatorConfig,
-    EstimatorInput, GustConfig, HeightGains, ImuConfig, RunOverride, Scenario, SensorConfig,
-    Strategy, TouchdownConfig, VehicleConfig,
+    AttitudeDynamicsConfig, BiasConfig, CameraSensorConfig, CosineInput, CovarianceMethod,
+    EstimatorConfig, EstimatorInput, GustConfig, HeightGains, ImuConfig, OnsetCalibration,
+    OscillationConfig, RunOverride, Scenario, SensorConfig, Strategy, TouchdownConfig,
+    VehicleConfig,
 };
+pub use gain::MODEL_CALIBRATION_RELATIVE_STD;
 pub use validate::ScenarioError;
 
 impl Scenario {

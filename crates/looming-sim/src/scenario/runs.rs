@@ -20,7 +20,11 @@ impl Scenario {
                 if let Some(new_setpoint) = run.setpoint_per_s {
                     match &mut scenario.strategy {
                         Strategy::ConstantDivergence { setpoint_per_s, .. }
-                        | Strategy::DivergenceStart { setpoint_per_s, .. } => {
+                        | Strategy::DivergenceStart { setpoint_per_s, .. }
+                        | Strategy::FixedGain { setpoint_per_s, .. }
+                        | Strategy::AdaptiveGain { setpoint_per_s, .. }
+                        | Strategy::ExponentialGain { setpoint_per_s, .. }
+                        | Strategy::ScheduledGain { setpoint_per_s, .. } => {
                             *setpoint_per_s = new_setpoint;
                         }
                         Strategy::OpenLoop { .. } | Strategy::ExcitationStart { .. } => {}

@@ -23,6 +23,9 @@ pub enum ScenarioError {
     /// The `[estimator]` settings are refused by the estimator.
     #[error("`estimator`: {0}")]
     Estimator(looming_core::estimation::EkfError),
+    /// A gain strategy's settings are refused.
+    #[error("`strategy`: {0}")]
+    Strategy(looming_core::oscillation::OscillationError),
     /// A value is out of its domain.
     #[error("`{key}` = {value} is impossible: {reason}")]
     Invalid {
@@ -34,6 +37,9 @@ pub enum ScenarioError {
         reason: &'static str,
     },
 }
+
+/// Longest processing delay a sensor may have (samples).
+pub const MAX_SENSOR_DELAY_SAMPLES: usize = 30;
 
 fn check(
     key: &'static str,
@@ -126,6 +132,12 @@ impl Scenario {
             self.physics_rate_hz,
             self.physics_rate_hz >= self.sample_rate_hz,
             "must be at least sample_rate_hz",
+        )?;
+        check(
+            "sensor.delay_samples",
+            self.sensor.delay_samples() as f64,
+            self.sensor.delay_samples() <= MAX_SENSOR_DELAY_SAMPLES,
+            "must be 0 to 30 samples",
         )?;
         let vehicle = &self.vehicle;
         positive("vehicle.height_m", vehicle.height_m)?;
@@ -260,6 +272,22 @@ impl Scenario {
                 positive("strategy.duration_s", *duration_s)?;
                 height_gains(gains)?;
                 positive("strategy.accel_limit_mps2", *accel_limit_mps2)
+            }
+            Strategy::FixedGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::AdaptiveGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::ExponentialGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::ScheduledGain {
+                accel_limit_mps2, ..
+            } => {
+                positive("strategy.accel_limit_mps2", *accel_limit_mps2)?;
+                self.gain_strategy().map_err(ScenarioError::Strategy)?;
+                Ok(())
             }
         }
     }

@@ -2,11 +2,13 @@
 //! controller are given instead of the truth.
 
 mod camera;
+mod delay;
 mod gyro;
 mod ideal;
 mod imu_feed;
 
 pub use camera::{CameraSensor, MIN_RENDER_HEIGHT_M};
+pub use delay::DelayLine;
 pub use gyro::{attitude_at, integrate_gyro, mean_accel_mps2};
 pub use ideal::IdealSensor;
 pub use imu_feed::ImuFeed;
@@ -43,6 +45,7 @@ impl Sensor {
             SensorConfig::Ideal {
                 noise_std_per_s,
                 seed,
+                ..
             } => Self::Ideal(IdealSensor::new(*noise_std_per_s, *seed)),
             SensorConfig::Camera(camera) => Self::Camera(Box::new(CameraSensor::new(camera)?)),
         })

@@ -1,5 +1,6 @@
 //! One file per subcommand: argument struct (clap) and `run` function.
 
+pub mod calibrate_oscillation;
 pub mod demo;
 pub mod divergence;
 pub mod estimate;

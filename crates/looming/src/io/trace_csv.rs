@@ -1,9 +1,13 @@
 //! `trace.csv`: every sample of every run of a simulation.
 //!
 //! Columns: `run,t,height,velocity,divergence,divergence_measured,
-//! height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked,accel_bias_est` — times s,
+//! height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked,accel_bias_est,
+//! gain,oscillation_cov,height_observed` — times s,
 //! heights m, velocities m/s, divergences 1/s, acceleration m/s²; empty
 //! cells where a value does not exist (no measurement, no reference).
+//! `gain` (m/s) and `oscillation_cov` (the detector's covariance) exist
+//! for the gain strategies; `height_observed` (m) is a height the strategy
+//! measured from its gain and handed to the estimator at that sample.
 
 use std::fmt::Write as _;
 
@@ -12,7 +16,7 @@ use looming_sim::trace::RunTrace;
 use super::csv_table::optional_cell;
 
 /// The header row.
-pub const TRACE_HEADER: &str = "run,t,height,velocity,divergence,divergence_measured,height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked,accel_bias_est";
+pub const TRACE_HEADER: &str = "run,t,height,velocity,divergence,divergence_measured,height_est,velocity_est,innovation,accel_cmd,height_ref,phase,corners,tracked,accel_bias_est,gain,oscillation_cov,height_observed";
 
 /// The CSV text of `runs`.
 pub fn trace_csv(runs: &[RunTrace]) -> String {
@@ -25,7 +29,7 @@ pub fn trace_csv(runs: &[RunTrace]) -> String {
             // Writing to a String cannot fail.
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 run.name,
                 s.t_s,
                 s.height_m,
@@ -40,7 +44,10 @@ pub fn trace_csv(runs: &[RunTrace]) -> String {
                 s.phase,
                 optional_cell(s.corners),
                 optional_cell(s.tracked),
-                optional_cell(s.accel_bias_est_mps2)
+                optional_cell(s.accel_bias_est_mps2),
+                optional_cell(s.gain),
+                optional_cell(s.oscillation_covariance),
+                optional_cell(s.height_observed_m)
             );
         }
     }

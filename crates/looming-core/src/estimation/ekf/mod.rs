@@ -257,6 +257,19 @@ impl DivergenceEkf {
         Ok(())
     }
 
+    /// Observes the height directly (m, > 0) with variance `var_m2` (m²,
+    /// > 0), at the time of the last step (see
+    /// `estimation/height_measurement.rs`); on error nothing changes.
+    pub fn observe_height(&mut self, height_m: f64, var_m2: f64) -> Result<(), EkfError> {
+        self.state = super::height_measurement::updated_two_state(
+            &self.state,
+            height_m,
+            var_m2,
+            self.config.height_floor_m,
+        )?;
+        Ok(())
+    }
+
     /// One sample at time `t_s` (s) with the divergence measured then
     /// (1/s), if any: the prediction with the held input (none on the
     /// first step), then the update. See the module docs for the order of

@@ -1,0 +1,197 @@
+//! Height from the gain at an oscillation onset: `Z = slope · K + offset`.
+//!
+//! The loop model gives `slope = 1/g_c` and `offset = 0`
+//! ([`OnsetCalibration::from_model`]). A detector reports the onset a
+//! little after the critical gain is passed (the oscillation has to grow
+//! above its threshold), and a real vehicle's delay and lags are known
+//! only roughly, so a vehicle is calibrated from hover tests at known
+//! heights: [`OnsetCalibration::fit`] fits slope and offset by least
+//! squares and the relative spread of the heights about the fit, which
+//! becomes the variance handed to the estimator. (Paparazzi's
+//! `optical_flow_hover.c` uses a fixed fit of the same form for its
+//! AR.Drone.)
+
+use super::{LoopModel, OscillationError};
+
+/// One hover test: the gain at the detected onset and the true height.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CalibrationPoint {
+    /// Gain at the detected onset (m/s).
+    pub gain: f64,
+    /// True height (m).
+    pub height_m: f64,
+}
+
+/// `Z = slope_s · K + offset_m`, with a relative standard deviation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct OnsetCalibration {
+    /// Metres of height per unit gain (s).
+    pub slope_s: f64,
+    /// Height at zero gain (m).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub offset_m: f64,
+    /// Standard deviation of a height from the onset, relative to the
+    /// height (> 0).
+    pub relative_std: f64,
+}
+
+impl OnsetCalibration {
+    /// The loop model's relation, `Z = K/g_c`, trusted to `relative_std`.
+    pub fn from_model(model: &LoopModel, relative_std: f64) -> Result<Self, OscillationError> {
+        let calibration = Self {
+            slope_s: 1.0 / model.critical_gain_per_m()?,
+            offset_m: 0.0,
+            relative_std,
+        };
+        calibration.validate()?;
+        Ok(calibration)
+    }
+
+    /// The least-squares line through `points` (at least two, at different
+    /// gains), with the RMS relative residual as its spread (over `n − 2`
+    /// degrees of freedom; with two points the spread is a floor of 1 %).
+    pub fn fit(points: &[CalibrationPoint]) -> Result<Self, OscillationError> {
+        for point in points {
+            if !(point.gain.is_finite() && point.gain > 0.0) {
+                return Err(OscillationError::NonFiniteSample {
+                    input: "calibration gain",
+                    value: point.gain,
+                });
+            }
+            if !(point.height_m.is_finite() && point.height_m > 0.0) {
+                return Err(OscillationError::NonFiniteSample {
+                    input: "calibration height",
+                    value: point.height_m,
+                });
+            }
+        }
+        let n = points.len() as f64;
+        let too_few = OscillationError::TooFewCalibrationPoints {
+            count: points.len(),
+        };
+        if points.len() < 2 {
+            return Err(too_few);
+        }
+        let mean_k = points.iter().map(|p| p.gain).sum::<f64>() / n;
+        let mean_z = points.iter().map(|p| p.height_m).sum::<f64>() / n;
+        let sxx: f64 = points.iter().map(|p| (p.gain - mean_k).powi(2)).sum();
+        let sxz: f64 = points
+            .iter()
+            .map(|p| (p.gain - mean_k) * (p.height_m - mean_z))
+            .sum();
+        if sxx <= 1e-12 * mean_k * mean_k {
+            return Err(too_few);
+        }
+        let slope_s = sxz / sxx;
+        let offset_m = mean_z - slope_s * mean_k;
+        let relative_sq: f64 = points
+            .iter()
+            .map(|p| ((slope_s * p.gain + offset_m - p.height_m) / p.height_m).powi(2))
+            .sum();
+        let relative_std = if points.len() > 2 {
+            libm::sqrt(relative_sq / (n - 2.0)).max(MIN_RELATIVE_STD)
+        } else {
+            MIN_RELATIVE_STD
+        };
+        let calibration = Self {
+            slope_s,
+            offset_m,
+            relative_std,
+        };
+        calibration.validate()?;
+        Ok(calibration)
+    }
+
+    /// Checks the fields: a positive finite slope and spread, a finite
+    /// offset.
+    pub fn validate(&self) -> Result<(), OscillationError> {
+        let invalid = |parameter, value| OscillationError::InvalidConfig { parameter, value };
+        if !(self.slope_s.is_finite() && self.slope_s > 0.0) {
+            return Err(invalid("slope_s", self.slope_s));
+        }
+        if !self.offset_m.is_finite() {
+            return Err(invalid("offset_m", self.offset_m));
+        }
+        if !(self.relative_std.is_finite() && self.relative_std > 0.0) {
+            return Err(invalid("relative_std", self.relative_std));
+        }
+        Ok(())
+    }
+
+    /// The height (m) at an onset with gain `gain` (m/s).
+    pub fn height_m(&self, gain: f64) -> f64 {
+        self.slope_s * gain + self.offset_m
+    }
+
+    /// The variance (m²) of that height.
+    pub fn variance_m2(&self, height_m: f64) -> f64 {
+        let std_m = self.relative_std * height_m.abs();
+        std_m * std_m
+    }
+}
+
+/// The smallest relative spread a fit reports (1 %): a few hover tests
+/// never prove better.
+const MIN_RELATIVE_STD: f64 = 0.01;
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fits_a_line_and_its_spread() {
+        let points: [CalibrationPoint; 4] = core::array::from_fn(|i| {
+            let height_m = 1.0 + i as f64;
+            // 2 % high and low in turn around Z = 0.08 K + 0.1.
+            let wobble = if i % 2 == 0 { 1.02 } else { 0.98 };
+            CalibrationPoint {
+                gain: (height_m * wobble - 0.1) / 0.08,
+                height_m,
+            }
+        });
+        let fit = OnsetCalibration::fit(&points).unwrap();
+        assert!((fit.slope_s - 0.08).abs() < 0.005, "{fit:?}");
+        assert!(
+            fit.relative_std > 0.01 && fit.relative_std < 0.04,
+            "{fit:?}"
+        );
+        let exact = [
+            CalibrationPoint {
+                gain: 10.0,
+                height_m: 1.0,
+            },
+            CalibrationPoint {
+                gain: 30.0,
+                height_m: 3.0,
+            },
+        ];
+        let fit = OnsetCalibration::fit(&exact).unwrap();
+        assert!((fit.height_m(50.0) - 5.0).abs() < 1e-9);
+        assert!((fit.variance_m2(5.0) - 0.0025).abs() < 1e-12);
+    }
+
+    #[test]
+    fn refuses_what_cannot_be_fitted() {
+        let one = [CalibrationPoint {
+            gain: 10.0,
+            height_m: 1.0,
+        }];
+        assert!(OnsetCalibration::fit(&one).is_err());
+        let same_gain = [one[0], one[0]];
+        assert!(OnsetCalibration::fit(&same_gain).is_err());
+        let bad = [
+            one[0],
+            CalibrationPoint {
+                gain: f64::NAN,
+                height_m: 2.0,
+            },
+        ];
+        assert!(OnsetCalibration::fit(&bad).is_err());
+    }
+}
