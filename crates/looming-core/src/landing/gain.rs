@@ -43,7 +43,10 @@ impl HeightObservation {
 #[derive(Debug, Clone, PartialEq)]
 pub(super) enum GainStage {
     /// Fixed gain until the onset.
-    Fixed(FixedGainConfig),
+    Fixed {
+        config: FixedGainConfig,
+        elapsed_s: f64,
+    },
     /// Adaptive gain; `locked` once the covariance first reached its
     /// set-point.
     Adaptive {
@@ -94,7 +97,11 @@ pub(super) struct GainLoop {
 
 impl GainLoop {
     pub fn fixed(config: FixedGainConfig, limits: OutputLimits) -> Self {
-        Self::with(GainStage::Fixed(config), config.ki, config.detector, limits)
+        let stage = GainStage::Fixed {
+            config,
+            elapsed_s: 0.0,
+        };
+        Self::with(stage, config.ki, config.detector, limits)
     }
 
     pub fn adaptive(config: AdaptiveGainConfig, limits: OutputLimits) -> Self {
@@ -147,7 +154,7 @@ impl GainLoop {
     /// command.
     fn setpoint_and_gain(&self, estimate: &StateAndCovariance) -> (f64, f64) {
         match &self.stage {
-            GainStage::Fixed(config) => (config.setpoint_per_s, config.gain),
+            GainStage::Fixed { config, .. } => (config.setpoint_per_s, config.gain),
             GainStage::Adaptive {
                 config, log_gain, ..
             } => {
@@ -213,8 +220,9 @@ impl GainLoop {
         let mut finished = false;
         let mut next = None;
         match &mut self.stage {
-            GainStage::Fixed(config) => {
-                if oscillating {
+            GainStage::Fixed { config, elapsed_s } => {
+                *elapsed_s += dt_s;
+                if oscillating && *elapsed_s >= config.arm_after_s {
                     observation = HeightObservation::from_gain(&config.calibration, gain);
                     finished = true;
                 }

@@ -28,6 +28,11 @@ pub struct FixedGainConfig {
     pub detector: OscillationConfig,
     /// Height from the gain at the onset.
     pub calibration: OnsetCalibration,
+    /// Onsets are ignored for this long after the start (s, ≥ 0): the
+    /// step from hover to D* overshoots, and an overshoot looks like half
+    /// an oscillation (Paparazzi waits 2.5 s).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub arm_after_s: f64,
 }
 
 /// Adaptive gain (Ho et al., T-RO 2018; Paparazzi's adaptive mode): the
@@ -144,6 +149,7 @@ impl FixedGainConfig {
     pub fn validate(&self) -> Result<(), OscillationError> {
         check_setpoint_and_ki(self.setpoint_per_s, self.ki)?;
         check("gain", self.gain, self.gain > 0.0)?;
+        check("arm_after_s", self.arm_after_s, self.arm_after_s >= 0.0)?;
         self.detector.validate()?;
         self.calibration.validate()
     }

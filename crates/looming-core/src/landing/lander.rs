@@ -95,6 +95,9 @@ enum ProfileStart {
 
 /// The running phase, owning what it runs: no phase can be entered
 /// without its controller.
+// The gain strategies' detector window (about 1.5 KB) lives in place: no
+// heap in this crate, so no box for the large variant.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 enum Stage {
     /// The block input, then a ramp.

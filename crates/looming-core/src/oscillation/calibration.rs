@@ -53,8 +53,9 @@ impl OnsetCalibration {
     }
 
     /// The least-squares line through `points` (at least two, at different
-    /// gains), with the RMS relative residual as its spread (over `n − 2`
-    /// degrees of freedom; with two points the spread is a floor of 1 %).
+    /// gains) in relative terms (weights 1/Z²), with the RMS relative
+    /// residual as its spread (over `n − 2` degrees of freedom, at least
+    /// 1 %; with two points the spread is that floor).
     pub fn fit(points: &[CalibrationPoint]) -> Result<Self, OscillationError> {
         for point in points {
             if !(point.gain.is_finite() && point.gain > 0.0) {
@@ -77,14 +78,20 @@ impl OnsetCalibration {
         if points.len() < 2 {
             return Err(too_few);
         }
-        let mean_k = points.iter().map(|p| p.gain).sum::<f64>() / n;
-        let mean_z = points.iter().map(|p| p.height_m).sum::<f64>() / n;
-        let sxx: f64 = points.iter().map(|p| (p.gain - mean_k).powi(2)).sum();
+        // Weights 1/Z²: the residuals that count are the relative ones.
+        let weight = |p: &CalibrationPoint| 1.0 / (p.height_m * p.height_m);
+        let total: f64 = points.iter().map(weight).sum();
+        let mean_k = points.iter().map(|p| weight(p) * p.gain).sum::<f64>() / total;
+        let mean_z = points.iter().map(|p| weight(p) * p.height_m).sum::<f64>() / total;
+        let sxx: f64 = points
+            .iter()
+            .map(|p| weight(p) * (p.gain - mean_k).powi(2))
+            .sum();
         let sxz: f64 = points
             .iter()
-            .map(|p| (p.gain - mean_k) * (p.height_m - mean_z))
+            .map(|p| weight(p) * (p.gain - mean_k) * (p.height_m - mean_z))
             .sum();
-        if sxx <= 1e-12 * mean_k * mean_k {
+        if sxx <= 1e-12 * mean_k * mean_k * total {
             return Err(too_few);
         }
         let slope_s = sxz / sxx;

@@ -207,6 +207,12 @@ fn default_low_pass_s() -> f64 {
 fn default_true() -> bool {
     true
 }
+/// The step from hover to D* and its overshoot take about two loop time
+/// constants; 3 s covers them for every gain and height of the built-in
+/// scenarios (Paparazzi waits 2.5 s).
+fn default_arm_after_s() -> f64 {
+    3.0
+}
 
 /// How the vehicle is flown.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -284,6 +290,9 @@ pub enum Strategy {
         /// Height from the onset gain (none: the loop model's).
         #[serde(default)]
         calibration: Option<OnsetCalibration>,
+        /// Onsets are ignored for this long after the start (s, ≥ 0).
+        #[serde(default = "default_arm_after_s")]
+        arm_after_s: f64,
         /// Command limit |μ| (m/s², > 0).
         accel_limit_mps2: f64,
     },

@@ -78,6 +78,7 @@ impl Scenario {
                 ki,
                 detector,
                 calibration,
+                arm_after_s,
                 ..
             } => {
                 let config = FixedGainConfig {
@@ -86,6 +87,7 @@ impl Scenario {
                     ki,
                     detector: self.detector(detector)?,
                     calibration: self.calibration(calibration)?,
+                    arm_after_s,
                 };
                 config.validate()?;
                 LandingStrategy::FixedGain(config)

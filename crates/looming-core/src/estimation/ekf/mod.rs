@@ -257,8 +257,8 @@ impl DivergenceEkf {
         Ok(())
     }
 
-    /// Observes the height directly (m, > 0) with variance `var_m2` (m²,
-    /// > 0), at the time of the last step (see
+    /// Observes the height directly (`height_m` > 0) with variance
+    /// `var_m2` (m², positive), at the time of the last step (see
     /// `estimation/height_measurement.rs`); on error nothing changes.
     pub fn observe_height(&mut self, height_m: f64, var_m2: f64) -> Result<(), EkfError> {
         self.state = super::height_measurement::updated_two_state(
