@@ -38,6 +38,13 @@
 // `phase`: near the ground, damping and lowering the trim.
 #define LOOMING_PHASE_TOUCHDOWN 3
 
+// `phase`: hovering while the gain grows to the oscillation onset (a
+// gain strategy; not configurable through this API yet).
+#define LOOMING_PHASE_GAIN_RAMP 4
+
+// `phase`: hovering with a reduced gain after the onset.
+#define LOOMING_PHASE_HOVER 5
+
 // Quality: a divergence was measured.
 #define LOOMING_QUALITY_GOOD 0
 
