@@ -303,7 +303,8 @@ mod tests {
             let config = OscillationConfig {
                 method,
                 threshold: match method {
-                    CovarianceMethod::PastDivergence => 2e-5,
+                    // This loop's noise (0.005 1/s) is ten times the camera's.
+                    CovarianceMethod::PastDivergence => 1e-3,
                     CovarianceMethod::Thrust => 0.05,
                 },
                 ..OscillationConfig::default()
