@@ -43,7 +43,7 @@ const MAX_LAGS: usize = 4;
 /// // 30 Hz camera, no processing delay, 0.05 s actuator, 0.03 s low-pass.
 /// let model = LoopModel::camera(1.0 / 30.0, 0, 0.05, 0.03)?;
 /// let gain_per_m = model.critical_gain_per_m()?;
-/// assert!(gain_per_m > 10.0 && gain_per_m < 20.0);
+/// assert!((gain_per_m - 20.66).abs() < 0.01); // docs/oscillation.md
 /// // A hover at 4 m oscillates from K = 4·g_c on.
 /// assert!((model.height_m(4.0 * gain_per_m)? - 4.0).abs() < 1e-9);
 /// # Ok::<(), looming_core::oscillation::OscillationError>(())
