@@ -16,6 +16,7 @@ fn ideal(name: &str) -> Scenario {
         noise_std_per_s: 0.01,
         noise_proportional: 0.0,
         seed: 11,
+        delay_samples: 0,
     };
     scenario
 }

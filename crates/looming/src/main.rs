@@ -47,6 +47,10 @@ enum Command {
     /// Monte Carlo sweep of a scenario: N landings with settings drawn from its [sweep] table.
     #[command(allow_negative_numbers = true)]
     Sweep(Box<commands::sweep::SweepArgs>),
+    /// Fit the height-from-oscillation-onset relation from hover tests
+    /// (logs with columns gain,height, or simulated scenarios).
+    #[command(allow_negative_numbers = true)]
+    CalibrateOscillation(commands::calibrate_oscillation::CalibrateOscillationArgs),
 }
 
 /// Exit status for any failure: bad input, unreadable or unwritable files.
@@ -66,6 +70,7 @@ fn main() -> ExitCode {
         Command::Divergence(args) => commands::divergence::run(&args),
         Command::Simulate(args) => commands::simulate::run(&args),
         Command::Sweep(args) => commands::sweep::run(&args),
+        Command::CalibrateOscillation(args) => commands::calibrate_oscillation::run(&args),
     };
     looming::io::cleanup::wait_if_interrupted();
     match result {

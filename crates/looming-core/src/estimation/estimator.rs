@@ -147,6 +147,16 @@ impl Estimator {
         }
     }
 
+    /// Observes the height directly (m) with variance `var_m2` (m²): see
+    /// [`DivergenceEkf::observe_height`].
+    pub fn observe_height(&mut self, height_m: f64, var_m2: f64) -> Result<(), EkfError> {
+        match &mut self.filter {
+            Filter::Paper(filter) => filter.observe_height(height_m, var_m2),
+            Filter::Bias(filter) => filter.observe_height(height_m, var_m2),
+            Filter::InverseDepth(filter) => filter.observe_height(height_m, var_m2),
+        }
+    }
+
     /// The acceleration-bias estimate and its variance (m/s², m²/s⁴), for
     /// the filters that have one.
     pub fn accel_bias(&self) -> Option<(f64, f64)> {

@@ -275,6 +275,49 @@ impl InverseDepthEkf {
         (x, p)
     }
 
+    /// Observes the height directly (m) with variance `var_m2` (m²), as
+    /// the two-coordinate filters do ([`super::DivergenceEkf::observe_height`]),
+    /// here as the inverse depth it implies: `ρ_obs = 1/Z_obs` with variance
+    /// `var_m2 / Z_obs⁴` (first order), `H = [0, 1, 0]`, Joseph form. On
+    /// error nothing changes.
+    pub fn observe_height(&mut self, height_m: f64, var_m2: f64) -> Result<(), EkfError> {
+        if !(height_m.is_finite() && height_m > 0.0) {
+            return Err(EkfError::InvalidConfig {
+                parameter: "observed height_m",
+                value: height_m,
+            });
+        }
+        if !(var_m2.is_finite() && var_m2 > 0.0) {
+            return Err(EkfError::InvalidConfig {
+                parameter: "observed height variance (m²)",
+                value: var_m2,
+            });
+        }
+        let observed_rho = 1.0 / height_m;
+        let var_rho = var_m2 / height_m.powi(4);
+        let (mut x, p) = (self.x, self.p);
+        let s = p[(1, 1)] + var_rho;
+        let gain = p.column(1) / s;
+        x += gain * (observed_rho - x[1]);
+        let mut a = Matrix3::identity();
+        a.column_mut(1).axpy(-1.0, &gain, 1.0);
+        let mut p = a * p * a.transpose() + gain * var_rho * gain.transpose();
+        p = 0.5 * (p + p.transpose());
+        x[1] = self.guarded_inverse_depth(x[1])?;
+        if !(x.iter().all(|v| v.is_finite())
+            && p.fixed_view::<2, 2>(0, 0).into_owned().cholesky().is_some())
+        {
+            return Err(EkfError::CovarianceNotPositiveDefinite {
+                var_height: p[(1, 1)] / x[1].powi(4),
+                cov_height_velocity: f64::NAN,
+                var_velocity: f64::NAN,
+            });
+        }
+        self.x = x;
+        self.p = p;
+        Ok(())
+    }
+
     /// ρ after the height floor (capped at `1/floor`) or the refusal of a
     /// non-positive height.
     fn guarded_inverse_depth(&self, rho_per_m: f64) -> Result<f64, EkfError> {
@@ -501,6 +544,24 @@ mod tests {
             "{}",
             state.velocity_mps
         );
+    }
+
+    #[test]
+    fn a_height_observation_pulls_the_height_and_shrinks_its_variance() {
+        let initial = StateAndCovariance {
+            height_m: 3.0,
+            velocity_mps: 0.0,
+            covariance: Covariance2::diagonal(1.0, 0.1),
+        };
+        let mut filter = InverseDepthEkf::new(EkfConfig::default(), None, initial).unwrap();
+        filter.observe_height(2.0, 0.01).unwrap();
+        let state = filter.state();
+        assert!((state.height_m - 2.0).abs() < 0.05, "{}", state.height_m);
+        assert!(state.covariance.var_height < 0.02, "{:?}", state.covariance);
+        let before = filter.clone();
+        assert!(filter.observe_height(-1.0, 0.01).is_err());
+        assert!(filter.observe_height(2.0, f64::NAN).is_err());
+        assert_eq!(filter, before);
     }
 
     #[test]

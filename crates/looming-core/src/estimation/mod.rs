@@ -10,6 +10,7 @@ mod ekf;
 mod error;
 mod estimator;
 mod gate;
+mod height_measurement;
 mod inverse_depth;
 mod state;
 

@@ -21,6 +21,11 @@
 //! ([`Autopilot::hold_measured_input`], just before the sample), bias and
 //! noise included.
 //!
+//! With `[sensor] delay_samples = n`, each reading reaches the loop `n`
+//! samples after it was taken ([`DelayLine`]): the processing delay of a
+//! real vision pipeline, which sets (with the frame pair, the command hold
+//! and the lags) the gain at which a divergence loop oscillates.
+//!
 //! A scenario with several runs runs them in parallel (rayon).
 //!
 //! [`fly`] runs one landing and hands each sample to a [`SampleSink`]
@@ -37,7 +42,7 @@ use std::ops::ControlFlow;
 use rayon::prelude::*;
 
 use crate::scenario::{EstimatorInput, Scenario};
-use crate::sensor::{ImuFeed, Sensor};
+use crate::sensor::{DelayLine, ImuFeed, Sensor};
 use crate::timing::SampleClock;
 use crate::trace::{RunTrace, Sample, Touchdown};
 use crate::vehicle::{Contact, Vehicle};
@@ -156,8 +161,9 @@ pub fn fly(
         low_pass_time_constant_s: scenario.sensor.low_pass_time_constant_s(),
         first_step_s: sample_dt_s,
     };
-    let mut autopilot = Autopilot::new(estimator, ScenarioPilot::new(scenario), loop_config)
+    let mut autopilot = Autopilot::new(estimator, ScenarioPilot::new(scenario)?, loop_config)
         .map_err(flight_error)?;
+    let mut delay = DelayLine::new(scenario.sensor.delay_samples());
 
     let mut touchdown = None;
     let mut reported = 0u64;
@@ -187,7 +193,7 @@ pub fn fly(
                 .hold_measured_input(accel_mps2)
                 .map_err(flight_error)?;
         }
-        let reading = sensor.measure(t_s, &vehicle)?;
+        let reading = delay.pass(sensor.measure(t_s, &vehicle)?);
         let step = autopilot
             .on_sample(t_s, reading.divergence_per_s)
             .map_err(flight_error)?;
@@ -207,6 +213,9 @@ pub fn fly(
             phase: command.phase,
             corners: reading.corners,
             tracked: reading.tracked,
+            gain: command.gain,
+            oscillation_covariance: command.oscillation_covariance,
+            height_observed_m: command.height_observation.map(|o| o.height_m),
         });
         made += 1;
         last_sample_s = t_s;

@@ -72,6 +72,57 @@ impl Scenario {
                 *kp *= scale;
                 *ki *= scale;
             }
+            // The gain strategies' set-point and gains convert the same way;
+            // their detector, calibration and covariance set-point are
+            // looming's own settings, always in D = Vz/Z.
+            Strategy::FixedGain {
+                setpoint_per_s,
+                gain,
+                ki,
+                ..
+            } => {
+                *setpoint_per_s /= scale;
+                *gain *= scale;
+                *ki *= scale;
+            }
+            Strategy::AdaptiveGain {
+                setpoint_per_s,
+                initial_gain,
+                ki,
+                min_gain,
+                max_gain,
+                ..
+            } => {
+                *setpoint_per_s /= scale;
+                *initial_gain *= scale;
+                *ki *= scale;
+                *min_gain *= scale;
+                *max_gain *= scale;
+            }
+            Strategy::ExponentialGain {
+                setpoint_per_s,
+                initial_gain,
+                ki,
+                ..
+            } => {
+                *setpoint_per_s /= scale;
+                *initial_gain *= scale;
+                *ki *= scale;
+            }
+            Strategy::ScheduledGain {
+                setpoint_per_s,
+                gain_per_m,
+                ki,
+                min_gain,
+                max_gain,
+                ..
+            } => {
+                *setpoint_per_s /= scale;
+                *gain_per_m *= scale;
+                *ki *= scale;
+                *min_gain *= scale;
+                *max_gain *= scale;
+            }
             Strategy::OpenLoop { .. } | Strategy::ExcitationStart { .. } => {}
         }
         for run in &mut scenario.runs {

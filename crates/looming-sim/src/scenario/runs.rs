@@ -38,7 +38,11 @@ impl Scenario {
     pub fn set_setpoint(&mut self, new_setpoint: f64) {
         match &mut self.strategy {
             Strategy::ConstantDivergence { setpoint_per_s, .. }
-            | Strategy::DivergenceStart { setpoint_per_s, .. } => {
+            | Strategy::DivergenceStart { setpoint_per_s, .. }
+            | Strategy::FixedGain { setpoint_per_s, .. }
+            | Strategy::AdaptiveGain { setpoint_per_s, .. }
+            | Strategy::ExponentialGain { setpoint_per_s, .. }
+            | Strategy::ScheduledGain { setpoint_per_s, .. } => {
                 *setpoint_per_s = new_setpoint;
             }
             Strategy::OpenLoop { .. } | Strategy::ExcitationStart { .. } => {}

@@ -33,6 +33,9 @@ pub enum ScenarioError {
         /// The limit.
         limit: f64,
     },
+    /// A gain strategy's settings are refused.
+    #[error("`strategy`: {0}")]
+    Strategy(looming_core::oscillation::OscillationError),
     /// A value is out of its domain.
     #[error("`{key}` = {value} is impossible: {reason}")]
     Invalid {
@@ -131,6 +134,8 @@ pub const MAX_TOTAL_SAMPLES: f64 = 5_000_000.0;
 
 /// Most pixels of a simulated camera frame (4096 × 4096).
 pub const MAX_FRAME_PIXELS: usize = 4096 * 4096;
+/// Longest processing delay a sensor may have (samples).
+pub const MAX_SENSOR_DELAY_SAMPLES: usize = 30;
 
 fn check(
     key: &'static str,
@@ -226,6 +231,12 @@ impl Scenario {
         )?;
         self.validate_size()?;
         non_negative("timing.jitter_std_s", self.timing.jitter_std_s)?;
+        check(
+            "sensor.delay_samples",
+            self.sensor.delay_samples() as f64,
+            self.sensor.delay_samples() <= MAX_SENSOR_DELAY_SAMPLES,
+            "must be 0 to 30 samples",
+        )?;
         let vehicle = &self.vehicle;
         positive("vehicle.height_m", vehicle.height_m)?;
         finite("vehicle.wind_mps", vehicle.wind_mps)?;
@@ -412,6 +423,22 @@ impl Scenario {
                 positive("strategy.duration_s", *duration_s)?;
                 height_gains(gains)?;
                 positive("strategy.accel_limit_mps2", *accel_limit_mps2)
+            }
+            Strategy::FixedGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::AdaptiveGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::ExponentialGain {
+                accel_limit_mps2, ..
+            }
+            | Strategy::ScheduledGain {
+                accel_limit_mps2, ..
+            } => {
+                positive("strategy.accel_limit_mps2", *accel_limit_mps2)?;
+                self.gain_strategy().map_err(ScenarioError::Strategy)?;
+                Ok(())
             }
         }
     }

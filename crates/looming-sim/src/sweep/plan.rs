@@ -396,18 +396,29 @@ pub fn strategy_label(scenario: &Scenario) -> &'static str {
         Strategy::ConstantDivergence { .. } => "constant-divergence",
         Strategy::ExcitationStart { .. } => "excitation-start",
         Strategy::DivergenceStart { .. } => "divergence-start",
+        Strategy::FixedGain { .. } => "fixed-gain",
+        Strategy::AdaptiveGain { .. } => "adaptive-gain",
+        Strategy::ExponentialGain { .. } => "exponential-gain",
+        Strategy::ScheduledGain { .. } => "scheduled-gain",
     }
 }
 
 /// The label of a scenario's estimator: `ekf` (the paper's) or `bias-ekf`
-/// (with `[estimator.accel_bias]`), `+imu` when it integrates the IMU.
+/// (with `[estimator.accel_bias]`), `inverse-depth` / `inverse-depth-bias`
+/// (`state_form = "inverse-depth"`), `+imu` when it integrates the IMU.
 pub fn estimator_label(scenario: &Scenario) -> &'static str {
+    use looming_core::estimation::StateForm;
     let imu = scenario.estimator_input == crate::scenario::EstimatorInput::Imu;
-    match (scenario.estimator.accel_bias.is_some(), imu) {
-        (false, false) => "ekf",
-        (true, false) => "bias-ekf",
-        (false, true) => "ekf+imu",
-        (true, true) => "bias-ekf+imu",
+    let inverse = scenario.estimator.state_form == StateForm::InverseDepth;
+    match (inverse, scenario.estimator.accel_bias.is_some(), imu) {
+        (false, false, false) => "ekf",
+        (false, true, false) => "bias-ekf",
+        (false, false, true) => "ekf+imu",
+        (false, true, true) => "bias-ekf+imu",
+        (true, false, false) => "inverse-depth",
+        (true, true, false) => "inverse-depth-bias",
+        (true, false, true) => "inverse-depth+imu",
+        (true, true, true) => "inverse-depth-bias+imu",
     }
 }
 

@@ -177,7 +177,6 @@ fn refuse_existing(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-
 /// Runs `looming sweep`.
 pub fn run(args: &SweepArgs) -> Result<()> {
     let pool = {
