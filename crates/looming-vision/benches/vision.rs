@@ -119,17 +119,22 @@ fn benches(c: &mut Criterion) {
             distortion: [-0.12, 0.02],
             ..camera
         };
+        // `pipeline_unfiltered`: the default chain without pre-smoothing
+        // and consistency checks (`PipelineConfig::unfiltered`), their cost
+        // measured in the same run.
         let variants = [
-            ("pipeline", None),
-            ("pipeline_rotated", Some(camera)),
-            ("pipeline_rotated_distorted", Some(lens)),
+            ("pipeline", None, PipelineConfig::default()),
+            ("pipeline_unfiltered", None, PipelineConfig::unfiltered()),
+            ("pipeline_rotated", Some(camera), PipelineConfig::default()),
+            (
+                "pipeline_rotated_distorted",
+                Some(lens),
+                PipelineConfig::default(),
+            ),
         ];
-        for (name, camera) in variants {
+        for (name, camera, base) in variants {
             c.bench_with_input(BenchmarkId::new(name, &id), &frames, |b, frames| {
-                let config = PipelineConfig {
-                    camera,
-                    ..PipelineConfig::default()
-                };
+                let config = PipelineConfig { camera, ..base };
                 let mut pipeline = Pipeline::new(config).unwrap();
                 // Ping-pong through the sequence so consecutive frames are
                 // always neighbours.

@@ -6,16 +6,17 @@
 //! `no_std` + `alloc` (the default `std` feature adds `std::error::Error`).
 //!
 //! ```text
-//! frame ─▶ Pyramid ─▶ FastDetector (adaptive threshold) ─▶ corners
-//!             │                                               │ (next frame)
-//!             └──────────▶ LkTracker (forward–backward) ◀─────┘
-//!                               │ tracks
-//!                               ▼
+//! frame ─┬─▶ FastDetector (adaptive threshold) ─────────────▶ corners
+//!        │                                                     │ (next frame)
+//!        └─▶ presmoothing ─▶ Pyramid ─▶ LkTracker (forward–backward) ◀─┘
+//!                                          │ tracks
+//!                                          ▼
 //!          derotation (process_rotated: CameraModel + FrameRotation →
 //!                      virtual level pinhole camera, per track)
-//!                               │
-//!                               ▼
-//!                    DivergenceEstimator ─▶ Measurement (raw D)
+//!                                          │
+//!                                          ▼
+//!            DivergenceEstimator ─▶ consistency (track consensus,
+//!                                   history gate) ─▶ Measurement (raw D, σ̂)
 //! ```
 //!
 //! The pipeline returns the raw divergence of each frame pair: low-pass
@@ -26,13 +27,17 @@
 //! (unknown fields refused, missing ones defaulted).
 //!
 //! - [`GrayImage`] / [`GrayBuffer`] — borrowed view and owned buffer.
-//! - [`pyramid`] — Gaussian pyramid (`[1 4 6 4 1]/16`, OpenCV's `pyrDown`).
+//! - [`pyramid`] — Gaussian pyramid (`[1 4 6 4 1]/16`, OpenCV's `pyrDown`),
+//!   on the frame [`smoothing`] pre-smoothed against the interpolation bias.
 //! - [`fast`] — FAST-9 with score, 3×3 suppression, spread selection and an
 //!   adaptive threshold.
 //! - [`lk`] — pyramidal Lucas–Kanade (Bouguet) in fixed point, tracking
 //!   windows that leave the image, with a forward–backward check.
 //! - [`divergence`] — Eq. 14 (pair mean), its robust median / trimmed mean
-//!   (the default), and a RANSAC affine flow fit.
+//!   (the default), and a RANSAC affine flow fit; the pair ratio as Eq. 14
+//!   or the exact log ratio ([`RatioForm`]).
+//! - [`consistency`] — track consensus on the pairs' distance ratios, the
+//!   recent-history gate and the predicted standard error of `D`.
 //! - [`CameraModel`] — pinhole intrinsics with radial distortion;
 //!   [`Rotation3`] / [`FrameRotation`] — attitude and inter-frame rotation
 //!   (axes and signs in their docs); [`derotation`] — per-vector
@@ -73,6 +78,7 @@
 extern crate alloc;
 
 pub mod camera;
+pub mod consistency;
 pub mod derotation;
 pub mod divergence;
 mod error;
@@ -83,12 +89,14 @@ pub mod motion;
 mod pipeline;
 pub mod pyramid;
 pub mod rng;
+pub mod smoothing;
 pub mod synthetic;
 
 pub use camera::CameraModel;
+pub use consistency::{Consistency, ConsistencyConfig};
 pub use divergence::{
     DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FlowField, FlowFit, FlowFitConfig,
-    PairSampling, PairsConfig, PairsMean, RobustConfig, RobustPairs, RobustStatistic,
+    PairSampling, PairsConfig, PairsMean, RatioForm, RobustConfig, RobustPairs, RobustStatistic,
 };
 pub use error::VisionError;
 pub use fast::{AdaptiveThreshold, Corner, FastConfig, FastDetector};
@@ -97,3 +105,4 @@ pub use lk::{LkConfig, LkTracker, Track, TrackStatus};
 pub use motion::{FrameRotation, Rotation3};
 pub use pipeline::{Measurement, Pipeline, PipelineConfig, Quality};
 pub use pyramid::Pyramid;
+pub use smoothing::Presmoothing;

@@ -1,5 +1,6 @@
-//! Per-frame driver: pyramid → FAST (adaptive threshold) → Lucas–Kanade from
-//! the previous frame → divergence.
+//! Per-frame driver: pre-smoothing → pyramid → FAST (adaptive threshold, on
+//! the frame as it is) → Lucas–Kanade from the previous frame → divergence
+//! → consistency.
 //!
 //! For each frame at time `t_s` (seconds, strictly increasing), the corners
 //! detected on the *previous* frame are tracked into this one and the raw
@@ -19,16 +20,27 @@
 //! is then the camera's principal point. [`Pipeline::process`] uses the
 //! pixels as they are, centred on the image centre.
 //!
+//! With [`PipelineConfig::consistency`] (the default) the first estimate
+//! is followed by a track consensus: the tracks whose pair distances do not
+//! scale as the rest (a moving object, wrong matches on repetitive
+//! ground) are dropped and the divergence re-estimated without them, and a
+//! frame that still disagrees with the recent history (or with a prior
+//! from [`Pipeline::set_divergence_prior`]) gives no divergence
+//! ([`Quality::EstimateFailed`]); see [`crate::consistency`]. The
+//! [`Measurement`] then also carries the predicted standard error of `D`.
+//!
 //! The pipeline owns every buffer (two pyramids, detector, tracker and
 //! estimator scratch) and swaps the pyramids between frames: once warm (a
 //! few frames at a fixed size), `process` does not allocate.
 
+use crate::consistency::{Consistency, ConsistencyConfig, Verdict};
 use crate::derotation::{PairRotation, correct_tracks};
+use crate::divergence::RatioForm;
 use crate::error::require;
 use crate::{
     CameraModel, Corner, DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FastConfig,
-    FastDetector, FrameRotation, GrayImage, LkConfig, LkTracker, Pyramid, Rotation3, Track,
-    VisionError,
+    FastDetector, FrameRotation, GrayImage, LkConfig, LkTracker, Presmoothing, Pyramid, Rotation3,
+    Track, VisionError,
 };
 use alloc::vec::Vec;
 
@@ -50,6 +62,13 @@ pub struct PipelineConfig {
     /// The camera's intrinsics: required by [`Pipeline::process_rotated`],
     /// unused by [`Pipeline::process`].
     pub camera: Option<CameraModel>,
+    /// Blur of the full-resolution frame before tracking, against the
+    /// interpolation bias of sharp frames (see [`crate::smoothing`]);
+    /// corners are detected on the frame as it is.
+    pub presmoothing: Presmoothing,
+    /// Track consensus and temporal consistency (see
+    /// [`crate::consistency`]); `None` uses every tracked point.
+    pub consistency: Option<ConsistencyConfig>,
 }
 
 impl Default for PipelineConfig {
@@ -64,6 +83,20 @@ impl Default for PipelineConfig {
             min_corners: 8,
             min_tracks: 6,
             camera: None,
+            presmoothing: Presmoothing::Binomial3,
+            consistency: Some(ConsistencyConfig::default()),
+        }
+    }
+}
+
+impl PipelineConfig {
+    /// The chain as it was before pre-smoothing and the consistency checks
+    /// (the default FAST, LK and estimator, nothing else): for comparisons.
+    pub fn unfiltered() -> Self {
+        Self {
+            presmoothing: Presmoothing::None,
+            consistency: None,
+            ..Self::default()
         }
     }
 }
@@ -79,6 +112,9 @@ impl PipelineConfig {
         self.fast.validate()?;
         self.lk.validate()?;
         self.divergence.validate()?;
+        if let Some(consistency) = &self.consistency {
+            consistency.validate()?;
+        }
         require(
             self.min_corners >= 1,
             "PipelineConfig.min_corners",
@@ -142,6 +178,13 @@ pub struct Measurement {
     pub corners: usize,
     /// Of those, how many survived tracking and the forward–backward check.
     pub tracked: usize,
+    /// Of those, how many agreed with the consensus scale (all of them
+    /// without [`PipelineConfig::consistency`]).
+    pub consistent: usize,
+    /// The divergence's standard error predicted from the tracks'
+    /// agreement (1/s; with [`PipelineConfig::consistency`] and a
+    /// divergence only).
+    pub uncertainty_per_s: Option<f64>,
     /// Why there is (or is not) a divergence.
     pub quality: Quality,
 }
@@ -184,6 +227,7 @@ pub struct Pipeline {
     /// The attitude given with the previous frame, if any.
     previous_attitude: Option<Rotation3>,
     last_estimate: Option<DivergenceEstimate>,
+    consistency: Option<Consistency>,
     previous_t_s: Option<f64>,
     frame_size: Option<(usize, usize)>,
     previous_textureless: bool,
@@ -206,6 +250,7 @@ impl Pipeline {
             corrected: Vec::new(),
             previous_attitude: None,
             last_estimate: None,
+            consistency: config.consistency.map(Consistency::new).transpose()?,
             previous_t_s: None,
             frame_size: None,
             previous_textureless: false,
@@ -296,7 +341,12 @@ impl Pipeline {
                 got: size,
             });
         }
-        self.current.build(frame, self.config.lk.levels);
+        match self.config.presmoothing {
+            Presmoothing::None => self.current.build(frame, self.config.lk.levels),
+            kernel => self
+                .current
+                .build_presmoothed(frame, self.config.lk.levels, kernel),
+        }
 
         let mut measurement = Measurement {
             t_s,
@@ -304,6 +354,8 @@ impl Pipeline {
             divergence_per_s: None,
             corners: 0,
             tracked: 0,
+            consistent: 0,
+            uncertainty_per_s: None,
             quality: Quality::FirstFrame,
         };
         self.tracks.clear();
@@ -343,19 +395,64 @@ impl Pipeline {
                             [(size.0 as f32 - 1.0) * 0.5, (size.1 as f32 - 1.0) * 0.5],
                         ),
                     };
-                    self.last_estimate = self
+                    measurement.consistent = tracked;
+                    let first = self
                         .estimator
                         .estimate(tracks, centre, dt_s)
                         .filter(|e| e.divergence_per_s.is_finite());
+                    self.last_estimate = match (&mut self.consistency, first) {
+                        (Some(consistency), Some(first)) => {
+                            let form = ratio_form(&self.config.divergence);
+                            let prediction = consistency.prediction(t_s);
+                            let mut estimate = Some(first);
+                            if let Some(consensus) = consistency.consensus(
+                                tracks,
+                                first.divergence_per_s,
+                                prediction,
+                                dt_s,
+                                form,
+                            ) {
+                                if consensus.kept >= self.config.min_tracks {
+                                    measurement.consistent = consensus.kept;
+                                    if consensus.kept < tracked {
+                                        estimate = self
+                                            .estimator
+                                            .estimate(consistency.kept(), centre, dt_s)
+                                            .filter(|e| e.divergence_per_s.is_finite());
+                                    }
+                                    measurement.uncertainty_per_s =
+                                        Some(consensus.uncertainty_per_s(dt_s))
+                                            .filter(|u| u.is_finite());
+                                }
+                            }
+                            match estimate {
+                                Some(e)
+                                    if consistency.judge(t_s, e.divergence_per_s, prediction)
+                                        != Verdict::Rejected =>
+                                {
+                                    Some(e)
+                                }
+                                _ => None,
+                            }
+                        }
+                        (_, first) => first,
+                    };
                     match self.last_estimate {
                         Some(estimate) => {
                             measurement.divergence_per_s = Some(estimate.divergence_per_s);
                             measurement.quality = Quality::Good;
                         }
-                        None => measurement.quality = Quality::EstimateFailed,
+                        None => {
+                            measurement.uncertainty_per_s = None;
+                            measurement.quality = Quality::EstimateFailed;
+                        }
                     }
                 }
             }
+        }
+
+        if let Some(consistency) = &mut self.consistency {
+            consistency.end_frame();
         }
 
         // Detect on this frame, for tracking into the next one.
@@ -363,7 +460,12 @@ impl Pipeline {
             debug_assert!(false, "a built pyramid has its full-resolution level");
             return Ok(measurement);
         };
-        let found = self.detector.detect(level0).len();
+        // Corners on the frame as it is (pre-smoothing would weaken them).
+        let detect_on = match self.config.presmoothing {
+            Presmoothing::None => level0,
+            _ => frame,
+        };
+        let found = self.detector.detect(detect_on).len();
         self.previous_textureless = found < self.config.min_corners
             && (self.detector.at_min_threshold() || low_contrast(&self.current, &self.config));
         core::mem::swap(&mut self.previous, &mut self.current);
@@ -378,6 +480,9 @@ impl Pipeline {
     pub fn reset(&mut self) {
         self.detector.reset();
         self.estimator.reset();
+        if let Some(consistency) = &mut self.consistency {
+            consistency.reset();
+        }
         self.tracks.clear();
         self.corrected.clear();
         self.previous_attitude = None;
@@ -405,6 +510,16 @@ impl Pipeline {
         self.detector.corners()
     }
 
+    /// Sets a prediction of the next frame's divergence (1/s) from the
+    /// caller's estimator (e.g. the EKF's `Vz / Z`), used by the
+    /// consistency check in place of the recent history for that frame
+    /// only; ignored without [`PipelineConfig::consistency`].
+    pub fn set_divergence_prior(&mut self, divergence_per_s: Option<f64>) {
+        if let Some(consistency) = &mut self.consistency {
+            consistency.set_prior(divergence_per_s);
+        }
+    }
+
     /// The FAST threshold the next frame will use (gray levels).
     pub fn fast_threshold(&self) -> u8 {
         self.detector.threshold()
@@ -414,6 +529,16 @@ impl Pipeline {
     /// field for [`DivergenceMethod::FlowFit`]).
     pub fn last_estimate(&self) -> Option<&DivergenceEstimate> {
         self.last_estimate.as_ref()
+    }
+}
+
+/// The pair ratio the estimator of `method` uses (the flow fit's affine
+/// model is read as Eq. 14).
+fn ratio_form(method: &DivergenceMethod) -> RatioForm {
+    match method {
+        DivergenceMethod::PairsMean(config) => config.form,
+        DivergenceMethod::Robust(config) => config.form,
+        DivergenceMethod::FlowFit(_) => RatioForm::Eq14,
     }
 }
 

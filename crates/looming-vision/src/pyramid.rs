@@ -22,6 +22,7 @@ use alloc::vec::Vec;
 
 use wide::{i16x8, u8x16, u16x8};
 
+use crate::smoothing::{Presmoothing, presmooth};
 use crate::{GrayBuffer, GrayImage};
 
 /// Levels are not built below this width or height (pixels).
@@ -51,6 +52,13 @@ pub struct Pyramid {
     row_scratch: Vec<u16>,
 }
 
+/// How level 0 is made from the frame.
+#[derive(Clone, Copy)]
+enum LevelZero {
+    Copy,
+    Smoothed(Presmoothing),
+}
+
 impl Pyramid {
     /// An empty pyramid.
     pub fn new() -> Self {
@@ -61,6 +69,16 @@ impl Pyramid {
     /// Coarser levels are skipped once a side would drop below
     /// [`MIN_LEVEL_SIZE`].
     pub fn build(&mut self, image: GrayImage<'_>, levels: usize) {
+        self.build_with(image, levels, LevelZero::Copy);
+    }
+
+    /// [`Pyramid::build`] with level 0 the frame blurred by `kernel`
+    /// (see [`crate::smoothing`]); the coarser levels follow from it.
+    pub fn build_presmoothed(&mut self, image: GrayImage<'_>, levels: usize, kernel: Presmoothing) {
+        self.build_with(image, levels, LevelZero::Smoothed(kernel));
+    }
+
+    fn build_with(&mut self, image: GrayImage<'_>, levels: usize, level_zero: LevelZero) {
         let levels = levels.clamp(1, MAX_LEVELS);
         while self.buffers.len() < levels {
             self.buffers.push(GrayBuffer::default());
@@ -68,7 +86,10 @@ impl Pyramid {
         let Some(first) = self.buffers.first_mut() else {
             return;
         };
-        first.copy_from(image);
+        match level_zero {
+            LevelZero::Copy => first.copy_from(image),
+            LevelZero::Smoothed(kernel) => presmooth(image, kernel, first, &mut self.row_scratch),
+        }
         let mut built = 1;
         while built < levels {
             let (below, above) = self.buffers.split_at_mut(built);

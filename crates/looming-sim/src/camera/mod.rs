@@ -7,10 +7,12 @@
 //! and back, [`Texture`] holds the ground's gray values in metres with a
 //! mip-map against aliasing ([`TextureKind`] for built-in procedural
 //! ones), and [`Renderer`] draws frames into a caller's buffer with the
-//! sensor effects of [`RenderOptions`].
+//! sensor effects of [`RenderOptions`]; [`MovingPatch`] adds a moving
+//! object to the scene ([`Renderer::render_with_patch`]).
 
 mod error;
 mod options;
+mod patch;
 mod pinhole;
 mod pose;
 mod procedural;
@@ -19,6 +21,7 @@ mod texture;
 
 pub use error::RenderError;
 pub use options::{BrightnessChange, MAX_BLUR_SIGMA_PX, MAX_SUPERSAMPLING, RenderOptions};
+pub use patch::MovingPatch;
 pub use pinhole::{DEFAULT_HEIGHT_PX, DEFAULT_HORIZONTAL_FOV_RAD, DEFAULT_WIDTH_PX, PinholeCamera};
 pub use pose::CameraPose;
 pub use procedural::{

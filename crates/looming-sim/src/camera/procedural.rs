@@ -19,6 +19,14 @@
 //! - [`TextureKind::Grass`]: thin blades (about 1/40 of the tile long, two
 //!   texels wide, random directions) over dark noisy soil, lighter and
 //!   darker in patches of 1/8 to 1/32 of the tile.
+//! - [`TextureKind::Tiles`]: square tiles of 1/64 of the tile side with
+//!   2-texel dark joints, every tile carrying *the same* speckled motif
+//!   (value noise of the seed, identical from tile to tile): strongly
+//!   repetitive ground, like paving, where a tracker can lock onto the
+//!   neighbouring period.
+//! - [`TextureKind::Sand`]: the gravel's pebbles and grain squeezed into
+//!   about ±12 gray levels around 110 (std ≈ 5): low-contrast but
+//!   natural-looking ground, with structure at several scales.
 //!
 //! Gray values are 0..=255.
 
@@ -60,6 +68,17 @@ const CHECKER_LIGHT_GRAY: f32 = 215.0;
 const GRASS_BLADE_LENGTH_PER_TILE: f64 = 1.0 / 40.0;
 const GRASS_BLADE_WIDTH_TEXELS: f64 = 2.0;
 const GRASS_BLADES_PER_TEXEL: f64 = 1.0 / 60.0;
+/// Repetitive tiles per tile side, joint width (texels) and joint gray.
+const TILES_PER_SIDE: usize = 64;
+const TILE_JOINT_TEXELS: usize = 2;
+const TILE_JOINT_GRAY: f64 = 55.0;
+/// Repetitive tiles: mean gray and standard deviation of the motif.
+const TILE_MEAN_GRAY: f64 = 150.0;
+const TILE_STD_GRAY: f64 = 35.0;
+/// Sand: mean gray, standard deviation and largest deviation (gray levels).
+const SAND_MEAN_GRAY: f64 = 110.0;
+const SAND_STD_GRAY: f64 = 5.0;
+const SAND_SPAN_GRAY: f64 = 12.0;
 
 /// The built-in procedural textures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -74,20 +93,26 @@ pub enum TextureKind {
     Checker,
     /// Grass blades over dark soil.
     Grass,
+    /// Identical square tiles with dark joints: repetitive ground.
+    Tiles,
+    /// Low-contrast pebbles and grain (±12 gray levels).
+    Sand,
 }
 
 impl TextureKind {
     /// Every kind, in documentation order.
-    pub const ALL: [Self; 5] = [
+    pub const ALL: [Self; 7] = [
         Self::Fine,
         Self::Coarse,
         Self::LowContrast,
         Self::Checker,
         Self::Grass,
+        Self::Tiles,
+        Self::Sand,
     ];
 
     /// The name used on the command line (`fine`, `coarse`, `low-contrast`,
-    /// `checker`, `grass`).
+    /// `checker`, `grass`, `tiles`, `sand`).
     pub fn name(self) -> &'static str {
         match self {
             Self::Fine => "fine",
@@ -95,6 +120,8 @@ impl TextureKind {
             Self::LowContrast => "low-contrast",
             Self::Checker => "checker",
             Self::Grass => "grass",
+            Self::Tiles => "tiles",
+            Self::Sand => "sand",
         }
     }
 }
@@ -155,6 +182,16 @@ impl Texture {
             TextureKind::Coarse => gravel(size_px, seed),
             TextureKind::Checker => checker(size_px),
             TextureKind::Grass => grass(size_px, seed),
+            TextureKind::Tiles => tiles(size_px, seed),
+            TextureKind::Sand => {
+                let mut values = standardized(gravel(size_px, seed));
+                for value in &mut values {
+                    let deviation =
+                        (SAND_STD_GRAY * f64::from(*value)).clamp(-SAND_SPAN_GRAY, SAND_SPAN_GRAY);
+                    *value = (SAND_MEAN_GRAY + deviation) as f32;
+                }
+                values
+            }
         };
         Self::from_values(values, size_px, size_px, width_m)
     }
@@ -324,6 +361,30 @@ fn checker(size: usize) -> Vec<f32> {
         .collect()
 }
 
+/// Repetitive tiles: `TILES_PER_SIDE` square tiles per side, each the
+/// same motif (value noise of `seed` on one tile, so it repeats exactly)
+/// framed by dark joints at its top and left edges.
+fn tiles(size: usize, seed: u64) -> Vec<f32> {
+    let tiles = TILES_PER_SIDE.min(size / 4).max(1);
+    let period = (size / tiles).max(1);
+    let motif = to_gray(
+        standardized(value_noise(period, seed ^ 0x711E, 2, period / 2, 0.8)),
+        TILE_MEAN_GRAY,
+        TILE_STD_GRAY,
+    );
+    let joint = TILE_JOINT_TEXELS.min(period / 4);
+    (0..size * size)
+        .map(|index| {
+            let (i, j) = ((index % size) % period, (index / size) % period);
+            if i < joint || j < joint {
+                TILE_JOINT_GRAY as f32
+            } else {
+                motif[j * period + i]
+            }
+        })
+        .collect()
+}
+
 /// Grass: random blades (thick segments, anti-aliased) drawn one over the
 /// other on dark noisy soil, wrapping at the tile edge.
 fn grass(size: usize, seed: u64) -> Vec<f32> {
@@ -445,10 +506,35 @@ mod tests {
             TextureKind::Coarse,
             TextureKind::Checker,
             TextureKind::Grass,
+            TextureKind::Tiles,
         ] {
             let (_, std) = stats(&Texture::procedural(kind, 256, 1.0, 1).unwrap());
             assert!(std > 30.0, "{kind:?} {std}");
         }
+        let sand = Texture::procedural(TextureKind::Sand, 256, 1.0, 1).unwrap();
+        let (mean, std) = stats(&sand);
+        assert!(
+            (mean - 110.0).abs() < 2.0 && std > 3.0 && std < 7.0,
+            "sand {mean} {std}"
+        );
+    }
+
+    /// Every tile of the repetitive texture is the same: shifting by one
+    /// tile period (in texels) gives the same value.
+    #[test]
+    fn tiles_repeat_with_their_period() {
+        let size = 256;
+        let texture = Texture::procedural(TextureKind::Tiles, size, 1.0, 5).unwrap();
+        let period_m = 1.0 / (size / 4).min(TILES_PER_SIDE) as f64;
+        let mut rng = SplitMix64::new(9);
+        let mut varies = false;
+        for _ in 0..200 {
+            let (x, y) = (rng.next_f64(), rng.next_f64());
+            let here = texture.sample(x, y, 0.0);
+            assert!((here - texture.sample(x + 3.0 * period_m, y - period_m, 0.0)).abs() < 1e-3);
+            varies |= (here - texture.sample(x + 0.37 * period_m, y, 0.0)).abs() > 5.0;
+        }
+        assert!(varies);
     }
 
     #[test]

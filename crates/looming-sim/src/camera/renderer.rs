@@ -27,6 +27,7 @@ use looming_core::rng::SplitMix64;
 
 use super::error::RenderError;
 use super::options::RenderOptions;
+use super::patch::MovingPatch;
 use super::pinhole::PinholeCamera;
 use super::pose::CameraPose;
 use super::texture::{MipLevel, Tap, Texture};
@@ -124,6 +125,44 @@ impl Renderer {
         frame_index: u64,
         out: &mut [u8],
     ) -> Result<(), RenderError> {
+        self.render_with_patch(texture, pose, None, t_s, frame_index, out)
+    }
+
+    /// [`Renderer::render`] with a moving object in view: the pixels that
+    /// `patch` covers at `t_s` show it instead of the ground (see
+    /// [`MovingPatch`]), before blur, brightness and noise.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use looming_sim::camera::{CameraPose, MovingPatch, PinholeCamera, RenderOptions, Renderer, Texture, TextureKind};
+    ///
+    /// let texture = Texture::procedural(TextureKind::Fine, 256, 2.0, 1)?;
+    /// let mut renderer = Renderer::new(PinholeCamera::default(), RenderOptions::default())?;
+    /// // A band a third of the image wide, drifting right at 30 px/s.
+    /// let patch = MovingPatch {
+    ///     origin_px: [60.0, 0.0],
+    ///     size_px: [107.0, 240.0],
+    ///     velocity_px_per_s: [30.0, 0.0],
+    ///     texture_origin_m: [0.7, 0.3],
+    ///     footprint_m: 0.004,
+    /// };
+    /// let mut frame = vec![0u8; renderer.camera().pixel_count()];
+    /// renderer.render_with_patch(&texture, CameraPose::at_height(2.0), Some(&patch), 0.1, 3, &mut frame)?;
+    /// # Ok::<(), looming_sim::camera::RenderError>(())
+    /// ```
+    pub fn render_with_patch(
+        &mut self,
+        texture: &Texture,
+        pose: CameraPose,
+        patch: Option<&MovingPatch>,
+        t_s: f64,
+        frame_index: u64,
+        out: &mut [u8],
+    ) -> Result<(), RenderError> {
+        if let Some(patch) = patch {
+            patch.validate()?;
+        }
         if out.len() != self.camera.pixel_count() {
             return Err(RenderError::BufferSize {
                 expected: self.camera.pixel_count(),
@@ -147,6 +186,9 @@ impl Renderer {
             self.sample_texture(texture, &pose);
         } else {
             self.sample_texture_tilted(texture, &pose);
+        }
+        if let Some(patch) = patch {
+            patch.draw(texture, t_s, self.camera.width_px, &mut self.image);
         }
         if !self.blur_kernel.is_empty() {
             self.blur();

@@ -11,7 +11,7 @@ pub enum ScenarioError {
     Parse(String),
     /// `sensor.texture` names no built-in texture.
     #[error(
-        "`sensor.texture` = {0:?} is not a built-in texture (fine, coarse, low-contrast, checker)"
+        "`sensor.texture` = {0:?} is not a built-in texture (fine, coarse, low-contrast, checker, grass, tiles, sand)"
     )]
     UnknownTexture(String),
     /// The `[sensor.imu]` settings are refused by the IMU.

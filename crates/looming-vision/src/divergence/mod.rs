@@ -38,6 +38,7 @@
 
 mod all_pairs;
 pub mod flow_fit;
+pub mod form;
 pub mod pairs;
 pub mod robust;
 
@@ -47,6 +48,7 @@ use crate::rng::SeededRng;
 
 use crate::{Track, VisionError};
 pub use flow_fit::{FlowField, FlowFit, FlowFitConfig};
+pub use form::RatioForm;
 pub use pairs::{PairSampling, PairsConfig, PairsMean};
 pub use robust::{RobustConfig, RobustPairs, RobustStatistic};
 
@@ -239,11 +241,18 @@ pub(crate) fn for_each_pair<T>(
 /// when `d_prev ≥ min_baseline_px` (and > 0).
 #[inline]
 pub fn pair_ratio(a: &Track, b: &Track, min_baseline_px: f64) -> Option<f64> {
+    pair_sample(a, b, min_baseline_px, RatioForm::Eq14)
+}
+
+/// The pair's sample in `form` ([`RatioForm::from_distances`]) when
+/// `d_prev ≥ min_baseline_px` (and > 0) and the sample is finite.
+#[inline]
+pub fn pair_sample(a: &Track, b: &Track, min_baseline_px: f64, form: RatioForm) -> Option<f64> {
     let (prev_sq, curr_sq) = squared_distances(a, b);
     let d_prev = libm::sqrt(prev_sq);
     let d_curr = libm::sqrt(curr_sq);
-    let ratio = (d_prev - d_curr) / d_prev;
-    (d_prev > 0.0 && d_prev >= min_baseline_px && ratio.is_finite()).then_some(ratio)
+    let sample = form.from_distances(d_prev, d_curr);
+    (d_prev > 0.0 && d_prev >= min_baseline_px && sample.is_finite()).then_some(sample)
 }
 
 /// Squared ratio of the distances of a pair, `q = d_curr² / d_prev²`, when

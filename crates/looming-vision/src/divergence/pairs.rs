@@ -10,7 +10,7 @@
 
 use crate::rng::SeededRng;
 
-use super::{DivergenceEstimate, for_each_pair, pair_ratio};
+use super::{DivergenceEstimate, RatioForm, for_each_pair, pair_sample};
 use crate::error::require;
 use crate::{Track, VisionError};
 
@@ -39,6 +39,8 @@ pub struct PairsConfig {
     pub min_baseline_px: f64,
     /// Seed of the random pair generator.
     pub seed: u64,
+    /// The pair ratio: the paper's Eq. 14 (default) or the exact log ratio.
+    pub form: RatioForm,
 }
 
 /// Checks a minimum baseline: finite and non-negative (pixels).
@@ -78,6 +80,7 @@ impl Default for PairsConfig {
             sampling: PairSampling::All,
             min_baseline_px: 0.0,
             seed: 0x5EED,
+            form: RatioForm::Eq14,
         }
     }
 }
@@ -127,7 +130,8 @@ impl PairsMean {
         }
         let baseline = self.config.min_baseline_px;
         let (mut sum, mut count) = (0.0f64, 0usize);
-        let ratio = |a: &Track, b: &Track| pair_ratio(a, b, baseline);
+        let form = self.config.form;
+        let ratio = |a: &Track, b: &Track| pair_sample(a, b, baseline, form);
         for_each_pair(tracks, self.config.sampling, &mut self.rng, ratio, |r| {
             sum += r;
             count += 1;

@@ -14,8 +14,7 @@ use crate::rng::SeededRng;
 use super::all_pairs::AllPairs;
 use super::pairs::validate_baseline;
 use super::{
-    DivergenceEstimate, PairSampling, for_each_pair, pair_ratio, pair_square_ratio,
-    ratio_from_square_ratio,
+    DivergenceEstimate, PairSampling, RatioForm, for_each_pair, pair_sample, pair_square_ratio,
 };
 use crate::error::require;
 use crate::{Track, VisionError};
@@ -48,6 +47,9 @@ pub struct RobustConfig {
     pub max_pairs: usize,
     /// Seed of the random pair generator.
     pub seed: u64,
+    /// The pair ratio: the paper's Eq. 14 or the exact log ratio (see
+    /// [`RatioForm`]).
+    pub form: RatioForm,
 }
 
 impl RobustConfig {
@@ -81,6 +83,7 @@ impl Default for RobustConfig {
             min_baseline_px: 20.0,
             max_pairs: 2000,
             seed: 0x5EED,
+            form: RatioForm::Eq14,
         }
     }
 }
@@ -149,6 +152,7 @@ impl RobustPairs {
             PairSampling::Random { pairs: max_pairs }
         };
         let values = &mut self.values;
+        let form = self.config.form;
         let (statistic, count) = match self.config.statistic {
             // The median of the ratios is the ratio of the median squared
             // ratio (a decreasing map): no square root per pair.
@@ -166,13 +170,13 @@ impl RobustPairs {
                 };
                 let count = square_ratios.len();
                 (
-                    median_of_monotone(square_ratios, ratio_from_square_ratio)?,
+                    median_of_monotone(square_ratios, |q| form.from_square_ratio(q))?,
                     count,
                 )
             }
             RobustStatistic::TrimmedMean { trim_fraction } => {
                 values.reserve(all_pairs.min(max_pairs));
-                let ratio = |a: &Track, b: &Track| pair_ratio(a, b, baseline);
+                let ratio = |a: &Track, b: &Track| pair_sample(a, b, baseline, form);
                 for_each_pair(tracks, sampling, &mut self.rng, ratio, |r| values.push(r));
                 (trimmed_mean(values, trim_fraction)?, values.len())
             }
@@ -231,7 +235,7 @@ pub fn trimmed_mean(values: &mut [f64], trim_fraction: f64) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::divergence::test_tracks::scaled_tracks;
-    use crate::divergence::{PairsConfig, PairsMean};
+    use crate::divergence::{PairsConfig, PairsMean, pair_ratio};
 
     const DT: f64 = 1.0 / 30.0;
 

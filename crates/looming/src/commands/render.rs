@@ -141,7 +141,8 @@ pub struct RenderArgs {
     /// Duration (s): frames from t = 0 to t = duration.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
-    /// Ground texture: fine, coarse (gravel), low-contrast, checker, grass, or an
+    /// Ground texture: fine, coarse (gravel), low-contrast, checker, grass, tiles
+    /// (repetitive), sand (low-contrast pebbles), or an
     /// image file (PNG/JPEG; write ./fine for a file named like a kind).
     #[arg(long, default_value = "fine")]
     texture: String,

@@ -1,0 +1,352 @@
+//! Divergence accuracy of the vision chain against the renderer's ground
+//! truth, per ground texture, frame rate, height, divergence and blur, and
+//! with a moving object in view.
+//!
+//! Each case is a constant-divergence descent `Z = Z0 · e^(D t)` (so the
+//! truth of every frame pair is `ln(Z_k / Z_(k−1)) / dt = D`) with a slow
+//! sideways drift (about 0.3 px per frame at 30 fps), 320×240 frames of the
+//! default 60° camera over a 2 m tile of 1024 texels, 16 frames.
+//!
+//! The full table (before = [`PipelineConfig::unfiltered`], the chain
+//! without pre-smoothing, log ratio and consistency checks; after = the
+//! default):
+//!
+//! ```text
+//! cargo test -p looming-sim --test divergence_accuracy -- --ignored --nocapture
+//! ```
+#![allow(clippy::unwrap_used, missing_docs)]
+
+use std::collections::HashMap;
+
+use looming_sim::camera::{
+    CameraPose, MovingPatch, PinholeCamera, RenderOptions, Renderer, Texture, TextureKind,
+};
+use looming_vision::{
+    ConsistencyConfig, DivergenceMethod, GrayImage, Pipeline, PipelineConfig, Presmoothing,
+    RatioForm, RobustConfig,
+};
+
+const FRAMES: usize = 16;
+const TILE_M: f64 = 2.0;
+const TILE_PX: usize = 1024;
+
+/// One rendered approach.
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    texture: TextureKind,
+    fps: f64,
+    height0_m: f64,
+    divergence_per_s: f64,
+    blur_px: f64,
+}
+
+/// Error figures of one configuration on one case.
+#[derive(Clone, Copy, Debug, Default)]
+struct Stats {
+    /// RMS error of the measured pairs (1/s); NaN when none was measured.
+    rms_per_s: f64,
+    /// Mean error (1/s).
+    bias_per_s: f64,
+    /// Fraction of the frame pairs measured.
+    measured: f64,
+    /// Mean predicted standard error over the measured pairs (1/s).
+    uncertainty_per_s: f64,
+}
+
+struct Textures(HashMap<(TextureKind, u64), Texture>);
+
+impl Textures {
+    fn get(&mut self, kind: TextureKind, seed: u64) -> &Texture {
+        self.0
+            .entry((kind, seed))
+            .or_insert_with(|| Texture::procedural(kind, TILE_PX, TILE_M, seed).unwrap())
+    }
+}
+
+/// The frames of `case` over `texture`, with `patch` in view if given.
+fn render(
+    texture: &Texture,
+    case: &Case,
+    patch: Option<&MovingPatch>,
+    frames: usize,
+) -> Vec<Vec<u8>> {
+    let options = RenderOptions {
+        blur_sigma_px: case.blur_px,
+        ..RenderOptions::default()
+    };
+    let mut renderer = Renderer::new(PinholeCamera::default(), options).unwrap();
+    (0..frames)
+        .map(|k| {
+            let t_s = k as f64 / case.fps;
+            let height_m = case.height0_m * (case.divergence_per_s * t_s).exp();
+            let pose = CameraPose {
+                x_m: 0.035 * case.height0_m * t_s,
+                y_m: 0.3 + 0.01 * case.height0_m * t_s,
+                ..CameraPose::at_height(height_m)
+            };
+            let mut frame = vec![0u8; renderer.camera().pixel_count()];
+            renderer
+                .render_with_patch(texture, pose, patch, t_s, k as u64, &mut frame)
+                .unwrap();
+            frame
+        })
+        .collect()
+}
+
+/// Runs `config` over `frames` (`fps`), against the constant truth.
+fn evaluate(frames: &[Vec<u8>], fps: f64, truth_per_s: f64, config: PipelineConfig) -> Stats {
+    let camera = PinholeCamera::default();
+    let mut pipeline = Pipeline::new(config).unwrap();
+    let (mut sum, mut sum_sq, mut uncertainty, mut measured) = (0.0, 0.0, 0.0, 0usize);
+    for (k, frame) in frames.iter().enumerate() {
+        let image = GrayImage::from_slice(frame, camera.width_px, camera.height_px).unwrap();
+        let m = pipeline.process(image, k as f64 / fps).unwrap();
+        if let Some(d) = m.divergence_per_s {
+            let e = d - truth_per_s;
+            sum += e;
+            sum_sq += e * e;
+            uncertainty += m.uncertainty_per_s.unwrap_or(f64::NAN);
+            measured += 1;
+        }
+    }
+    let n = measured as f64;
+    Stats {
+        rms_per_s: if measured > 0 {
+            (sum_sq / n).sqrt()
+        } else {
+            f64::NAN
+        },
+        bias_per_s: sum / n,
+        measured: n / (frames.len() - 1) as f64,
+        uncertainty_per_s: uncertainty / n,
+    }
+}
+
+/// The variants compared in the table: before, each change alone, after.
+fn variants() -> Vec<(&'static str, PipelineConfig)> {
+    let before = PipelineConfig::unfiltered();
+    let log = |config: PipelineConfig| PipelineConfig {
+        divergence: DivergenceMethod::Robust(RobustConfig {
+            form: RatioForm::LogRatio,
+            ..RobustConfig::default()
+        }),
+        ..config
+    };
+    vec![
+        ("before (unfiltered)", before),
+        (
+            "+ pre-smoothing [1 2 1]",
+            PipelineConfig {
+                presmoothing: Presmoothing::Binomial3,
+                ..before
+            },
+        ),
+        (
+            "+ pre-smoothing [1 4 6 4 1]",
+            PipelineConfig {
+                presmoothing: Presmoothing::Binomial5,
+                ..before
+            },
+        ),
+        ("+ log ratio", log(before)),
+        (
+            "+ consistency",
+            PipelineConfig {
+                consistency: Some(ConsistencyConfig::default()),
+                ..before
+            },
+        ),
+        ("after (default)", PipelineConfig::default()),
+    ]
+}
+
+fn format_rms(stats: &Stats) -> String {
+    if stats.rms_per_s.is_finite() {
+        format!("{:.4}", stats.rms_per_s)
+    } else {
+        "—".to_owned()
+    }
+}
+
+fn table_cases() -> Vec<Case> {
+    let mut cases = Vec::new();
+    for texture in [
+        TextureKind::Fine,
+        TextureKind::Coarse,
+        TextureKind::Grass,
+        TextureKind::LowContrast,
+        TextureKind::Checker,
+        TextureKind::Tiles,
+        TextureKind::Sand,
+    ] {
+        for blur_px in [0.0, 1.0] {
+            for fps in [30.0, 60.0] {
+                for height0_m in [0.3, 1.0, 5.0] {
+                    for divergence_per_s in [-0.05, -0.2, -0.5] {
+                        cases.push(Case {
+                            texture,
+                            fps,
+                            height0_m,
+                            divergence_per_s,
+                            blur_px,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    cases
+}
+
+/// The whole table (slow: 252 cases × 6 variants). Prints the markdown of
+/// `docs/benchmarks.md`.
+#[test]
+#[ignore = "slow: the full accuracy table; run with -- --ignored --nocapture"]
+fn accuracy_table() {
+    let mut textures = Textures(HashMap::new());
+    let variants = variants();
+    let cases = table_cases();
+    let mut results: Vec<Vec<Stats>> = Vec::new();
+    println!(
+        "| texture | blur | fps | Z0 (m) | D (1/s) | before RMS | after RMS | after bias | after σ̂ | measured before / after |"
+    );
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    for case in &cases {
+        let frames = render(textures.get(case.texture, 1), case, None, FRAMES);
+        let row: Vec<Stats> = variants
+            .iter()
+            .map(|(_, config)| evaluate(&frames, case.fps, case.divergence_per_s, *config))
+            .collect();
+        let (before, after) = (&row[0], &row[row.len() - 1]);
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:+.4} | {:.4} | {:.0} % / {:.0} % |",
+            case.texture.name(),
+            if case.blur_px > 0.0 {
+                "σ 1 px"
+            } else {
+                "sharp"
+            },
+            case.fps,
+            case.height0_m,
+            case.divergence_per_s,
+            format_rms(before),
+            format_rms(after),
+            after.bias_per_s,
+            after.uncertainty_per_s,
+            100.0 * before.measured,
+            100.0 * after.measured,
+        );
+        results.push(row);
+    }
+    println!();
+    println!(
+        "| variant | RMS over all measured pairs | median of per-case RMS | cases measured | pairs measured |"
+    );
+    println!("| --- | --- | --- | --- | --- |");
+    for (index, (name, _)) in variants.iter().enumerate() {
+        let column: Vec<Stats> = results.iter().map(|row| row[index]).collect();
+        let measured: Vec<&Stats> = column.iter().filter(|s| s.rms_per_s.is_finite()).collect();
+        let total = measured
+            .iter()
+            .map(|s| s.rms_per_s * s.rms_per_s * s.measured)
+            .sum::<f64>()
+            / measured.iter().map(|s| s.measured).sum::<f64>();
+        let mut rms: Vec<f64> = measured.iter().map(|s| s.rms_per_s).collect();
+        rms.sort_by(f64::total_cmp);
+        let pairs = column.iter().map(|s| s.measured).sum::<f64>() / column.len() as f64;
+        println!(
+            "| {name} | {:.4} | {:.4} | {} of {} | {:.1} % |",
+            total.sqrt(),
+            rms.get(rms.len() / 2).copied().unwrap_or(f64::NAN),
+            measured.len(),
+            column.len(),
+            100.0 * pairs
+        );
+    }
+    println!();
+    println!("| texture | before: median RMS | after: median RMS | after: median σ̂ |");
+    println!("| --- | --- | --- | --- |");
+    for texture in TextureKind::ALL {
+        let median = |index: usize, f: fn(&Stats) -> f64| {
+            let mut values: Vec<f64> = cases
+                .iter()
+                .zip(&results)
+                .filter(|(case, _)| case.texture == texture)
+                .map(|(_, row)| f(&row[index]))
+                .filter(|v| v.is_finite())
+                .collect();
+            values.sort_by(f64::total_cmp);
+            values.get(values.len() / 2).copied().unwrap_or(f64::NAN)
+        };
+        let last = variants.len() - 1;
+        println!(
+            "| {} | {:.4} | {:.4} | {:.4} |",
+            texture.name(),
+            median(0, |s| s.rms_per_s),
+            median(last, |s| s.rms_per_s),
+            median(last, |s| s.uncertainty_per_s),
+        );
+    }
+}
+
+/// A band a third of the view wide, at a constant distance (divergence 0),
+/// drifting right at 1 px per frame, showing the ground texture at the
+/// ground's scale at the start: the hardest moving object.
+fn moving_band(case: &Case) -> MovingPatch {
+    let camera = PinholeCamera::default();
+    MovingPatch {
+        origin_px: [60.0, 0.0],
+        size_px: [camera.width_px as f64 / 3.0, camera.height_px as f64],
+        velocity_px_per_s: [case.fps, 0.0],
+        texture_origin_m: [0.71, 1.13],
+        footprint_m: camera.pixel_footprint_m(case.height0_m),
+    }
+}
+
+/// A moving object covering a third of the view: the divergence error
+/// stays within 2× that of the same flight without it, on three textures.
+#[test]
+fn moving_object_keeps_the_error_within_twice_the_static_scene() {
+    let mut textures = Textures(HashMap::new());
+    for texture in [TextureKind::Fine, TextureKind::Coarse, TextureKind::Grass] {
+        let case = Case {
+            texture,
+            fps: 30.0,
+            height0_m: 2.0,
+            divergence_per_s: -0.3,
+            blur_px: 1.0,
+        };
+        let frames = 61;
+        let ground = textures.get(texture, 3);
+        let static_frames = render(ground, &case, None, frames);
+        let moving_frames = render(ground, &case, Some(&moving_band(&case)), frames);
+        let truth = case.divergence_per_s;
+        let config = PipelineConfig::default();
+        let still = evaluate(&static_frames, case.fps, truth, config);
+        let moving = evaluate(&moving_frames, case.fps, truth, config);
+        let before = evaluate(
+            &moving_frames,
+            case.fps,
+            truth,
+            PipelineConfig::unfiltered(),
+        );
+        eprintln!(
+            "{}: static {:.4}, moving object {:.4} ({:.0} % measured), before {:.4}",
+            texture.name(),
+            still.rms_per_s,
+            moving.rms_per_s,
+            100.0 * moving.measured,
+            before.rms_per_s
+        );
+        assert!(
+            still.measured > 0.95 && moving.measured > 0.9,
+            "{texture:?}"
+        );
+        assert!(
+            moving.rms_per_s <= 2.0 * still.rms_per_s,
+            "{texture:?}: {} vs static {}",
+            moving.rms_per_s,
+            still.rms_per_s
+        );
+    }
+}
