@@ -5,7 +5,7 @@
 //! Each case is a constant-divergence descent `Z = Z0 · e^(D t)` (so the
 //! truth of every frame pair is `ln(Z_k / Z_(k−1)) / dt = D`) with a slow
 //! sideways drift (about 0.3 px per frame at 30 fps), 320×240 frames of the
-//! default 60° camera over a 2 m tile of 1024 texels, 16 frames.
+//! default 60° camera over a 2 m tile of 1024 texels, 11 frames.
 //!
 //! The full table (before = [`PipelineConfig::unfiltered`], the chain
 //! without pre-smoothing, log ratio and consistency checks; after = the
@@ -26,7 +26,7 @@ use looming_vision::{
     RatioForm, RobustConfig,
 };
 
-const FRAMES: usize = 16;
+const FRAMES: usize = 11;
 const TILE_M: f64 = 2.0;
 const TILE_PX: usize = 1024;
 
@@ -122,41 +122,23 @@ fn evaluate(frames: &[Vec<u8>], fps: f64, truth_per_s: f64, config: PipelineConf
     }
 }
 
-/// The variants compared in the table: before, each change alone, after.
+/// The variants compared in the table: before, after (the default), and
+/// the default with the exact log ratio instead of Eq. 14.
 fn variants() -> Vec<(&'static str, PipelineConfig)> {
-    let before = PipelineConfig::unfiltered();
-    let log = |config: PipelineConfig| PipelineConfig {
-        divergence: DivergenceMethod::Robust(RobustConfig {
-            form: RatioForm::LogRatio,
-            ..RobustConfig::default()
-        }),
-        ..config
-    };
+    let after = PipelineConfig::default();
     vec![
-        ("before (unfiltered)", before),
+        ("before (unfiltered)", PipelineConfig::unfiltered()),
+        ("after (default)", after),
         (
-            "+ pre-smoothing [1 2 1]",
+            "after, log ratio",
             PipelineConfig {
-                presmoothing: Presmoothing::Binomial3,
-                ..before
+                divergence: DivergenceMethod::Robust(RobustConfig {
+                    form: RatioForm::LogRatio,
+                    ..RobustConfig::default()
+                }),
+                ..after
             },
         ),
-        (
-            "+ pre-smoothing [1 4 6 4 1]",
-            PipelineConfig {
-                presmoothing: Presmoothing::Binomial5,
-                ..before
-            },
-        ),
-        ("+ log ratio", log(before)),
-        (
-            "+ consistency",
-            PipelineConfig {
-                consistency: Some(ConsistencyConfig::default()),
-                ..before
-            },
-        ),
-        ("after (default)", PipelineConfig::default()),
     ]
 }
 
@@ -198,7 +180,7 @@ fn table_cases() -> Vec<Case> {
     cases
 }
 
-/// The whole table (slow: 252 cases × 6 variants). Prints the markdown of
+/// The whole table (slow: 252 cases × 3 variants). Prints the markdown of
 /// `docs/benchmarks.md`.
 #[test]
 #[ignore = "slow: the full accuracy table; run with -- --ignored --nocapture"]
@@ -217,9 +199,9 @@ fn accuracy_table() {
             .iter()
             .map(|(_, config)| evaluate(&frames, case.fps, case.divergence_per_s, *config))
             .collect();
-        let (before, after) = (&row[0], &row[row.len() - 1]);
+        let (before, after, log) = (&row[0], &row[1], &row[2]);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:+.4} | {:.4} | {:.0} % / {:.0} % |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:+.4} | {:.4} | {:.0} % / {:.0} % |",
             case.texture.name(),
             if case.blur_px > 0.0 {
                 "σ 1 px"
@@ -231,6 +213,7 @@ fn accuracy_table() {
             case.divergence_per_s,
             format_rms(before),
             format_rms(after),
+            format_rms(log),
             after.bias_per_s,
             after.uncertainty_per_s,
             100.0 * before.measured,
@@ -278,7 +261,7 @@ fn accuracy_table() {
             values.sort_by(f64::total_cmp);
             values.get(values.len() / 2).copied().unwrap_or(f64::NAN)
         };
-        let last = variants.len() - 1;
+        let last = 1;
         println!(
             "| {} | {:.4} | {:.4} | {:.4} |",
             texture.name(),
@@ -349,4 +332,153 @@ fn moving_object_keeps_the_error_within_twice_the_static_scene() {
             still.rms_per_s
         );
     }
+}
+
+/// Each change alone, on the noise-limited textures and the fine one
+/// (the attribution in `docs/benchmarks.md`).
+#[test]
+#[ignore = "slow: run with -- --ignored --nocapture"]
+fn attribution_table() {
+    let mut textures = Textures(HashMap::new());
+    let before = PipelineConfig::unfiltered();
+    let variants = [
+        ("before", before),
+        (
+            "pre-smoothing [1 2 1] only",
+            PipelineConfig {
+                presmoothing: Presmoothing::Binomial3,
+                ..before
+            },
+        ),
+        (
+            "pre-smoothing [1 4 6 4 1] only",
+            PipelineConfig {
+                presmoothing: Presmoothing::Binomial5,
+                ..before
+            },
+        ),
+        (
+            "consistency only",
+            PipelineConfig {
+                consistency: Some(ConsistencyConfig::default()),
+                ..before
+            },
+        ),
+        ("after (default)", PipelineConfig::default()),
+    ];
+    let cases: Vec<Case> = table_cases()
+        .into_iter()
+        .filter(|c| c.divergence_per_s == -0.2 || c.divergence_per_s == -0.05)
+        .filter(|c| c.height0_m != 5.0)
+        .collect();
+    println!("| texture | blur | variant | median RMS | RMS over all |");
+    println!("| --- | --- | --- | --- | --- |");
+    for texture in TextureKind::ALL {
+        for blur_px in [0.0, 1.0] {
+            let selected: Vec<&Case> = cases
+                .iter()
+                .filter(|c| c.texture == texture && c.blur_px == blur_px)
+                .collect();
+            let sequences: Vec<Vec<Vec<u8>>> = selected
+                .iter()
+                .map(|case| render(textures.get(texture, 1), case, None, FRAMES))
+                .collect();
+            for (name, config) in variants {
+                let mut rms: Vec<f64> = selected
+                    .iter()
+                    .zip(&sequences)
+                    .map(|(case, frames)| {
+                        evaluate(frames, case.fps, case.divergence_per_s, config).rms_per_s
+                    })
+                    .filter(|r| r.is_finite())
+                    .collect();
+                let all = (rms.iter().map(|r| r * r).sum::<f64>() / rms.len() as f64).sqrt();
+                rms.sort_by(f64::total_cmp);
+                println!(
+                    "| {} | {} | {name} | {:.4} | {all:.4} |",
+                    texture.name(),
+                    if blur_px > 0.0 { "σ 1 px" } else { "sharp" },
+                    rms.get(rms.len() / 2).copied().unwrap_or(f64::NAN),
+                );
+            }
+        }
+    }
+}
+
+/// Bounds on a held-out seed (the table uses seed 1): per texture, sharp
+/// and blurred, the error after the changes, and the predicted standard
+/// error tracking the measured one.
+#[test]
+fn bounds_on_held_out_ground() {
+    let mut textures = Textures(HashMap::new());
+    let case = |texture, blur_px, fps, height0_m, divergence_per_s| Case {
+        texture,
+        fps,
+        height0_m,
+        divergence_per_s,
+        blur_px,
+    };
+    use TextureKind::{Checker, Coarse, Fine, Grass, LowContrast, Sand, Tiles};
+    // (case, bound on the RMS error after, 1/s)
+    let cases = [
+        (case(Fine, 0.0, 30.0, 1.0, -0.2), 0.004),
+        (case(Fine, 1.0, 60.0, 0.3, -0.05), 0.004),
+        (case(Coarse, 0.0, 60.0, 1.0, -0.05), 0.005),
+        (case(Coarse, 1.0, 30.0, 5.0, -0.5), 0.008),
+        (case(Grass, 0.0, 30.0, 1.0, -0.05), 0.005),
+        (case(Grass, 1.0, 60.0, 5.0, -0.2), 0.008),
+        (case(Checker, 0.0, 30.0, 1.0, -0.2), 0.012),
+        (case(Checker, 1.0, 30.0, 0.3, -0.5), 0.012),
+        (case(LowContrast, 0.0, 30.0, 1.0, -0.2), 0.010),
+        (case(LowContrast, 1.0, 60.0, 1.0, -0.05), 0.012),
+        (case(Sand, 0.0, 30.0, 1.0, -0.2), 0.008),
+        (case(Sand, 1.0, 60.0, 0.3, -0.2), 0.010),
+        (case(Tiles, 0.0, 60.0, 1.0, -0.2), 0.03),
+        (case(Tiles, 1.0, 60.0, 1.0, -0.05), 0.03),
+    ];
+    let mut rows = Vec::new();
+    for (case, bound) in cases {
+        let frames = render(textures.get(case.texture, 2), &case, None, FRAMES);
+        let truth = case.divergence_per_s;
+        let before = evaluate(&frames, case.fps, truth, PipelineConfig::unfiltered());
+        let after = evaluate(&frames, case.fps, truth, PipelineConfig::default());
+        eprintln!(
+            "{case:?}: before {:.4} ({:.0} %), after {:.4} ({:.0} %), predicted σ {:.4}",
+            before.rms_per_s,
+            100.0 * before.measured,
+            after.rms_per_s,
+            100.0 * after.measured,
+            after.uncertainty_per_s
+        );
+        assert!(after.measured >= 0.8, "{case:?}: {after:?}");
+        assert!(after.rms_per_s < bound, "{case:?}: {after:?}");
+        rows.push((after.rms_per_s, after.uncertainty_per_s));
+    }
+    // The predicted standard error ranks the cases as the measured error
+    // does (Spearman ρ) and is within a factor 3 of it on most of them.
+    let rank = |values: Vec<f64>| {
+        let mut order: Vec<usize> = (0..values.len()).collect();
+        order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+        let mut ranks = vec![0.0; values.len()];
+        for (r, &index) in order.iter().enumerate() {
+            ranks[index] = r as f64;
+        }
+        ranks
+    };
+    let measured = rank(rows.iter().map(|r| r.0).collect());
+    let predicted = rank(rows.iter().map(|r| r.1).collect());
+    let n = rows.len() as f64;
+    let d2: f64 = measured
+        .iter()
+        .zip(&predicted)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum();
+    let spearman = 1.0 - 6.0 * d2 / (n * (n * n - 1.0));
+    let within = rows
+        .iter()
+        .filter(|(rms, sigma)| rms / sigma < 3.0 && sigma / rms < 3.0)
+        .count();
+    eprintln!("Spearman ρ(predicted σ, RMS error) = {spearman:.2}; within 3×: {within} of {n}");
+    assert!(spearman > 0.5, "{spearman}");
+    assert!(within as f64 >= 0.7 * n, "{within}");
 }

@@ -44,6 +44,10 @@ use crate::{
 };
 use alloc::vec::Vec;
 
+/// Below [`PipelineConfig::presmoothing_min_gradient`] by this much (gray
+/// levels per pixel), pre-smoothing, once on, turns off.
+pub const PRESMOOTHING_HYSTERESIS: f64 = 1.0;
+
 /// Settings of the whole chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -66,6 +70,12 @@ pub struct PipelineConfig {
     /// interpolation bias of sharp frames (see [`crate::smoothing`]);
     /// corners are detected on the frame as it is.
     pub presmoothing: Presmoothing,
+    /// Frames are pre-smoothed only while their mean absolute neighbour
+    /// difference ([`crate::smoothing::mean_abs_gradient`], gray levels per
+    /// pixel) is at least this (with a hysteresis of
+    /// [`PRESMOOTHING_HYSTERESIS`] below it, so that the two frames of a pair
+    /// are built alike); 0 smooths every frame.
+    pub presmoothing_min_gradient: f64,
     /// Track consensus and temporal consistency (see
     /// [`crate::consistency`]); `None` uses every tracked point.
     pub consistency: Option<ConsistencyConfig>,
@@ -84,6 +94,7 @@ impl Default for PipelineConfig {
             min_tracks: 6,
             camera: None,
             presmoothing: Presmoothing::Binomial3,
+            presmoothing_min_gradient: 6.0,
             consistency: Some(ConsistencyConfig::default()),
         }
     }
@@ -115,6 +126,12 @@ impl PipelineConfig {
         if let Some(consistency) = &self.consistency {
             consistency.validate()?;
         }
+        require(
+            self.presmoothing_min_gradient.is_finite() && self.presmoothing_min_gradient >= 0.0,
+            "PipelineConfig.presmoothing_min_gradient",
+            self.presmoothing_min_gradient,
+            "finite, ≥ 0",
+        )?;
         require(
             self.min_corners >= 1,
             "PipelineConfig.min_corners",
@@ -231,6 +248,8 @@ pub struct Pipeline {
     previous_t_s: Option<f64>,
     frame_size: Option<(usize, usize)>,
     previous_textureless: bool,
+    /// Whether the last frame was pre-smoothed (for the hysteresis).
+    smoothing: bool,
 }
 
 impl Pipeline {
@@ -254,6 +273,7 @@ impl Pipeline {
             previous_t_s: None,
             frame_size: None,
             previous_textureless: false,
+            smoothing: true,
         })
     }
 
@@ -341,11 +361,21 @@ impl Pipeline {
                 got: size,
             });
         }
-        match self.config.presmoothing {
-            Presmoothing::None => self.current.build(frame, self.config.lk.levels),
-            kernel => self
-                .current
-                .build_presmoothed(frame, self.config.lk.levels, kernel),
+        let smooth = self.config.presmoothing != Presmoothing::None && {
+            let min = self.config.presmoothing_min_gradient;
+            let threshold = if self.smoothing {
+                min - PRESMOOTHING_HYSTERESIS
+            } else {
+                min
+            };
+            min <= 0.0 || crate::smoothing::mean_abs_gradient(frame) >= threshold
+        };
+        if smooth {
+            let kernel = self.config.presmoothing;
+            self.current
+                .build_presmoothed(frame, self.config.lk.levels, kernel);
+        } else {
+            self.current.build(frame, self.config.lk.levels);
         }
 
         let mut measurement = Measurement {
@@ -402,38 +432,21 @@ impl Pipeline {
                         .filter(|e| e.divergence_per_s.is_finite());
                     self.last_estimate = match (&mut self.consistency, first) {
                         (Some(consistency), Some(first)) => {
-                            let form = ratio_form(&self.config.divergence);
-                            let prediction = consistency.prediction(t_s);
-                            let mut estimate = Some(first);
-                            if let Some(consensus) = consistency.consensus(
+                            let frame = PairFrame {
                                 tracks,
-                                first.divergence_per_s,
-                                prediction,
+                                centre,
+                                t_s,
                                 dt_s,
-                                form,
-                            ) {
-                                if consensus.kept >= self.config.min_tracks {
-                                    measurement.consistent = consensus.kept;
-                                    if consensus.kept < tracked {
-                                        estimate = self
-                                            .estimator
-                                            .estimate(consistency.kept(), centre, dt_s)
-                                            .filter(|e| e.divergence_per_s.is_finite());
-                                    }
-                                    measurement.uncertainty_per_s =
-                                        Some(consensus.uncertainty_per_s(dt_s))
-                                            .filter(|u| u.is_finite());
-                                }
-                            }
-                            match estimate {
-                                Some(e)
-                                    if consistency.judge(t_s, e.divergence_per_s, prediction)
-                                        != Verdict::Rejected =>
-                                {
-                                    Some(e)
-                                }
-                                _ => None,
-                            }
+                            };
+                            let (min_tracks, method) =
+                                (self.config.min_tracks, &self.config.divergence);
+                            let checked = Checked {
+                                estimator: &mut self.estimator,
+                                consistency,
+                                min_tracks,
+                                form: ratio_form(method),
+                            };
+                            checked.estimate(&frame, first, &mut measurement)
                         }
                         (_, first) => first,
                     };
@@ -461,10 +474,7 @@ impl Pipeline {
             return Ok(measurement);
         };
         // Corners on the frame as it is (pre-smoothing would weaken them).
-        let detect_on = match self.config.presmoothing {
-            Presmoothing::None => level0,
-            _ => frame,
-        };
+        let detect_on = if smooth { frame } else { level0 };
         let found = self.detector.detect(detect_on).len();
         self.previous_textureless = found < self.config.min_corners
             && (self.detector.at_min_threshold() || low_contrast(&self.current, &self.config));
@@ -472,6 +482,7 @@ impl Pipeline {
         self.previous_attitude = rotation.and_then(|(_, rotation)| rotation.attitude);
         self.previous_t_s = Some(t_s);
         self.frame_size = Some(size);
+        self.smoothing = smooth;
         Ok(measurement)
     }
 
@@ -490,6 +501,7 @@ impl Pipeline {
         self.previous_t_s = None;
         self.frame_size = None;
         self.previous_textureless = false;
+        self.smoothing = true;
     }
 
     /// The tracks of the last frame pair, in image pixels (empty on a
@@ -529,6 +541,61 @@ impl Pipeline {
     /// field for [`DivergenceMethod::FlowFit`]).
     pub fn last_estimate(&self) -> Option<&DivergenceEstimate> {
         self.last_estimate.as_ref()
+    }
+}
+
+/// One frame pair's tracks as the estimator sees them.
+struct PairFrame<'a> {
+    tracks: &'a [Track],
+    centre: [f32; 2],
+    t_s: f64,
+    dt_s: f64,
+}
+
+/// The estimator with the consistency checks of [`crate::consistency`].
+struct Checked<'a> {
+    estimator: &'a mut DivergenceEstimator,
+    consistency: &'a mut Consistency,
+    min_tracks: usize,
+    form: RatioForm,
+}
+
+impl Checked<'_> {
+    /// The frame's divergence after the track consensus and the history
+    /// gate, from its `first` estimate on every track; fills the
+    /// measurement's `consistent` and `uncertainty_per_s`. `None` when the
+    /// gate rejects the frame.
+    fn estimate(
+        self,
+        frame: &PairFrame<'_>,
+        first: DivergenceEstimate,
+        measurement: &mut Measurement,
+    ) -> Option<DivergenceEstimate> {
+        let prediction = self.consistency.prediction(frame.t_s);
+        let consensus = self.consistency.consensus(
+            frame.tracks,
+            first.divergence_per_s,
+            prediction,
+            frame.dt_s,
+            self.form,
+        );
+        let mut estimate = Some(first);
+        if let Some(consensus) = consensus.filter(|c| c.kept >= self.min_tracks) {
+            if consensus.kept < measurement.tracked {
+                estimate = self
+                    .estimator
+                    .estimate(self.consistency.kept(), frame.centre, frame.dt_s)
+                    .filter(|e| e.divergence_per_s.is_finite());
+            }
+            measurement.consistent = consensus.kept;
+            measurement.uncertainty_per_s =
+                Some(consensus.uncertainty_per_s(frame.dt_s)).filter(|u| u.is_finite());
+        }
+        let estimate = estimate?;
+        let verdict = self
+            .consistency
+            .judge(frame.t_s, estimate.divergence_per_s, prediction);
+        (verdict != Verdict::Rejected).then_some(estimate)
     }
 }
 

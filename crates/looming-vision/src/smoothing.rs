@@ -49,6 +49,38 @@ impl Presmoothing {
     }
 }
 
+/// Rows sampled by [`mean_abs_gradient`]: one in this many.
+const GRADIENT_ROW_STEP: usize = 4;
+
+/// Mean absolute horizontal difference of neighbouring pixels (gray levels
+/// per pixel) over every [`GRADIENT_ROW_STEP`]-th row: the frame's
+/// sharpness and contrast together. Pre-smoothing helps sharp, contrasted
+/// frames; on low-contrast ground (a few gray levels) the blurred frame,
+/// rounded back to 8 bits, loses more to quantisation than the
+/// interpolation bias it removes, so the pipeline smooths only frames whose
+/// figure reaches [`crate::PipelineConfig::presmoothing_min_gradient`].
+pub fn mean_abs_gradient(image: GrayImage<'_>) -> f64 {
+    let (mut sum, mut count) = (0u64, 0u64);
+    for y in (0..image.height()).step_by(GRADIENT_ROW_STEP) {
+        let row = image.row(y);
+        let (left, right) = (
+            &row[..row.len().saturating_sub(1)],
+            row.get(1..).unwrap_or(&[]),
+        );
+        sum += left
+            .iter()
+            .zip(right)
+            .map(|(&a, &b)| u64::from(a.abs_diff(b)))
+            .sum::<u64>();
+        count += left.len() as u64;
+    }
+    if count == 0 {
+        0.0
+    } else {
+        sum as f64 / count as f64
+    }
+}
+
 /// Reflects `index` into `0..len` without repeating the edge.
 #[inline]
 fn reflect101(index: isize, len: usize) -> usize {
@@ -175,6 +207,19 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn gradient_measures_contrast() {
+        let flat = GrayBuffer::new(16, 8).unwrap();
+        assert_eq!(mean_abs_gradient(flat.view()), 0.0);
+        let stripes: Vec<u8> = (0..16 * 8)
+            .map(|i| if i % 2 == 0 { 10 } else { 30 })
+            .collect();
+        let stripes = GrayBuffer::from_vec(stripes, 16, 8).unwrap();
+        assert_eq!(mean_abs_gradient(stripes.view()), 20.0);
+        let one = GrayBuffer::new(1, 1).unwrap();
+        assert_eq!(mean_abs_gradient(one.view()), 0.0);
     }
 
     #[test]
