@@ -122,13 +122,21 @@ fn evaluate(frames: &[Vec<u8>], fps: f64, truth_per_s: f64, config: PipelineConf
     }
 }
 
-/// The variants compared in the table: before, after (the default), and
-/// the default with the exact log ratio instead of Eq. 14.
+/// The variants compared in the table: before, after (the default), the
+/// default with the exact log ratio instead of Eq. 14, and with the
+/// (contrast-gated) `[1 2 1]` pre-smoothing.
 fn variants() -> Vec<(&'static str, PipelineConfig)> {
     let after = PipelineConfig::default();
     vec![
         ("before (unfiltered)", PipelineConfig::unfiltered()),
         ("after (default)", after),
+        (
+            "after, pre-smoothing [1 2 1]",
+            PipelineConfig {
+                presmoothing: Presmoothing::Binomial3,
+                ..after
+            },
+        ),
         (
             "after, log ratio",
             PipelineConfig {
@@ -180,7 +188,7 @@ fn table_cases() -> Vec<Case> {
     cases
 }
 
-/// The whole table (slow: 252 cases × 3 variants). Prints the markdown of
+/// The whole table (slow: 252 cases × 4 variants). Prints the markdown of
 /// `docs/benchmarks.md`.
 #[test]
 #[ignore = "slow: the full accuracy table; run with -- --ignored --nocapture"]
@@ -199,9 +207,9 @@ fn accuracy_table() {
             .iter()
             .map(|(_, config)| evaluate(&frames, case.fps, case.divergence_per_s, *config))
             .collect();
-        let (before, after, log) = (&row[0], &row[1], &row[2]);
+        let (before, after, smoothed, log) = (&row[0], &row[1], &row[2], &row[3]);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:+.4} | {:.4} | {:.0} % / {:.0} % |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:+.4} | {:.4} | {:.0} % / {:.0} % |",
             case.texture.name(),
             if case.blur_px > 0.0 {
                 "σ 1 px"
@@ -213,6 +221,7 @@ fn accuracy_table() {
             case.divergence_per_s,
             format_rms(before),
             format_rms(after),
+            format_rms(smoothed),
             format_rms(log),
             after.bias_per_s,
             after.uncertainty_per_s,

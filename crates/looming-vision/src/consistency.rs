@@ -10,19 +10,21 @@
 //! most of its partners.
 //!
 //! **Track consensus.** The reference scale `s_ref` is the candidate most
-//! pairs agree with (within `search_tolerance_px`): the frame's first
-//! estimate, the ratios of a few long pairs, and the prediction (below),
-//! which is preferred when nearly as well supported; refined as the median
-//! ratio of its agreeing pairs. This is the mode of the pair ratios, not
-//! their median: a moving object carrying 40 % of the corners moves the
-//! median (its own pairs and the mixed ones do not scale as the ground's)
-//! but not the mode. Then the noise scale
-//! `σ` of the pair residuals is taken from their 20th percentile (robust
-//! as long as about half the tracks are good: a quarter of the pairs are
-//! then good-good), a pair agrees when `|e_ij| ≤ max(agreement_floor_px,
-//! agreement_sigmas · σ)`, and a track is kept when it agrees with at
-//! least `min_support` of the best-supported track's share of partners.
-//! The divergence is then re-estimated on the kept tracks only.
+//! pairs at least 30 px long agree with (within `search_tolerance_px`):
+//! the frame's first estimate and, unless most long pairs already agree
+//! with it, the ratios of a few long pairs; the prediction (below) is
+//! preferred while about half as many tracks agree with it. It is refined
+//! as the least-squares scale of its agreeing pairs. This is the mode of
+//! the pair ratios, not their median: a moving object carrying 40 % of
+//! the corners moves the median (its own pairs and the mixed ones do not
+//! scale as the ground's) but not the mode. Each track is then voted on
+//! twice: a pair agrees when `|e_ij|` is within the search tolerance, then
+//! within `max(agreement_floor_px, agreement_sigmas · σ)` with `σ` the
+//! noise of the pairs the first vote kept (from their mean `|e|`, `σ·√(2/π)`
+//! for a normal `e`); a track is kept when it agrees with at least
+//! `min_support` of the best-supported track's count of partners. The
+//! divergence is then re-estimated on the kept tracks when a tenth or
+//! more were dropped.
 //!
 //! **Temporal consistency.** The last [`HISTORY_LEN`] accepted
 //! divergences, if not older than `history_max_age_s`, give a prediction
@@ -48,8 +50,8 @@ use crate::divergence::RatioForm;
 use crate::error::require;
 use crate::{Track, VisionError};
 
-/// The 20th percentile of `|e|` for a zero-mean normal `e` of unit σ.
-const HALF_NORMAL_P20: f64 = 0.2533;
+/// `σ / E|e|` for a zero-mean normal `e`: `√(π/2)`.
+const MEAN_TO_SIGMA: f64 = 1.253_314_137_315_500_3;
 
 /// Pair ratios tried as the reference scale, besides the frame's first
 /// estimate and the prediction.
@@ -58,6 +60,10 @@ pub const SCALE_CANDIDATES: usize = 24;
 /// Pairs at least this far apart (pixels, previous frame) give the
 /// candidate scales: their ratio is precise.
 const LONG_PAIR_PX: f32 = 60.0;
+
+/// The first estimate is kept as the reference, without trying other
+/// candidates, when at least this share of the long pairs agree with it.
+const WELL_SUPPORTED: f64 = 0.6;
 
 /// Pairs at least this far apart (pixels, previous frame) vote for the
 /// reference scale.
@@ -181,6 +187,15 @@ impl Consensus {
     }
 }
 
+/// Distances (pixels) from point `i` of `(xs, ys)` to every later point.
+fn distances<'a>(xs: &'a [f32], ys: &'a [f32], i: usize) -> impl Iterator<Item = f32> + 'a {
+    let (ax, ay) = (xs[i], ys[i]);
+    xs[i + 1..].iter().zip(&ys[i + 1..]).map(move |(&bx, &by)| {
+        let (dx, dy) = (bx - ax, by - ay);
+        (dx * dx + dy * dy).sqrt()
+    })
+}
+
 /// Median of a few values (sorted in place); `None` when empty.
 fn small_median(values: &mut [f64]) -> Option<f64> {
     values.sort_unstable_by(f64::total_cmp);
@@ -213,8 +228,6 @@ pub struct Consistency {
     d_prev: Vec<f32>,
     d_curr: Vec<f32>,
     residuals: Vec<f32>,
-    /// Scratch for the order statistics.
-    upper: Vec<f32>,
     support: Vec<u32>,
     kept: Vec<Track>,
     history: [(f64, f64); HISTORY_LEN],
@@ -233,7 +246,6 @@ impl Consistency {
             d_prev: Vec::new(),
             d_curr: Vec::new(),
             residuals: Vec::new(),
-            upper: Vec::new(),
             support: Vec::new(),
             kept: Vec::new(),
             history: [(0.0, 0.0); HISTORY_LEN],
@@ -380,14 +392,8 @@ impl Consistency {
         self.d_curr.clear();
         let [x0, y0, x1, y1] = &self.xs;
         for i in 0..n {
-            let (ax0, ay0, ax1, ay1) = (x0[i], y0[i], x1[i], y1[i]);
-            let rest = (&x0[i + 1..], &y0[i + 1..], &x1[i + 1..], &y1[i + 1..]);
-            for (((&bx0, &by0), &bx1), &by1) in rest.0.iter().zip(rest.1).zip(rest.2).zip(rest.3) {
-                let (dx0, dy0) = (bx0 - ax0, by0 - ay0);
-                let (dx1, dy1) = (bx1 - ax1, by1 - ay1);
-                self.d_prev.push((dx0 * dx0 + dy0 * dy0).sqrt());
-                self.d_curr.push((dx1 * dx1 + dy1 * dy1).sqrt());
-            }
+            self.d_prev.extend(distances(x0, y0, i));
+            self.d_curr.extend(distances(x1, y1, i));
         }
         let pairs = self.d_prev.len();
         // The reference scale: the candidate most pairs agree with.
@@ -403,14 +409,23 @@ impl Consistency {
         };
         let first = to_scale(first_per_s);
         let mut best = (first, support(first, &self.d_prev, &self.d_curr));
-        let long = self.d_prev.iter().zip(&self.d_curr).enumerate();
-        let long = long.filter(|(_, (p, _))| **p >= LONG_PAIR_PX);
-        let stride = (pairs / SCALE_CANDIDATES).max(1);
-        for (_, (&p, &c)) in long.filter(|(index, _)| index % stride == 0) {
-            let scale = c / p;
-            let count = support(scale, &self.d_prev, &self.d_curr);
-            if count > best.1 {
-                best = (scale, count);
+        // Candidates only when the first estimate is poorly supported (a
+        // static scene: most long pairs agree with it already).
+        let long_pairs = self
+            .d_prev
+            .iter()
+            .filter(|&&p| p >= SUPPORT_PAIR_PX)
+            .count();
+        if (best.1 as f64) < WELL_SUPPORTED * long_pairs as f64 {
+            let long = self.d_prev.iter().zip(&self.d_curr).enumerate();
+            let long = long.filter(|(_, (p, _))| **p >= LONG_PAIR_PX);
+            let stride = (pairs / SCALE_CANDIDATES).max(1);
+            for (_, (&p, &c)) in long.filter(|(index, _)| index % stride == 0) {
+                let scale = c / p;
+                let count = support(scale, &self.d_prev, &self.d_curr);
+                if count > best.1 {
+                    best = (scale, count);
+                }
             }
         }
         if let Some(prediction) = prediction_per_s {
@@ -420,21 +435,19 @@ impl Consistency {
                 best = (scale, count);
             }
         }
-        // Refined: the median ratio of the agreeing pairs.
-        self.upper.clear();
+        // Refined: the least-squares scale of the agreeing pairs,
+        // Σ c·p / Σ p² (no division per pair).
+        let (mut cross, mut square) = (0.0f64, 0.0f64);
         for (&p, &c) in self.d_prev.iter().zip(&self.d_curr) {
-            if p > 0.0 && (c - best.0 * p).abs() <= search {
-                self.upper.push(c / p);
-            }
+            let agree = (c - best.0 * p).abs() <= search;
+            let weight = if agree { f64::from(p) } else { 0.0 };
+            cross += weight * f64::from(c);
+            square += weight * f64::from(p);
         }
-        let scale = match self.upper.len() {
-            0 => best.0,
-            count => {
-                *self
-                    .upper
-                    .select_nth_unstable_by(count / 2, f32::total_cmp)
-                    .1
-            }
+        let scale = if square > 0.0 {
+            (cross / square) as f32
+        } else {
+            best.0
         };
         if !scale.is_finite() {
             return None;
@@ -447,8 +460,7 @@ impl Consistency {
                 .map(|(&p, &c)| (c - scale * p).abs()),
         );
         // The first vote within the search tolerance, the second within
-        // the noise of the pairs the first kept (σ from their 20th
-        // percentile: for a half-normal |e|, P20 = 0.2533 σ).
+        // the noise of the pairs the first kept.
         let mut noise_px = 0.0;
         let mut needed = 1;
         for pass in 0..CONSENSUS_PASSES {
@@ -459,39 +471,50 @@ impl Consistency {
                     .agreement_floor_px
                     .max(self.config.agreement_sigmas * noise_px) as f32
             };
-            // Agreeing partners of each track.
+            // Agreeing partners of each track (branch-free, row by row).
             self.support.clear();
             self.support.resize(n, 0);
-            let mut residuals = self.residuals.iter();
+            let mut offset = 0;
             for i in 0..n {
-                for j in i + 1..n {
-                    if residuals.next().is_some_and(|&e| e <= tolerance) {
-                        self.support[i] += 1;
-                        self.support[j] += 1;
-                    }
+                let row = &self.residuals[offset..offset + n - i - 1];
+                let (head, tail) = self.support.split_at_mut(i + 1);
+                let mut count = 0u32;
+                for (support, &e) in tail.iter_mut().zip(row) {
+                    let agree = u32::from(e <= tolerance);
+                    *support += agree;
+                    count += agree;
                 }
+                head[i] += count;
+                offset += row.len();
             }
             let most = self.support.iter().copied().max().unwrap_or(0);
             needed = ((self.config.min_support * f64::from(most)).ceil() as u32).max(1);
             let kept = self.support.iter().filter(|&&s| s >= needed).count();
-            if kept < 2 {
+            // The last pass keeps the noise of the pairs the one before
+            // kept (one order statistic less per frame).
+            if kept < 2 || pass + 1 == CONSENSUS_PASSES {
                 break;
             }
-            // The noise scale of the kept pairs.
-            self.upper.clear();
-            let mut residuals = self.residuals.iter();
+            // The noise scale of the kept pairs within the search
+            // tolerance: their mean |e| is σ·√(2/π) while σ is well below
+            // the tolerance.
+            let (mut sum, mut count) = (0.0f64, 0u32);
+            let mut offset = 0;
             for i in 0..n {
-                for j in i + 1..n {
-                    let e = residuals.next().copied().unwrap_or(f32::INFINITY);
-                    if self.support[i] >= needed && self.support[j] >= needed {
-                        self.upper.push(e);
-                    }
+                let row = &self.residuals[offset..offset + n - i - 1];
+                offset += row.len();
+                if self.support[i] < needed {
+                    continue;
+                }
+                for (&support, &e) in self.support[i + 1..].iter().zip(row) {
+                    let keep = support >= needed && e <= search;
+                    sum += f64::from(if keep { e } else { 0.0 });
+                    count += u32::from(keep);
                 }
             }
-            let count = self.upper.len();
-            let rank = (count / 5).min(count - 1);
-            let (_, &mut p20, _) = self.upper.select_nth_unstable_by(rank, f32::total_cmp);
-            noise_px = f64::from(p20) / HALF_NORMAL_P20;
+            if count > 0 {
+                noise_px = sum / f64::from(count) * MEAN_TO_SIGMA;
+            }
         }
         self.kept.clear();
         let tracked = tracks.iter().filter(|t| t.is_tracked());

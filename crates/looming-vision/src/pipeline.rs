@@ -44,6 +44,10 @@ use crate::{
 };
 use alloc::vec::Vec;
 
+/// The divergence is re-estimated on the consensus's tracks when it kept
+/// fewer than this share of the tracked points.
+const REESTIMATE_BELOW: f64 = 0.9;
+
 /// Below [`PipelineConfig::presmoothing_min_gradient`] by this much (gray
 /// levels per pixel), pre-smoothing, once on, turns off.
 pub const PRESMOOTHING_HYSTERESIS: f64 = 1.0;
@@ -93,7 +97,7 @@ impl Default for PipelineConfig {
             min_corners: 8,
             min_tracks: 6,
             camera: None,
-            presmoothing: Presmoothing::Binomial3,
+            presmoothing: Presmoothing::None,
             presmoothing_min_gradient: 6.0,
             consistency: Some(ConsistencyConfig::default()),
         }
@@ -581,7 +585,9 @@ impl Checked<'_> {
         );
         let mut estimate = Some(first);
         if let Some(consensus) = consensus.filter(|c| c.kept >= self.min_tracks) {
-            if consensus.kept < measurement.tracked {
+            // A few dropped tracks barely move the median: re-estimate only
+            // when a tenth of them or more were dropped.
+            if (consensus.kept as f64) < REESTIMATE_BELOW * measurement.tracked as f64 {
                 estimate = self
                     .estimator
                     .estimate(self.consistency.kept(), frame.centre, frame.dt_s)
