@@ -1,5 +1,6 @@
-//! Per-frame driver: pyramid → FAST (adaptive threshold) → Lucas–Kanade from
-//! the previous frame → divergence.
+//! Per-frame driver: pre-smoothing → pyramid → FAST (adaptive threshold, on
+//! the frame as it is) → Lucas–Kanade from the previous frame → divergence
+//! → consistency.
 //!
 //! For each frame at time `t_s` (seconds, strictly increasing), the corners
 //! detected on the *previous* frame are tracked into this one and the raw
@@ -19,19 +20,38 @@
 //! is then the camera's principal point. [`Pipeline::process`] uses the
 //! pixels as they are, centred on the image centre.
 //!
+//! With [`PipelineConfig::consistency`] (the default) the first estimate
+//! is followed by a track consensus: the tracks whose pair distances do not
+//! scale as the rest (a moving object, wrong matches on repetitive
+//! ground) are dropped and the divergence re-estimated without them, and a
+//! frame that still disagrees with the recent history (or with a prior
+//! from [`Pipeline::set_divergence_prior`]) gives no divergence
+//! ([`Quality::EstimateFailed`]); see [`crate::consistency`]. The
+//! [`Measurement`] then also carries the predicted standard error of `D`.
+//!
 //! The pipeline owns every buffer (two pyramids, detector, tracker and
 //! estimator scratch) and swaps the pyramids between frames: once warm (a
 //! few frames at a fixed size), `process` does not allocate.
 
+use crate::consistency::{Consistency, ConsistencyConfig, Verdict};
 use crate::derotation::{PairRotation, correct_tracks};
+use crate::divergence::RatioForm;
 use crate::error::require;
 use crate::gray_levels::GrayLevelSample;
 use crate::{
     CameraModel, Corner, DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FastConfig,
-    FastDetector, FrameRotation, GrayImage, LkConfig, LkTracker, Pyramid, Rotation3, Track,
-    VisionError,
+    FastDetector, FrameRotation, GrayImage, LkConfig, LkTracker, Presmoothing, Pyramid, Rotation3,
+    Track, VisionError,
 };
 use alloc::vec::Vec;
+
+/// The divergence is re-estimated on the consensus's tracks when it kept
+/// fewer than this share of the tracked points.
+const REESTIMATE_BELOW: f64 = 0.9;
+
+/// Below [`PipelineConfig::presmoothing_min_gradient`] by this much (gray
+/// levels per pixel), pre-smoothing, once on, turns off.
+pub const PRESMOOTHING_HYSTERESIS: f64 = 1.0;
 
 /// Settings of the whole chain.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,6 +71,19 @@ pub struct PipelineConfig {
     /// The camera's intrinsics: required by [`Pipeline::process_rotated`],
     /// unused by [`Pipeline::process`].
     pub camera: Option<CameraModel>,
+    /// Blur of the full-resolution frame before tracking, against the
+    /// interpolation bias of sharp frames (see [`crate::smoothing`]);
+    /// corners are detected on the frame as it is.
+    pub presmoothing: Presmoothing,
+    /// Frames are pre-smoothed only while their mean absolute neighbour
+    /// difference ([`crate::smoothing::mean_abs_gradient`], gray levels per
+    /// pixel) is at least this (with a hysteresis of
+    /// [`PRESMOOTHING_HYSTERESIS`] below it, so that the two frames of a pair
+    /// are built alike); 0 smooths every frame.
+    pub presmoothing_min_gradient: f64,
+    /// Track consensus and temporal consistency (see
+    /// [`crate::consistency`]); `None` uses every tracked point.
+    pub consistency: Option<ConsistencyConfig>,
 }
 
 impl Default for PipelineConfig {
@@ -65,6 +98,21 @@ impl Default for PipelineConfig {
             min_corners: 8,
             min_tracks: 6,
             camera: None,
+            presmoothing: Presmoothing::None,
+            presmoothing_min_gradient: 6.0,
+            consistency: Some(ConsistencyConfig::default()),
+        }
+    }
+}
+
+impl PipelineConfig {
+    /// The chain as it was before pre-smoothing and the consistency checks
+    /// (the default FAST, LK and estimator, nothing else): for comparisons.
+    pub fn unfiltered() -> Self {
+        Self {
+            presmoothing: Presmoothing::None,
+            consistency: None,
+            ..Self::default()
         }
     }
 }
@@ -80,6 +128,15 @@ impl PipelineConfig {
         self.fast.validate()?;
         self.lk.validate()?;
         self.divergence.validate()?;
+        if let Some(consistency) = &self.consistency {
+            consistency.validate()?;
+        }
+        require(
+            self.presmoothing_min_gradient.is_finite() && self.presmoothing_min_gradient >= 0.0,
+            "PipelineConfig.presmoothing_min_gradient",
+            self.presmoothing_min_gradient,
+            "finite, ≥ 0",
+        )?;
         require(
             self.min_corners >= 1,
             "PipelineConfig.min_corners",
@@ -148,6 +205,13 @@ pub struct Measurement {
     pub corners: usize,
     /// Of those, how many survived tracking and the forward–backward check.
     pub tracked: usize,
+    /// Of those, how many agreed with the consensus scale (all of them
+    /// without [`PipelineConfig::consistency`]).
+    pub consistent: usize,
+    /// The divergence's standard error predicted from the tracks'
+    /// agreement (1/s; with [`PipelineConfig::consistency`] and a
+    /// divergence only).
+    pub uncertainty_per_s: Option<f64>,
     /// Why there is (or is not) a divergence.
     pub quality: Quality,
 }
@@ -190,10 +254,13 @@ pub struct Pipeline {
     /// The attitude given with the previous frame, if any.
     previous_attitude: Option<Rotation3>,
     last_estimate: Option<DivergenceEstimate>,
+    consistency: Option<Consistency>,
     previous_t_s: Option<f64>,
     frame_size: Option<(usize, usize)>,
     previous_textureless: bool,
     previous_dithered: bool,
+    /// Whether the last frame was pre-smoothed (for the hysteresis).
+    smoothing: bool,
 }
 
 impl Pipeline {
@@ -213,10 +280,12 @@ impl Pipeline {
             corrected: Vec::new(),
             previous_attitude: None,
             last_estimate: None,
+            consistency: config.consistency.map(Consistency::new).transpose()?,
             previous_t_s: None,
             frame_size: None,
             previous_textureless: false,
             previous_dithered: false,
+            smoothing: true,
         })
     }
 
@@ -305,7 +374,22 @@ impl Pipeline {
             });
         }
         let dithered = GrayLevelSample::of(&frame).is_dithered();
-        self.current.build(frame, self.config.lk.levels);
+        let smooth = self.config.presmoothing != Presmoothing::None && {
+            let min = self.config.presmoothing_min_gradient;
+            let threshold = if self.smoothing {
+                min - PRESMOOTHING_HYSTERESIS
+            } else {
+                min
+            };
+            min <= 0.0 || crate::smoothing::mean_abs_gradient(frame) >= threshold
+        };
+        if smooth {
+            let kernel = self.config.presmoothing;
+            self.current
+                .build_presmoothed(frame, self.config.lk.levels, kernel);
+        } else {
+            self.current.build(frame, self.config.lk.levels);
+        }
 
         let mut measurement = Measurement {
             t_s,
@@ -313,6 +397,8 @@ impl Pipeline {
             divergence_per_s: None,
             corners: 0,
             tracked: 0,
+            consistent: 0,
+            uncertainty_per_s: None,
             quality: Quality::FirstFrame,
         };
         self.tracks.clear();
@@ -354,19 +440,47 @@ impl Pipeline {
                             [(size.0 as f32 - 1.0) * 0.5, (size.1 as f32 - 1.0) * 0.5],
                         ),
                     };
-                    self.last_estimate = self
+                    measurement.consistent = tracked;
+                    let first = self
                         .estimator
                         .estimate(tracks, centre, dt_s)
                         .filter(|e| e.divergence_per_s.is_finite());
+                    self.last_estimate = match (&mut self.consistency, first) {
+                        (Some(consistency), Some(first)) => {
+                            let frame = PairFrame {
+                                tracks,
+                                centre,
+                                t_s,
+                                dt_s,
+                            };
+                            let (min_tracks, method) =
+                                (self.config.min_tracks, &self.config.divergence);
+                            let checked = Checked {
+                                estimator: &mut self.estimator,
+                                consistency,
+                                min_tracks,
+                                form: ratio_form(method),
+                            };
+                            checked.estimate(&frame, first, &mut measurement)
+                        }
+                        (_, first) => first,
+                    };
                     match self.last_estimate {
                         Some(estimate) => {
                             measurement.divergence_per_s = Some(estimate.divergence_per_s);
                             measurement.quality = Quality::Good;
                         }
-                        None => measurement.quality = Quality::EstimateFailed,
+                        None => {
+                            measurement.uncertainty_per_s = None;
+                            measurement.quality = Quality::EstimateFailed;
+                        }
                     }
                 }
             }
+        }
+
+        if let Some(consistency) = &mut self.consistency {
+            consistency.end_frame();
         }
 
         // Detect on this frame, for tracking into the next one.
@@ -374,7 +488,9 @@ impl Pipeline {
             debug_assert!(false, "a built pyramid has its full-resolution level");
             return Ok(measurement);
         };
-        let found = self.detector.detect(level0).len();
+        // Corners on the frame as it is (pre-smoothing would weaken them).
+        let detect_on = if smooth { frame } else { level0 };
+        let found = self.detector.detect(detect_on).len();
         self.previous_textureless = found < self.config.min_corners
             && (self.detector.at_min_threshold() || low_contrast(&self.current, &self.config));
         core::mem::swap(&mut self.previous, &mut self.current);
@@ -382,6 +498,7 @@ impl Pipeline {
         self.previous_t_s = Some(t_s);
         self.frame_size = Some(size);
         self.previous_dithered = dithered;
+        self.smoothing = smooth;
         Ok(measurement)
     }
 
@@ -390,6 +507,9 @@ impl Pipeline {
     pub fn reset(&mut self) {
         self.detector.reset();
         self.estimator.reset();
+        if let Some(consistency) = &mut self.consistency {
+            consistency.reset();
+        }
         self.tracks.clear();
         self.corrected.clear();
         self.previous_attitude = None;
@@ -398,6 +518,7 @@ impl Pipeline {
         self.frame_size = None;
         self.previous_textureless = false;
         self.previous_dithered = false;
+        self.smoothing = true;
     }
 
     /// The tracks of the last frame pair, in image pixels (empty on a
@@ -418,6 +539,16 @@ impl Pipeline {
         self.detector.corners()
     }
 
+    /// Sets a prediction of the next frame's divergence (1/s) from the
+    /// caller's estimator (e.g. the EKF's `Vz / Z`), used by the
+    /// consistency check in place of the recent history for that frame
+    /// only; ignored without [`PipelineConfig::consistency`].
+    pub fn set_divergence_prior(&mut self, divergence_per_s: Option<f64>) {
+        if let Some(consistency) = &mut self.consistency {
+            consistency.set_prior(divergence_per_s);
+        }
+    }
+
     /// The FAST threshold the next frame will use (gray levels).
     pub fn fast_threshold(&self) -> u8 {
         self.detector.threshold()
@@ -427,6 +558,73 @@ impl Pipeline {
     /// field for [`DivergenceMethod::FlowFit`]).
     pub fn last_estimate(&self) -> Option<&DivergenceEstimate> {
         self.last_estimate.as_ref()
+    }
+}
+
+/// One frame pair's tracks as the estimator sees them.
+struct PairFrame<'a> {
+    tracks: &'a [Track],
+    centre: [f32; 2],
+    t_s: f64,
+    dt_s: f64,
+}
+
+/// The estimator with the consistency checks of [`crate::consistency`].
+struct Checked<'a> {
+    estimator: &'a mut DivergenceEstimator,
+    consistency: &'a mut Consistency,
+    min_tracks: usize,
+    form: RatioForm,
+}
+
+impl Checked<'_> {
+    /// The frame's divergence after the track consensus and the history
+    /// gate, from its `first` estimate on every track; fills the
+    /// measurement's `consistent` and `uncertainty_per_s`. `None` when the
+    /// gate rejects the frame.
+    fn estimate(
+        self,
+        frame: &PairFrame<'_>,
+        first: DivergenceEstimate,
+        measurement: &mut Measurement,
+    ) -> Option<DivergenceEstimate> {
+        let prediction = self.consistency.prediction(frame.t_s);
+        let consensus = self.consistency.consensus(
+            frame.tracks,
+            first.divergence_per_s,
+            prediction,
+            frame.dt_s,
+            self.form,
+        );
+        let mut estimate = Some(first);
+        if let Some(consensus) = consensus.filter(|c| c.kept >= self.min_tracks) {
+            // A few dropped tracks barely move the median: re-estimate only
+            // when a tenth of them or more were dropped.
+            if (consensus.kept as f64) < REESTIMATE_BELOW * measurement.tracked as f64 {
+                estimate = self
+                    .estimator
+                    .estimate(self.consistency.kept(), frame.centre, frame.dt_s)
+                    .filter(|e| e.divergence_per_s.is_finite());
+            }
+            measurement.consistent = consensus.kept;
+            measurement.uncertainty_per_s =
+                Some(consensus.uncertainty_per_s(frame.dt_s)).filter(|u| u.is_finite());
+        }
+        let estimate = estimate?;
+        let verdict = self
+            .consistency
+            .judge(frame.t_s, estimate.divergence_per_s, prediction);
+        (verdict != Verdict::Rejected).then_some(estimate)
+    }
+}
+
+/// The pair ratio the estimator of `method` uses (the flow fit's affine
+/// model is read as Eq. 14).
+fn ratio_form(method: &DivergenceMethod) -> RatioForm {
+    match method {
+        DivergenceMethod::PairsMean(config) => config.form,
+        DivergenceMethod::Robust(config) => config.form,
+        DivergenceMethod::FlowFit(_) => RatioForm::Eq14,
     }
 }
 
