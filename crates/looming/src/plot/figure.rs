@@ -31,8 +31,10 @@ pub struct Panel {
     pub y_label: String,
     /// The lines.
     pub series: Vec<Series>,
-    /// Values that must fit in the y range; `None`: all the lines'
-    /// values. Lines outside are clipped.
+    /// Values that set the y range; `None`: all the lines' values. Lines
+    /// beyond the range are cut at its edge, each crossing marked with a
+    /// triangle pointing off the scale, and the caption says how far they
+    /// went.
     pub y_fit: Option<Vec<f64>>,
 }
 

@@ -26,6 +26,32 @@ fn series(
     }
 }
 
+/// Share of the innovations at each end that [`without_lone_spikes`]
+/// measures the band from.
+const INNOVATION_TAIL_FRACTION: f64 = 0.005;
+
+/// How far beyond that band (in band widths) an innovation still sets the
+/// panel's range.
+const INNOVATION_BAND_SLACK: f64 = 0.5;
+
+/// The innovations that set the panel's range: all but lone spikes far
+/// outside the band of the rest (the start of Fig. 5, where the estimate is
+/// 50 % off, gives innovations 20× the noise; scaled to them the noise is
+/// a flat line). What is left out is drawn cut at the edge and marked.
+fn without_lone_spikes(mut values: Vec<f64>) -> Vec<f64> {
+    values.retain(|v| v.is_finite());
+    if values.len() < 2 {
+        return values;
+    }
+    let mut sorted = values.clone();
+    sorted.sort_by(f64::total_cmp);
+    let cut = (sorted.len() as f64 * INNOVATION_TAIL_FRACTION) as usize;
+    let (low, high) = (sorted[cut], sorted[sorted.len() - 1 - cut]);
+    let slack = INNOVATION_BAND_SLACK * (high - low);
+    values.retain(|v| (low - slack..=high + slack).contains(v));
+    values
+}
+
 /// The figure of `runs` with `title`.
 pub fn landing_figure(title: &str, runs: &[RunTrace]) -> Figure {
     let mut height = Vec::new();
@@ -61,7 +87,8 @@ pub fn landing_figure(title: &str, runs: &[RunTrace]) -> Figure {
     }
     // Close to the ground D = Vz/Z grows without bound and vision fails:
     // scale the divergence and innovation panels to the flight above the
-    // metric height, as the paper's figures do.
+    // metric height, as the paper's figures do; what goes beyond is drawn
+    // cut at the edge, marked, and its extreme named in the caption.
     let above = |value: fn(&looming_sim::trace::Sample) -> Option<f64>| -> Vec<f64> {
         runs.iter()
             .flat_map(|run| run.samples.iter())
@@ -73,7 +100,7 @@ pub fn landing_figure(title: &str, runs: &[RunTrace]) -> Figure {
         .into_iter()
         .chain(above(|s| Some(s.divergence_per_s)))
         .collect();
-    let innovation_fit = above(|s| s.innovation_per_s);
+    let innovation_fit = without_lone_spikes(above(|s| s.innovation_per_s));
     let panel = |caption: &str, y_label: &str, series: Vec<Series>| Panel {
         caption: caption.to_owned(),
         y_label: y_label.to_owned(),
@@ -95,5 +122,22 @@ pub fn landing_figure(title: &str, runs: &[RunTrace]) -> Figure {
             },
             panel("(e) control input", "μ (m/s²)", accel),
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::without_lone_spikes;
+
+    #[test]
+    fn lone_spikes_do_not_set_the_range_but_tails_do() {
+        let mut values: Vec<f64> = (0..1000).map(|i| ((i % 21) as f64 - 10.0) * 1e-4).collect();
+        values.push(0.065);
+        let kept = without_lone_spikes(values.clone());
+        assert_eq!(kept.len(), 1000);
+        assert!(!kept.contains(&0.065));
+        // A tail as wide as the band stays.
+        values.push(0.0014);
+        assert!(without_lone_spikes(values).contains(&0.0014));
     }
 }
