@@ -68,7 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         accel_limit_mps2: 3.0,
     });
     let config = LoopConfig {
-        low_pass_time_constant_s: 0.03,
+        low_pass_time_constant_s: looming_core::filter::DIVERGENCE_LOW_PASS_S,
         first_step_s: dt_s,
     };
     let mut autopilot = Autopilot::new(estimator, lander, config)?;

@@ -65,6 +65,45 @@ impl SplitMix64 {
 mod tests {
     use super::*;
 
+    /// The reference SplitMix64 (Vigna's `splitmix64.c`): seed 0 gives
+    /// 0xE220A8397B1DCDAF, 0x6E789E6AA1B965F4, 0x06C45D188009454F; seed
+    /// 1234567 the vector quoted with that code.
+    #[test]
+    fn matches_the_reference_sequence() {
+        let mut rng = SplitMix64::new(0);
+        assert_eq!(rng.next_u64(), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(rng.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+        assert_eq!(rng.next_u64(), 0x06C4_5D18_8009_454F);
+        let mut rng = SplitMix64::new(1_234_567);
+        let expected: [u64; 5] = [
+            6_457_827_717_110_365_317,
+            3_203_168_211_198_807_973,
+            9_817_491_932_198_370_423,
+            4_593_380_528_125_082_431,
+            16_408_922_859_458_223_821,
+        ];
+        for value in expected {
+            assert_eq!(rng.next_u64(), value);
+        }
+    }
+
+    /// The derived draws from seed 0's first outputs, computed by hand
+    /// from the formulas: `(x >> 11)·2⁻⁵³`, `((x >> 32)·bound) >> 32`, and
+    /// Box–Muller on the first two uniforms.
+    #[test]
+    fn derived_draws_match_their_formulas() {
+        assert_eq!(SplitMix64::new(0).next_f64(), 0.883_310_808_213_642_6);
+        let mut rng = SplitMix64::new(0);
+        assert_eq!(rng.next_below(1000), 883);
+        assert_eq!(rng.next_below(7), 3);
+        assert_eq!(SplitMix64::new(0).next_below(0), 0);
+        let gaussian = SplitMix64::new(0).next_gaussian();
+        assert!(
+            (gaussian - (-1.883_908_333_352_440_5)).abs() < 1e-14,
+            "{gaussian}"
+        );
+    }
+
     #[test]
     fn gaussian_has_unit_moments() {
         let mut rng = SplitMix64::new(42);

@@ -122,7 +122,7 @@ impl Default for LoomingAutopilotConfig {
             touchdown_velocity_gain_per_s: touchdown.velocity_gain_per_s,
             touchdown_trim_decrease_rate_mps3: touchdown.trim_decrease_rate_mps3,
             accel_limit_mps2: 3.0,
-            low_pass_time_constant_s: 0.03,
+            low_pass_time_constant_s: looming_core::filter::DIVERGENCE_LOW_PASS_S,
             first_step_s: 1.0 / 30.0,
         }
     }

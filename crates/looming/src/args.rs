@@ -7,6 +7,8 @@
 //! print as usual and exit with status 0.
 
 pub mod camera;
+pub mod choices;
+pub mod vision;
 
 use std::process::ExitCode;
 

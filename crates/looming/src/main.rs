@@ -31,7 +31,7 @@ enum Command {
     Render(Box<commands::render::RenderArgs>),
     /// Flow divergence of every frame pair of a sequence directory or video.
     Divergence(commands::divergence::DivergenceArgs),
-    /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
+    /// Run a simulation scenario (a built-in, see `simulate --help`, or a TOML file) and plot it.
     Simulate(commands::simulate::SimulateArgs),
 }
 

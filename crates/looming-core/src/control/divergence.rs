@@ -55,3 +55,35 @@ impl DivergenceController {
         self.pi.update(self.setpoint_per_s - divergence_per_s, dt_s)
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn brakes_when_approaching_faster_than_the_setpoint() {
+        let gains = PiGains { kp: 2.0, ki: 0.5 };
+        let mut controller = DivergenceController::new(-0.3, gains, OutputLimits::UNLIMITED);
+        assert_eq!(controller.setpoint_per_s(), -0.3);
+        // D = −0.5 is a faster approach than D* = −0.3: e = +0.2, brake.
+        let accel_mps2 = controller.update(-0.5, 0.1).unwrap();
+        assert!(
+            (accel_mps2 - (2.0 * 0.2 + 0.5 * 0.02)).abs() < 1e-12,
+            "{accel_mps2}"
+        );
+        // D = 0 (hovering): e = −0.3, descend; the integral carries over.
+        let accel_mps2 = controller.update(0.0, 0.1).unwrap();
+        assert!((accel_mps2 - (2.0 * -0.3 + 0.5 * (0.02 - 0.03))).abs() < 1e-12);
+        assert!((controller.pi_mut().integral() - (-0.01)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn refuses_a_non_finite_divergence() {
+        let mut controller =
+            DivergenceController::new(-0.3, PiGains { kp: 1.0, ki: 1.0 }, OutputLimits::UNLIMITED);
+        assert!(controller.update(f64::NAN, 0.1).is_err());
+        assert!(controller.update(f64::INFINITY, 0.1).is_err());
+        assert_eq!(controller.pi_mut().integral(), 0.0);
+    }
+}

@@ -95,3 +95,51 @@ impl HeightController {
             .update_with_term(height_ref_m - height_m, damping, dt_s)
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn output_is_the_sum_of_the_three_terms() {
+        let gains = HeightGains {
+            kp: 2.0,
+            ki: 0.5,
+            kv: 1.5,
+        };
+        let mut controller = HeightController::new(gains, OutputLimits::UNLIMITED);
+        // 0.5 m above the reference and sinking 0.1 m/s slower than it:
+        // e = −0.5, I = −0.05, damping 1.5·(−0.2 − (−0.1)) = −0.15.
+        let accel_mps2 = controller.update(2.5, -0.1, 2.0, -0.2, 0.1).unwrap();
+        assert!(
+            (accel_mps2 - (-1.0 - 0.025 - 0.15)).abs() < 1e-12,
+            "{accel_mps2}"
+        );
+        assert!((controller.pi_mut().integral() - (-0.05)).abs() < 1e-15);
+        // Below the reference, rising too slowly: command up.
+        let mut controller = HeightController::new(gains, OutputLimits::UNLIMITED);
+        let accel_mps2 = controller.update(1.0, 0.0, 1.5, 0.2, 0.1).unwrap();
+        assert!(
+            (accel_mps2 - (1.0 + 0.025 + 0.3)).abs() < 1e-12,
+            "{accel_mps2}"
+        );
+    }
+
+    #[test]
+    fn the_output_is_limited_and_bad_estimates_refused() {
+        let gains = HeightGains {
+            kp: 10.0,
+            ki: 0.0,
+            kv: 0.0,
+        };
+        let mut controller = HeightController::new(gains, OutputLimits::symmetric(2.0));
+        assert_eq!(controller.update(5.0, 0.0, 1.0, 0.0, 0.1).unwrap(), -2.0);
+        for bad in [f64::NAN, f64::INFINITY] {
+            assert!(controller.update(bad, 0.0, 1.0, 0.0, 0.1).is_err());
+            assert!(controller.update(1.0, bad, 1.0, 0.0, 0.1).is_err());
+            assert!(controller.update(1.0, 0.0, bad, 0.0, 0.1).is_err());
+            assert!(controller.update(1.0, 0.0, 1.0, bad, 0.1).is_err());
+        }
+    }
+}

@@ -181,4 +181,73 @@ mod tests {
         assert!(pi.update(1.0, 0.0).is_err());
         assert_eq!(pi, before);
     }
+
+    #[test]
+    fn output_is_kp_error_plus_ki_integral() {
+        let gains = PiGains { kp: 2.0, ki: 3.0 };
+        let mut pi = PiController::new(gains, OutputLimits::UNLIMITED);
+        assert_eq!(pi.gains(), gains);
+        // I = 0.5·0.1 = 0.05: u = 2·0.5 + 3·0.05.
+        assert_relative_eq!(pi.update(0.5, 0.1).unwrap(), 1.15, epsilon = 1e-12);
+        assert_relative_eq!(pi.integral(), 0.05, epsilon = 1e-15);
+        // I = 0.05 − 0.2·0.2 = 0.01: u = 2·(−0.2) + 3·0.01.
+        assert_relative_eq!(pi.update(-0.2, 0.2).unwrap(), -0.37, epsilon = 1e-12);
+        assert_relative_eq!(pi.integral(), 0.01, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn the_extra_term_is_inside_the_saturation() {
+        let mut pi = PiController::new(PiGains { kp: 1.0, ki: 0.0 }, OutputLimits::symmetric(1.0));
+        assert_relative_eq!(
+            pi.update_with_term(0.5, 0.25, 0.1).unwrap(),
+            0.75,
+            epsilon = 1e-12
+        );
+        assert_eq!(pi.update_with_term(0.5, 0.75, 0.1).unwrap(), 1.0);
+        assert_eq!(pi.update_with_term(-0.5, -0.75, 0.1).unwrap(), -1.0);
+    }
+
+    #[test]
+    fn the_integral_can_be_set_bounded_and_reset() {
+        let mut pi = PiController::new(PiGains { kp: 1.0, ki: 2.0 }, OutputLimits::UNLIMITED)
+            .with_integral_limit(-0.5);
+        pi.set_integral(0.25);
+        assert_eq!(pi.integral(), 0.25);
+        // u = 1·0 + 2·0.25 with zero error.
+        assert_relative_eq!(pi.update(0.0, 0.1).unwrap(), 0.5, epsilon = 1e-12);
+        // The limit is |−0.5|: set and accumulated values stay within it.
+        pi.set_integral(3.0);
+        assert_eq!(pi.integral(), 0.5);
+        pi.set_integral(-3.0);
+        assert_eq!(pi.integral(), -0.5);
+        for _ in 0..10 {
+            pi.update(-1.0, 1.0).unwrap();
+        }
+        assert_eq!(pi.integral(), -0.5);
+        pi.set_integral(f64::NAN);
+        assert_eq!(pi.integral(), -0.5);
+        pi.reset();
+        assert_eq!(pi.integral(), 0.0);
+        assert_relative_eq!(
+            pi.update(0.3, 0.1).unwrap(),
+            0.3 + 2.0 * 0.03,
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
+    fn no_windup_at_the_lower_limit_and_unwinding_continues() {
+        let mut pi = PiController::new(PiGains { kp: 1.0, ki: 1.0 }, OutputLimits::symmetric(1.0));
+        for _ in 0..100 {
+            assert_eq!(pi.update(-5.0, 0.1).unwrap(), -1.0);
+        }
+        assert!(pi.integral() > -1.0, "{}", pi.integral());
+        // Saturated high with an error that unwinds: the integral moves.
+        let mut pi = PiController::new(PiGains { kp: 10.0, ki: 1.0 }, OutputLimits::symmetric(1.0));
+        pi.set_integral(2.0);
+        assert_eq!(pi.update(0.5, 0.1).unwrap(), 1.0);
+        assert_relative_eq!(pi.integral(), 2.0, epsilon = 1e-15);
+        assert_eq!(pi.update_with_term(-0.1, 5.0, 0.1).unwrap(), 1.0);
+        assert_relative_eq!(pi.integral(), 1.99, epsilon = 1e-12);
+    }
 }

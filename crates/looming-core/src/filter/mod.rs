@@ -7,4 +7,4 @@ mod jump_limiter;
 mod low_pass;
 
 pub use jump_limiter::JumpLimiter;
-pub use low_pass::LowPass;
+pub use low_pass::{DIVERGENCE_LOW_PASS_S, LowPass};

@@ -16,7 +16,8 @@ pub struct LoopConfig {
     /// Time constant of the low-pass filter on the divergence before the
     /// estimator and the pilot (s, ≥ 0; 0 = the raw divergence). Keep it
     /// short: the EKF is the main filter and its model does not know this
-    /// lag.
+    /// lag. A camera's raw divergence: [`crate::filter::DIVERGENCE_LOW_PASS_S`],
+    /// the project's default; an already filtered or logged one: 0.
     pub low_pass_time_constant_s: f64,
     /// The control step of the first sample (s, > 0), which has no
     /// previous sample to measure it from: the nominal sample period.
@@ -24,7 +25,8 @@ pub struct LoopConfig {
 }
 
 impl Default for LoopConfig {
-    /// Raw divergence, a first step of 1/30 s.
+    /// No low-pass (the divergence is taken as given, e.g. from a log that
+    /// is already filtered), a first step of 1/30 s.
     fn default() -> Self {
         Self {
             low_pass_time_constant_s: 0.0,

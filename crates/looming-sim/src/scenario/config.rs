@@ -178,12 +178,10 @@ fn default_texture_size_px() -> usize {
 fn default_supersampling() -> usize {
     1
 }
-/// A short time constant: the EKF is the main filter, and a low-pass in
-/// front of it adds a lag its model does not know. Measured on fig8 with
-/// the camera on the fine texture: 0.1 s gives 10.1 % height error, 0.03 s
-/// 1.2 %.
+/// The project's one default, [`looming_core::filter::DIVERGENCE_LOW_PASS_S`]
+/// (its docs give the evidence).
 fn default_low_pass_s() -> f64 {
-    0.03
+    looming_core::filter::DIVERGENCE_LOW_PASS_S
 }
 fn default_true() -> bool {
     true

@@ -17,8 +17,8 @@ pub struct DemoArgs {
     /// Output folder.
     #[arg(short = 'o', long = "output", default_value = "out/demo")]
     output: PathBuf,
-    /// Built-in ground texture: fine, coarse, low-contrast, checker.
-    #[arg(long, default_value = "fine")]
+    /// Built-in ground texture.
+    #[arg(long, default_value = "fine", value_parser = crate::args::choices::texture_parser())]
     texture: String,
 }
 

@@ -31,11 +31,12 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use clap::Args;
-use looming_core::filter::LowPass;
+use looming_core::filter::{DIVERGENCE_LOW_PASS_S, LowPass};
 use looming_sim::trajectory::mean_divergence_per_s;
 use looming_vision::Measurement;
 
 use crate::args::camera::CameraArgs;
+use crate::args::vision::VisionArgs;
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::frames::{self, FrameTruth};
@@ -43,8 +44,10 @@ use crate::io::imu::ImuLog;
 
 use super::frame_vision::FrameVision;
 
-/// Time constant of the `divergence_filtered` column's low-pass (s).
-pub const LOW_PASS_TIME_CONSTANT_S: f64 = 0.1;
+/// Time constant of the `divergence_filtered` column's low-pass (s): the
+/// one default of the project, [`DIVERGENCE_LOW_PASS_S`] (the simulator's
+/// camera and the C API's flight loop use it too).
+pub const LOW_PASS_TIME_CONSTANT_S: f64 = DIVERGENCE_LOW_PASS_S;
 
 /// Arguments of `looming divergence`.
 #[derive(Debug, Args)]
@@ -77,6 +80,12 @@ pub struct DivergenceArgs {
     imu: Option<PathBuf>,
     #[command(flatten)]
     camera: CameraArgs,
+    #[command(flatten)]
+    vision: VisionArgs,
+    /// Time constant of the `divergence_filtered` column's low-pass (s,
+    /// ≥ 0; 0 passes the raw divergence through).
+    #[arg(long, value_name = "S", allow_negative_numbers = true, default_value_t = LOW_PASS_TIME_CONSTANT_S)]
+    low_pass_s: f64,
     /// Print the vision time per frame (median, mean, max; decoding
     /// excluded), and the time to read and decode a frame, to standard
     /// error.
@@ -87,7 +96,13 @@ pub struct DivergenceArgs {
 /// Runs `looming divergence`.
 pub fn run(args: &DivergenceArgs) -> Result<()> {
     let imu = args.imu.as_deref().map(ImuLog::read).transpose()?;
-    let mut vision = FrameVision::new(args.camera.clone(), imu)?;
+    if !(args.low_pass_s.is_finite() && args.low_pass_s >= 0.0) {
+        anyhow::bail!(
+            "--low-pass-s {}: the time constant must be a finite number of seconds ≥ 0",
+            args.low_pass_s
+        );
+    }
+    let mut vision = FrameVision::with_vision(args.camera.clone(), &args.vision, imu)?;
     let mut source = frames::open(&args.input, args.fps)?;
     let has_truth = source.has_truth();
     let frame_count = source.frame_count_hint().unwrap_or(0);
@@ -99,7 +114,7 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
         "\n"
     });
 
-    let mut filter = FilteredDivergence::default();
+    let mut filter = FilteredDivergence::new(args.low_pass_s);
     let mut vision_times = Vec::with_capacity(frame_count);
     let mut reading_times = Vec::with_capacity(frame_count);
     let mut previous: Option<(f64, FrameTruth)> = None;
@@ -156,7 +171,7 @@ pub fn run(args: &DivergenceArgs) -> Result<()> {
 }
 
 /// The `divergence_filtered` column: the raw divergence through a
-/// [`LowPass`] with τ = [`LOW_PASS_TIME_CONSTANT_S`]. Only measured frames
+/// [`LowPass`] (by default τ = [`LOW_PASS_TIME_CONSTANT_S`]). Only measured frames
 /// feed the filter (α from the time since the last one); the column is
 /// empty where the frame was not measured.
 #[derive(Debug, Clone)]
@@ -167,14 +182,20 @@ pub struct FilteredDivergence {
 
 impl Default for FilteredDivergence {
     fn default() -> Self {
-        Self {
-            filter: LowPass::new(LOW_PASS_TIME_CONSTANT_S),
-            last_measured_t_s: None,
-        }
+        Self::new(LOW_PASS_TIME_CONSTANT_S)
     }
 }
 
 impl FilteredDivergence {
+    /// The column with time constant `time_constant_s` (s; 0 passes the
+    /// raw divergence through).
+    pub fn new(time_constant_s: f64) -> Self {
+        Self {
+            filter: LowPass::new(time_constant_s),
+            last_measured_t_s: None,
+        }
+    }
+
     /// The filtered divergence after `measurement` (1/s), `None` when it
     /// has no divergence.
     pub fn update(&mut self, measurement: &Measurement) -> Option<f64> {

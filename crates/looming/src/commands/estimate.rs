@@ -16,6 +16,7 @@ use looming_core::estimation::{BiasConfig, EkfConfig, Estimator, EstimatorConfig
 use looming_core::flight::{Autopilot, ExternalInput, FlightError, LoopConfig};
 
 use crate::args::camera::CameraArgs;
+use crate::args::vision::VisionArgs;
 use crate::io::atomic::write_atomically;
 use crate::io::csv_table::optional_cell;
 use crate::io::measurements::read_measurements;
@@ -39,6 +40,8 @@ pub struct EstimateArgs {
     imu: Option<PathBuf>,
     #[command(flatten)]
     pub(super) camera: CameraArgs,
+    #[command(flatten)]
+    pub(super) vision: VisionArgs,
     /// Estimator. Default: `ekf` on a measurements CSV (the paper's
     /// filter, which trusts the logged input); `ekf-bias` on a flight with
     /// --imu, whose measured acceleration is biased (on a rendered
@@ -111,6 +114,10 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
         .unwrap_or(if is_log { Filter::Ekf } else { Filter::EkfBias });
     let config = estimator_config(args, filter, is_log);
     match (&args.imu, is_log) {
+        (None, true) if args.vision.is_given() => bail!(
+            "--corners, --window, --levels, --estimator and --min-tracks set the vision on a recorded flight, not on the measurements log {}",
+            args.input.display()
+        ),
         (None, true) => run_log(args, &config),
         (Some(imu), false) => super::estimate_flight::run(args, imu, &config),
         (Some(_), true) => bail!(

@@ -43,7 +43,8 @@ pub fn run(
     config: &EstimatorConfig,
 ) -> Result<()> {
     let imu = ImuLog::read(imu_path)?;
-    let mut vision = FrameVision::new(args.camera.clone(), Some(imu.clone()))?;
+    let mut vision =
+        FrameVision::with_vision(args.camera.clone(), &args.vision, Some(imu.clone()))?;
     let (mut previous_t_s, mut previous_sample_t_s) = (None::<f64>, None::<f64>);
     let estimator = Estimator::new(config).context("invalid filter settings")?;
     let mut flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())

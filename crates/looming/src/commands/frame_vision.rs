@@ -6,6 +6,7 @@ use anyhow::{Context, Result, bail};
 use looming_vision::{FrameRotation, GrayImage, Measurement, Pipeline, PipelineConfig};
 
 use crate::args::camera::CameraArgs;
+use crate::args::vision::VisionArgs;
 use crate::io::frames::Frame;
 use crate::io::imu::ImuLog;
 
@@ -13,15 +14,27 @@ use crate::io::imu::ImuLog;
 #[derive(Debug)]
 pub struct FrameVision {
     camera: CameraArgs,
+    settings: PipelineConfig,
     imu: Option<ImuLog>,
     pipeline: Option<Pipeline>,
     previous_t_s: Option<f64>,
 }
 
 impl FrameVision {
-    /// A pass with the camera flags and, if given, the IMU log. An IMU log
-    /// needs the camera's focal length, and roll/pitch or gyro columns.
+    /// A pass with the camera flags, the library's vision settings and, if
+    /// given, the IMU log. An IMU log needs the camera's focal length, and
+    /// roll/pitch or gyro columns.
     pub fn new(camera: CameraArgs, imu: Option<ImuLog>) -> Result<Self> {
+        Self::with_vision(camera, &VisionArgs::default(), imu)
+    }
+
+    /// A pass with the camera and vision flags and, if given, the IMU log.
+    pub fn with_vision(
+        camera: CameraArgs,
+        vision: &VisionArgs,
+        imu: Option<ImuLog>,
+    ) -> Result<Self> {
+        let settings = vision.pipeline_config()?;
         if imu.is_some() && camera.hfov_deg.is_none() && camera.focal_px.is_none() {
             bail!(
                 "--imu needs the camera's focal length: give --hfov-deg A (horizontal field of view, degrees) or --focal-px F (pixels)"
@@ -38,6 +51,7 @@ impl FrameVision {
         }
         Ok(Self {
             camera,
+            settings,
             imu,
             pipeline: None,
             previous_t_s: None,
@@ -63,7 +77,7 @@ impl FrameVision {
                     .with_context(|| format!("{}", frame.origin))?;
                 let config = PipelineConfig {
                     camera,
-                    ..PipelineConfig::default()
+                    ..self.settings
                 };
                 self.pipeline
                     .insert(Pipeline::new(config).context("vision pipeline settings")?)

@@ -141,9 +141,7 @@ pub struct RenderArgs {
     /// Duration (s): frames from t = 0 to t = duration.
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
-    /// Ground texture: fine, coarse (gravel), low-contrast, checker, grass, or an
-    /// image file (PNG/JPEG; write ./fine for a file named like a kind).
-    #[arg(long, default_value = "fine")]
+    #[arg(long, default_value = "fine", help = crate::args::choices::render_texture_help())]
     texture: String,
     /// Width of one texture tile on the ground (m); it repeats in x and y.
     /// The view is 1.15·Z wide at 60°: far above a small tile the pattern

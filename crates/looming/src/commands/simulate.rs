@@ -17,7 +17,7 @@ use crate::plot::{landing_figure, write_png};
 /// Arguments of `looming simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// A built-in scenario (fig3, fig5, …) or a scenario TOML file.
+    #[arg(help = crate::args::choices::scenario_help())]
     scenario: String,
     /// Output folder (default `out/<scenario name>`).
     #[arg(short = 'o', long = "output")]
