@@ -74,33 +74,28 @@ pub fn clip(points: &[(f64, f64)], low: f64, high: f64) -> ClippedLine {
         if enter > leave {
             continue;
         }
-        let at = |s: f64| (t0 + s * (t1 - t0), y0 + s * dy);
-        let edge_at = |s: f64| {
-            if y0 + s * dy <= low {
-                Edge::Low
-            } else {
-                Edge::High
-            }
+        // A crossing lies on the bound on the side of the point outside
+        // (decided from that point, not from the rounded crossing value).
+        let side = |y: f64| if y < low { Edge::Low } else { Edge::High };
+        let at = |s: f64, edge: Edge| {
+            let bound = if edge == Edge::Low { low } else { high };
+            (t0 + s * (t1 - t0), bound)
         };
         if enter > 0.0 {
             // Entering from outside: a new piece starts on the edge.
             flush(&mut clipped, &mut run);
-            let start = at(enter);
-            clipped.crossings.push(Crossing {
-                t_s: start.0,
-                edge: edge_at(enter),
-            });
+            let edge = side(y0);
+            let start = at(enter, edge);
+            clipped.crossings.push(Crossing { t_s: start.0, edge });
             run.push(start);
         } else if run.is_empty() {
             run.push((t0, y0));
         }
         if leave < 1.0 {
-            let end = at(leave);
+            let edge = side(y1);
+            let end = at(leave, edge);
             run.push(end);
-            clipped.crossings.push(Crossing {
-                t_s: end.0,
-                edge: edge_at(leave),
-            });
+            clipped.crossings.push(Crossing { t_s: end.0, edge });
             flush(&mut clipped, &mut run);
         } else {
             run.push((t1, y1));
@@ -170,6 +165,17 @@ mod tests {
             (clipped.lowest_cut, clipped.highest_cut),
             (Some(-2.0), Some(2.0))
         );
+    }
+
+    #[test]
+    fn a_steep_entry_is_marked_on_the_side_it_came_from() {
+        // From far below to just inside the top and back: two crossings of
+        // the low edge, whatever the rounding of the crossing points.
+        let clipped = clip(&[(8.5, -80.0), (8.53, 0.2519), (8.56, -50.0)], -0.67, 0.26);
+        let edges: Vec<Edge> = clipped.crossings.iter().map(|c| c.edge).collect();
+        assert_eq!(edges, [Edge::Low, Edge::Low]);
+        assert_eq!(clipped.runs[0][0].1, -0.67);
+        assert_eq!(clipped.highest_cut, None);
     }
 
     #[test]
