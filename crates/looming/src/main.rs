@@ -41,7 +41,7 @@ enum Command {
     /// Flow divergence of every frame pair of a sequence directory or video.
     #[command(allow_negative_numbers = true)]
     Divergence(commands::divergence::DivergenceArgs),
-    /// Run a simulation scenario (fig3, fig5, … or a TOML file) and plot it.
+    /// Run a simulation scenario (a built-in, see `simulate --help`, or a TOML file) and plot it.
     #[command(allow_negative_numbers = true)]
     Simulate(commands::simulate::SimulateArgs),
     /// Monte Carlo sweep of a scenario: N landings with settings drawn from its [sweep] table.
