@@ -33,7 +33,10 @@
 //! walk of density `q_b` and `v` of variance `r`. A step over `dt`
 //!
 //! 1. integrates the state with the midpoint rule in substeps of at most
-//!    [`MAX_SUBSTEP_S`] and the transition Φ as the product of the
+//!    [`MAX_SUBSTEP_S`], and shorter where the dynamics are fast (each
+//!    substep at most [`MAX_SUBSTEP_RATE`] divided by the fastest rate
+//!    `max(|D|, √|(μ + b)·ρ|)`: near touchdown |D| reaches tens of 1/s),
+//!    and the transition Φ as the product of the
 //!    substeps' `I + h·A` (A the Jacobian of the right-hand side), then
 //!    `P = Φ P Φᵀ + G q Gᵀ + diag(0, 0, q_b·dt)` with
 //!    `G = [ρ·dt, −ρ²·dt²/2, 0]ᵀ` (an acceleration error held over the
@@ -59,9 +62,13 @@ use super::{BiasConfig, Covariance2, EkfConfig, EkfError, StateAndCovariance, St
 /// Longest substep of the prediction's integration (s).
 pub const MAX_SUBSTEP_S: f64 = 0.01;
 
+/// Largest substep times the fastest rate of the dynamics (dimensionless):
+/// the midpoint rule is accurate and stable well inside it.
+pub const MAX_SUBSTEP_RATE: f64 = 0.05;
+
 /// Most substeps one prediction takes (a longer gap is integrated in this
 /// many longer substeps).
-const MAX_SUBSTEPS: usize = 1000;
+const MAX_SUBSTEPS: usize = 10_000;
 
 /// The inverse-depth EKF on [D, ρ, b].
 ///
@@ -250,7 +257,10 @@ impl InverseDepthEkf {
     /// the substeps' linearisations (module docs).
     fn predicted(&self, dt_s: f64) -> (Vector3<f64>, Matrix3<f64>) {
         let mu = self.held_accel_mps2;
-        let substeps = ((dt_s / MAX_SUBSTEP_S).ceil() as usize).clamp(1, MAX_SUBSTEPS);
+        let (d, rho, b) = (self.x[0], self.x[1], self.x[2]);
+        let fastest_rate_per_s = d.abs().max(((mu + b) * rho).abs().sqrt());
+        let longest_substep_s = MAX_SUBSTEP_S.min(MAX_SUBSTEP_RATE / fastest_rate_per_s);
+        let substeps = ((dt_s / longest_substep_s).ceil() as usize).clamp(1, MAX_SUBSTEPS);
         let h = dt_s / substeps as f64;
         let rate = |x: &Vector3<f64>| {
             let (d, rho, b) = (x[0], x[1], x[2]);
@@ -562,6 +572,34 @@ mod tests {
         assert!(filter.observe_height(-1.0, 0.01).is_err());
         assert!(filter.observe_height(2.0, f64::NAN).is_err());
         assert_eq!(filter, before);
+    }
+
+    #[test]
+    fn a_fast_final_approach_stays_finite() {
+        // Down to 5 cm at 0.5 m/s: D reaches −10 1/s, 3 × the 1/MAX_SUBSTEP_S
+        // that a fixed substep would need.
+        let initial = StateAndCovariance {
+            height_m: 1.0,
+            velocity_mps: -0.5,
+            covariance: Covariance2::diagonal(0.1, 0.1),
+        };
+        let config = EkfConfig {
+            height_floor_m: Some(0.02),
+            ..EkfConfig::default()
+        };
+        let mut filter =
+            InverseDepthEkf::new(config, Some(BiasConfig::default()), initial).unwrap();
+        let mut vehicle = DoubleIntegrator::new(1.0, -0.5);
+        for k in 0..57 {
+            let out = filter
+                .step(k as f64 * DT_S, Some(vehicle.divergence_per_s()))
+                .unwrap();
+            assert!(out.state.height_m.is_finite() && out.state.covariance.is_positive_definite());
+            filter.hold_input(0.0).unwrap();
+            vehicle.step(0.0, DT_S);
+        }
+        assert!(vehicle.height_m < 0.1);
+        assert!((filter.state().height_m - vehicle.height_m).abs() < 0.02);
     }
 
     #[test]

@@ -20,5 +20,5 @@ pub use ekf::{DivergenceEkf, EkfConfig, MAX_UPDATE_ITERATIONS, StepOutput};
 pub use error::EkfError;
 pub use estimator::Estimator;
 pub use gate::{GateConfig, InnovationGate};
-pub use inverse_depth::{InverseDepthEkf, MAX_SUBSTEP_S};
+pub use inverse_depth::{InverseDepthEkf, MAX_SUBSTEP_RATE, MAX_SUBSTEP_S};
 pub use state::{Covariance2, StateAndCovariance};
