@@ -192,7 +192,7 @@ fn distances<'a>(xs: &'a [f32], ys: &'a [f32], i: usize) -> impl Iterator<Item =
     let (ax, ay) = (xs[i], ys[i]);
     xs[i + 1..].iter().zip(&ys[i + 1..]).map(move |(&bx, &by)| {
         let (dx, dy) = (bx - ax, by - ay);
-        (dx * dx + dy * dy).sqrt()
+        libm::sqrtf(dx * dx + dy * dy)
     })
 }
 
@@ -488,7 +488,7 @@ impl Consistency {
                 offset += row.len();
             }
             let most = self.support.iter().copied().max().unwrap_or(0);
-            needed = ((self.config.min_support * f64::from(most)).ceil() as u32).max(1);
+            needed = (libm::ceil(self.config.min_support * f64::from(most)) as u32).max(1);
             let kept = self.support.iter().filter(|&&s| s >= needed).count();
             // The last pass keeps the noise of the pairs the one before
             // kept (one order statistic less per frame).

@@ -258,9 +258,9 @@ impl InverseDepthEkf {
     fn predicted(&self, dt_s: f64) -> (Vector3<f64>, Matrix3<f64>) {
         let mu = self.held_accel_mps2;
         let (d, rho, b) = (self.x[0], self.x[1], self.x[2]);
-        let fastest_rate_per_s = d.abs().max(((mu + b) * rho).abs().sqrt());
+        let fastest_rate_per_s = d.abs().max(libm::sqrt(((mu + b) * rho).abs()));
         let longest_substep_s = MAX_SUBSTEP_S.min(MAX_SUBSTEP_RATE / fastest_rate_per_s);
-        let substeps = ((dt_s / longest_substep_s).ceil() as usize).clamp(1, MAX_SUBSTEPS);
+        let substeps = (libm::ceil(dt_s / longest_substep_s) as usize).clamp(1, MAX_SUBSTEPS);
         let h = dt_s / substeps as f64;
         let rate = |x: &Vector3<f64>| {
             let (d, rho, b) = (x[0], x[1], x[2]);
@@ -304,7 +304,7 @@ impl InverseDepthEkf {
             });
         }
         let observed_rho = 1.0 / height_m;
-        let var_rho = var_m2 / height_m.powi(4);
+        let var_rho = var_m2 / (height_m * height_m * height_m * height_m);
         let (mut x, p) = (self.x, self.p);
         let s = p[(1, 1)] + var_rho;
         let gain = p.column(1) / s;
@@ -318,7 +318,7 @@ impl InverseDepthEkf {
             && p.fixed_view::<2, 2>(0, 0).into_owned().cholesky().is_some())
         {
             return Err(EkfError::CovarianceNotPositiveDefinite {
-                var_height: p[(1, 1)] / x[1].powi(4),
+                var_height: p[(1, 1)] / (x[1] * x[1] * x[1] * x[1]),
                 cov_height_velocity: f64::NAN,
                 var_velocity: f64::NAN,
             });

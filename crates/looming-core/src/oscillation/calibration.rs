@@ -85,7 +85,7 @@ impl OnsetCalibration {
         let mean_z = points.iter().map(|p| weight(p) * p.height_m).sum::<f64>() / total;
         let sxx: f64 = points
             .iter()
-            .map(|p| weight(p) * (p.gain - mean_k).powi(2))
+            .map(|p| weight(p) * (p.gain - mean_k) * (p.gain - mean_k))
             .sum();
         let sxz: f64 = points
             .iter()
@@ -98,7 +98,10 @@ impl OnsetCalibration {
         let offset_m = mean_z - slope_s * mean_k;
         let relative_sq: f64 = points
             .iter()
-            .map(|p| ((slope_s * p.gain + offset_m - p.height_m) / p.height_m).powi(2))
+            .map(|p| {
+                let relative = (slope_s * p.gain + offset_m - p.height_m) / p.height_m;
+                relative * relative
+            })
             .sum();
         let relative_std = if points.len() > 2 {
             libm::sqrt(relative_sq / (n - 2.0)).max(MIN_RELATIVE_STD)
