@@ -1,7 +1,10 @@
 //! A level vehicle flies bit-identically: digests of every built-in
 //! paper scenario's traces (fig3–fig9, no `[vehicle.attitude]`), as the
 //! simulator produced them before it learnt attitude dynamics (measured on
-//! commit ea30529 of main).
+//! commit ea30529 of main; the camera scenarios fig6–fig9 re-pinned when the
+//! vision pipeline gained its consistency check, with the same landings to
+//! the reported digits: fig6 0.208 m/s, 1.58 %; fig7 0.99–5.61 %; fig8
+//! 0.178 m/s, 1.24 %; fig9 0.210 m/s, 14.09 %).
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use looming_sim::run::simulate;
@@ -52,10 +55,10 @@ fn level_vehicle_traces_are_unchanged() {
     let expected: [(&str, u64); 6] = [
         ("fig3", 0x9d87_0eb0_860e_a956),
         ("fig5", 0xd599_df0f_be9d_9be1),
-        ("fig6", 0xcbdc_8125_6af2_10e0),
-        ("fig7", 0xe624_012a_5504_e84d),
-        ("fig8", 0xd87a_24f8_262f_e203),
-        ("fig9", 0xd256_7b08_51ef_566e),
+        ("fig6", 0x96ee_c44e_ead1_6544),
+        ("fig7", 0x6389_3b69_eb1a_7739),
+        ("fig8", 0x2c3c_23e2_f634_7b67),
+        ("fig9", 0x8424_181a_0447_0e1a),
     ];
     let mut got = Vec::new();
     for (name, _) in expected {
@@ -63,7 +66,11 @@ fn level_vehicle_traces_are_unchanged() {
         let runs = simulate(&scenario, &|_| {}).unwrap();
         got.push((name, digest(&runs)));
     }
-    for ((name, digest), (_, expected)) in got.iter().zip(expected) {
-        assert_eq!(*digest, expected, "{name}: {digest:#018x}");
-    }
+    let changed: Vec<String> = got
+        .iter()
+        .zip(expected)
+        .filter(|((_, digest), (_, expected))| digest != expected)
+        .map(|((name, digest), _)| format!("{name}: {digest:#018x}"))
+        .collect();
+    assert!(changed.is_empty(), "changed traces: {}", changed.join(", "));
 }
