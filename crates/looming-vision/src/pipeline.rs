@@ -78,7 +78,7 @@ pub struct PipelineConfig {
     /// Frames are pre-smoothed only while their mean absolute neighbour
     /// difference ([`crate::smoothing::mean_abs_gradient`], gray levels per
     /// pixel) is at least this (with a hysteresis of
-    /// [`PRESMOOTHING_HYSTERESIS`] below it, so that the two frames of a pair
+    /// `PRESMOOTHING_HYSTERESIS` below it, so that the two frames of a pair
     /// are built alike); 0 smooths every frame.
     pub presmoothing_min_gradient: f64,
     /// Track consensus and temporal consistency (see

@@ -53,7 +53,7 @@ impl Presmoothing {
 const GRADIENT_ROW_STEP: usize = 4;
 
 /// Mean absolute horizontal difference of neighbouring pixels (gray levels
-/// per pixel) over every [`GRADIENT_ROW_STEP`]-th row: the frame's
+/// per pixel) over every `GRADIENT_ROW_STEP`-th row: the frame's
 /// sharpness and contrast together. Pre-smoothing helps sharp, contrasted
 /// frames; on low-contrast ground (a few gray levels) the blurred frame,
 /// rounded back to 8 bits, loses more to quantisation than the

@@ -1,5 +1,5 @@
 //! The gain strategies at run time: one constant-divergence loop whose
-//! gain a [`GainStage`] sets each sample, and the oscillation detector
+//! gain a `GainStage` sets each sample, and the oscillation detector
 //! beside it.
 //!
 //! The loop is `μ = K·e + ki·Σ e·dt` with `e = D* − D` (the PI law of
