@@ -21,7 +21,7 @@ use super::{Covariance2, EkfError, StateAndCovariance};
 
 /// Refuses a height that is not positive and finite, or a variance that
 /// is not.
-fn checked(height_m: f64, var_m2: f64) -> Result<(), EkfError> {
+pub(super) fn checked(height_m: f64, var_m2: f64) -> Result<(), EkfError> {
     if !(height_m.is_finite() && height_m > 0.0) {
         return Err(EkfError::InvalidConfig {
             parameter: "observed height_m",

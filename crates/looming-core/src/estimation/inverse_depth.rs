@@ -291,18 +291,7 @@ impl InverseDepthEkf {
     /// `var_m2 / Z_obs⁴` (first order), `H = [0, 1, 0]`, Joseph form. On
     /// error nothing changes.
     pub fn observe_height(&mut self, height_m: f64, var_m2: f64) -> Result<(), EkfError> {
-        if !(height_m.is_finite() && height_m > 0.0) {
-            return Err(EkfError::InvalidConfig {
-                parameter: "observed height_m",
-                value: height_m,
-            });
-        }
-        if !(var_m2.is_finite() && var_m2 > 0.0) {
-            return Err(EkfError::InvalidConfig {
-                parameter: "observed height variance (m²)",
-                value: var_m2,
-            });
-        }
+        super::height_measurement::checked(height_m, var_m2)?;
         let observed_rho = 1.0 / height_m;
         let var_rho = var_m2 / (height_m * height_m * height_m * height_m);
         let (mut x, p) = (self.x, self.p);
