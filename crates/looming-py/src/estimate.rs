@@ -18,7 +18,7 @@
 //! variance, 1/s²) from the core's `EkfConfig::default()`, no height floor.
 
 use anyhow::{Context, Result, bail};
-use looming::commands::estimate::flight_error;
+use looming::commands::estimate::{EstimatorNumbers, check_limits, flight_error};
 use looming_core::estimation::{
     BiasConfig, EkfConfig, EkfError, Estimator, EstimatorConfig, StateForm,
 };
@@ -70,8 +70,22 @@ impl EstimatorOptions {
     /// The estimator these options describe, inside the flight loop with
     /// an external input as `looming estimate` runs it (the logged
     /// acceleration is the input, the divergence is used as logged), or
-    /// the CLI's error (`invalid filter settings: …`).
+    /// the CLI's error (`q -1: must be at least 0 …`, `invalid filter
+    /// settings: …`).
     pub fn build(&self) -> Result<EstimatorLoop> {
+        // The CLI's limits, named as the keywords (`var_height0`).
+        let numbers = EstimatorNumbers {
+            height0: self.height0_m,
+            velocity0: self.velocity0_mps,
+            var_height0: self.var_height0,
+            var_velocity0: self.var_velocity0,
+            q: self.q,
+            r: self.r,
+            var_bias0: self.var_bias0,
+            bias_noise: self.bias_noise,
+            height_floor: self.height_floor_m,
+        };
+        check_limits(&numbers, &|flag| flag.replace('-', "_"))?;
         let bias = BiasConfig {
             bias0_mps2: 0.0,
             var_bias0: self.var_bias0,

@@ -78,6 +78,15 @@ fn trace_columns<'py>(py: Python<'py>, run: &RunTrace) -> PyResult<Bound<'py, Py
         "accel_bias_est",
         samples.iter().map(|s| s.accel_bias_est_mps2),
     )?;
+    columns.optional_numbers("gain", samples.iter().map(|s| s.gain))?;
+    columns.optional_numbers(
+        "oscillation_cov",
+        samples.iter().map(|s| s.oscillation_covariance),
+    )?;
+    columns.optional_numbers(
+        "height_observed",
+        samples.iter().map(|s| s.height_observed_m),
+    )?;
     Ok(columns.into_dict())
 }
 

@@ -119,10 +119,12 @@ def test_invalid_settings_have_the_cli_message(cli, tmp_path):
     expected = cli_error(cli("estimate", tmp_path / "m.csv", "--q", "-1", check=False))
     with pytest.raises(looming.InvalidInputError) as error:
         looming.estimate([0.0], [-0.1], [0.0], q=-1.0)
-    assert str(error.value) == expected == "invalid filter settings: invalid accel_noise_var (q): -1"
+    # The CLI names its flag, Python its keyword; the rest is the same.
+    assert expected == "--q -1: must be at least 0 and at most 10000 m²/s⁴"
+    assert str(error.value) == expected.removeprefix("--")
     with pytest.raises(looming.InvalidInputError) as error:
-        looming.Ekf(2.0, q=-1.0)
-    assert str(error.value) == expected
+        looming.Ekf(2.0, var_height0=0.0)
+    assert str(error.value) == "var_height0 0: must be above 0 and at most 100000000 m²"
     with pytest.raises(ValueError, match="unknown filter `kalman`"):
         looming.Ekf(2.0, filter="kalman")
 

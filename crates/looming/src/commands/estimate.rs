@@ -114,81 +114,129 @@ pub const MAX_HEIGHT_FLOOR_M: f64 = 10.0;
 /// deviation of 100 in the variable's unit.
 pub const MAX_NOISE_VAR: f64 = 1e4;
 
-/// Refuses physically absurd estimator flags, naming the flag and the
-/// limit.
-fn check_limits(args: &EstimateArgs) -> Result<()> {
-    let within = |name: &str, value: f64, low: f64, low_open: bool, high: f64, unit: &str| {
+/// The estimator's numeric settings, as `looming estimate`'s flags (and the
+/// Python package's keywords) give them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorNumbers {
+    /// Initial height (m).
+    pub height0: f64,
+    /// Initial velocity (m/s).
+    pub velocity0: f64,
+    /// Initial height variance (m²).
+    pub var_height0: f64,
+    /// Initial velocity variance (m²/s²).
+    pub var_velocity0: f64,
+    /// Acceleration noise variance q (m²/s⁴).
+    pub q: f64,
+    /// Divergence noise variance r (1/s²).
+    pub r: f64,
+    /// Initial bias variance (m²/s⁴).
+    pub var_bias0: f64,
+    /// Random-walk spectral density of the bias (m²/s⁵).
+    pub bias_noise: f64,
+    /// Height floor (m), if any.
+    pub height_floor: Option<f64>,
+}
+
+/// Refuses physically absurd estimator settings, naming the setting and
+/// the limit. `name` turns a flag's name without dashes (`var-height0`)
+/// into the name the user typed (`--var-height0` on the command line).
+///
+/// ```
+/// use looming::commands::estimate::{EstimatorNumbers, check_limits};
+/// let numbers = EstimatorNumbers {
+///     height0: 2.0, velocity0: 0.0, var_height0: 4.0, var_velocity0: 1.0,
+///     q: -1.0, r: 1e-4, var_bias0: 1e-2, bias_noise: 1e-4, height_floor: None,
+/// };
+/// let error = check_limits(&numbers, &|flag| format!("--{flag}")).unwrap_err();
+/// assert_eq!(error.to_string(), "--q -1: must be at least 0 and at most 10000 m²/s⁴");
+/// ```
+pub fn check_limits(numbers: &EstimatorNumbers, name: &dyn Fn(&str) -> String) -> Result<()> {
+    let within = |flag: &str, value: f64, low: f64, low_open: bool, high: f64, unit: &str| {
         let above_low = if low_open { value > low } else { value >= low };
         if value.is_finite() && above_low && value <= high {
             Ok(())
         } else {
             let relation = if low_open { "above" } else { "at least" };
             Err(anyhow::anyhow!(
-                "{name} {}: must be {relation} {low} and at most {high} {unit}",
+                "{} {}: must be {relation} {low} and at most {high} {unit}",
+                name(flag),
                 crate::args::number(value)
             ))
         }
     };
-    within("--height0", args.height0, 0.0, true, MAX_HEIGHT_M, "m")?;
+    within("height0", numbers.height0, 0.0, true, MAX_HEIGHT_M, "m")?;
     within(
-        "--velocity0",
-        args.velocity0,
+        "velocity0",
+        numbers.velocity0,
         -MAX_SPEED_MPS,
         false,
         MAX_SPEED_MPS,
         "m/s",
     )?;
     within(
-        "--var-height0",
-        args.var_height0,
+        "var-height0",
+        numbers.var_height0,
         0.0,
         true,
         MAX_HEIGHT_M * MAX_HEIGHT_M,
         "m²",
     )?;
     within(
-        "--var-velocity0",
-        args.var_velocity0,
+        "var-velocity0",
+        numbers.var_velocity0,
         0.0,
         true,
         MAX_SPEED_MPS * MAX_SPEED_MPS,
         "m²/s²",
     )?;
-    within("--q", args.q, 0.0, false, MAX_NOISE_VAR, "m²/s⁴")?;
-    within("--r", args.r, 0.0, true, MAX_NOISE_VAR, "1/s²")?;
+    within("q", numbers.q, 0.0, false, MAX_NOISE_VAR, "m²/s⁴")?;
+    within("r", numbers.r, 0.0, true, MAX_NOISE_VAR, "1/s²")?;
     within(
-        "--var-bias0",
-        args.var_bias0,
+        "var-bias0",
+        numbers.var_bias0,
         0.0,
         true,
         MAX_NOISE_VAR,
         "m²/s⁴",
     )?;
     within(
-        "--bias-noise",
-        args.bias_noise,
+        "bias-noise",
+        numbers.bias_noise,
         0.0,
         false,
         MAX_NOISE_VAR,
         "m²/s⁵",
     )?;
-    if let Some(floor_m) = args.height_floor {
-        within(
-            "--height-floor",
-            floor_m,
-            0.0,
-            true,
-            MAX_HEIGHT_FLOOR_M,
-            "m",
-        )?;
-        if floor_m >= args.height0 {
+    if let Some(floor_m) = numbers.height_floor {
+        within("height-floor", floor_m, 0.0, true, MAX_HEIGHT_FLOOR_M, "m")?;
+        if floor_m >= numbers.height0 {
             bail!(
-                "--height-floor {floor_m} m must be below the initial height (--height0 {} m)",
-                args.height0
+                "{} {floor_m} m must be below the initial height ({} {} m)",
+                name("height-floor"),
+                name("height0"),
+                numbers.height0
             );
         }
     }
     Ok(())
+}
+
+impl EstimateArgs {
+    /// The numeric estimator settings of these flags.
+    fn numbers(&self) -> EstimatorNumbers {
+        EstimatorNumbers {
+            height0: self.height0,
+            velocity0: self.velocity0,
+            var_height0: self.var_height0,
+            var_velocity0: self.var_velocity0,
+            q: self.q,
+            r: self.r,
+            var_bias0: self.var_bias0,
+            bias_noise: self.bias_noise,
+            height_floor: self.height_floor,
+        }
+    }
 }
 
 /// Available estimators.
@@ -216,7 +264,7 @@ impl Filter {
 
 /// Runs `looming estimate`.
 pub fn run(args: &EstimateArgs) -> Result<()> {
-    check_limits(args)?;
+    check_limits(&args.numbers(), &|flag| format!("--{flag}"))?;
     // A measurements log is a CSV file (or, without --imu, any path that is
     // not a directory: its reader then says what is wrong with it).
     let extension = args
