@@ -66,6 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         touchdown: Some(TouchdownConfig::default()),
         accel_limit_mps2: 3.0,
+        dither: None,
     });
     let config = LoopConfig {
         low_pass_time_constant_s: looming_core::filter::DIVERGENCE_LOW_PASS_S,

@@ -177,6 +177,7 @@ impl LoomingAutopilotConfig {
                 strategy,
                 touchdown,
                 accel_limit_mps2: self.accel_limit_mps2,
+                dither: None,
             })
         })
     }

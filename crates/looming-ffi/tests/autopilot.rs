@@ -35,6 +35,7 @@ fn rust_autopilot(config: &LoomingAutopilotConfig) -> Autopilot<Lander> {
         },
         touchdown: Some(TouchdownConfig::default()),
         accel_limit_mps2: config.accel_limit_mps2,
+        dither: None,
     });
     Autopilot::new(
         estimator,

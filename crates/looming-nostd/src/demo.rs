@@ -214,6 +214,7 @@ fn second_frame(mut prepared: Prepared) -> Result<(f64, f64), i32> {
         },
         touchdown: Some(TouchdownConfig::default()),
         accel_limit_mps2: 3.0,
+        dither: None,
     });
     let loop_config = LoopConfig {
         low_pass_time_constant_s: 0.03,

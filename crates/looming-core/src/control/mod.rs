@@ -10,6 +10,7 @@
 
 mod divergence;
 mod error;
+pub(crate) use error::finite;
 mod height;
 mod pi;
 

@@ -92,6 +92,7 @@ pub struct FlightStep {
 ///     },
 ///     touchdown: Some(TouchdownConfig::default()),
 ///     accel_limit_mps2: 5.0,
+///     dither: None,
 /// });
 /// let config = LoopConfig { first_step_s: 0.02, ..LoopConfig::default() };
 /// let mut autopilot = Autopilot::new(estimator, lander, config)?;

@@ -2,7 +2,9 @@
 
 use crate::control::{HeightGains, PiGains};
 
-use super::{AdaptiveGainConfig, ExponentialGainConfig, FixedGainConfig, ScheduledGainConfig};
+use super::{
+    AdaptiveGainConfig, DitherConfig, ExponentialGainConfig, FixedGainConfig, ScheduledGainConfig,
+};
 
 /// Which landing strategy, with its own parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,4 +97,8 @@ pub struct LandingConfig {
     pub touchdown: Option<TouchdownConfig>,
     /// Command limit |μ| (m/s²).
     pub accel_limit_mps2: f64,
+    /// A persistent excitation added to the command in the
+    /// constant-divergence and profile phases ([`DitherConfig`]); `None`:
+    /// the paper's commands as they are.
+    pub dither: Option<DitherConfig>,
 }

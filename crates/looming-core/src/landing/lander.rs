@@ -1,5 +1,6 @@
 //! The running state machine.
 
+use crate::control::finite;
 use crate::control::{
     ControlError, DivergenceController, HeightController, HeightGains, OutputLimits,
 };
@@ -163,6 +164,7 @@ const PROFILE_DIVERGENCE_RANGE_PER_S: (f64, f64) = (-1.0, -0.05);
 ///     },
 ///     touchdown: Some(TouchdownConfig::default()),
 ///     accel_limit_mps2: 3.0,
+///     dither: None,
 /// };
 /// let mut lander = Lander::new(config);
 /// let estimate = StateAndCovariance {
@@ -181,6 +183,8 @@ pub struct Lander {
     stage: Stage,
     /// Time the current phase started (s); `None` before the first update.
     phase_start_s: Option<f64>,
+    /// Time of the first update (s), the dither's phase origin.
+    start_s: Option<f64>,
 }
 
 impl Lander {
@@ -234,6 +238,7 @@ impl Lander {
             config,
             stage,
             phase_start_s: None,
+            start_s: None,
         }
     }
 
@@ -296,6 +301,7 @@ impl Lander {
             return Err(ControlError::InvalidTimeStep { dt_s });
         }
         let phase_start_s = *self.phase_start_s.get_or_insert(t_s);
+        let start_s = *self.start_s.get_or_insert(t_s);
         let in_phase_s = t_s - phase_start_s;
         // Touchdown pre-empts every other phase.
         if let Some(touchdown) = self.config.touchdown
@@ -393,6 +399,17 @@ impl Lander {
             }
             // Handled above.
             Stage::Gain(_) => (0.0, None),
+        };
+        let dithered = matches!(
+            self.stage,
+            Stage::ConstantDivergence { .. } | Stage::TrackProfile { .. }
+        );
+        let accel_mps2 = match self.config.dither {
+            Some(dither) if dithered => {
+                let dither_mps2 = dither.accel_mps2(start_s, t_s, dt_s, estimate.height_m);
+                (accel_mps2 + finite("dither", dither_mps2)?).clamp(-limit, limit)
+            }
+            _ => accel_mps2,
         };
         Ok(LandingCommand {
             accel_mps2,

@@ -30,15 +30,21 @@
 //! adapted gain gives a height ([`HeightObservation`]) that the flight
 //! loop hands to the estimator.
 //!
+//! Any strategy's constant-divergence and profile phases may add a
+//! persistent excitation ([`DitherConfig`], [`dither`]), a sinusoid that
+//! keeps the height observable when the efference copy is biased.
+//!
 //! Commands are vertical accelerations μ (m/s², > 0 up, gravity
 //! compensated), limited to ±`accel_limit_mps2`.
 
 mod config;
+pub mod dither;
 pub mod gain;
 mod gain_config;
 mod lander;
 
 pub use config::{LandingConfig, LandingStrategy, TouchdownConfig};
+pub use dither::DitherConfig;
 pub use gain::HeightObservation;
 pub use gain_config::{
     AdaptiveGainConfig, ExponentialGainConfig, FixedGainConfig, ScheduledGainConfig,

@@ -97,6 +97,7 @@ impl ScenarioPilot {
             strategy,
             touchdown,
             accel_limit_mps2,
+            dither: scenario.dither,
         }))))
     }
 }

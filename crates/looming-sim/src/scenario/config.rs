@@ -8,7 +8,7 @@ pub use crate::timing::TimingConfig;
 pub use crate::vehicle::{AttitudeDynamicsConfig, GustConfig, VehicleConfig};
 pub use looming_core::control::HeightGains;
 pub use looming_core::estimation::{BiasConfig, EstimatorConfig};
-pub use looming_core::landing::TouchdownConfig;
+pub use looming_core::landing::{DitherConfig, TouchdownConfig};
 pub use looming_core::oscillation::{CovarianceMethod, OnsetCalibration, OscillationConfig};
 
 /// One simulation: vehicle, sensor, estimator and strategy, and optionally
@@ -54,6 +54,11 @@ pub struct Scenario {
     /// end).
     #[serde(default)]
     pub touchdown: Option<TouchdownConfig>,
+    /// A persistent excitation added to the constant-divergence and
+    /// profile phases' commands (`[dither]`: `divergence_amplitude_per_s`,
+    /// `frequency_hz`; none: the strategy's commands as they are).
+    #[serde(default)]
+    pub dither: Option<DitherConfig>,
     /// Several runs of the same scenario, each changing a few settings
     /// (e.g. Fig. 7's six landings). None: one run named after the
     /// scenario.

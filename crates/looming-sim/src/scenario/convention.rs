@@ -137,6 +137,9 @@ impl Scenario {
             *noise_std_per_s /= scale;
         }
         scenario.estimator.divergence_noise_var /= scale * scale;
+        if let Some(dither) = &mut scenario.dither {
+            dither.divergence_amplitude_per_s /= scale;
+        }
         scenario
     }
 }

@@ -316,6 +316,19 @@ impl Scenario {
                 touchdown.trim_decrease_rate_mps3,
             )?;
         }
+        if let Some(dither) = &self.dither {
+            positive(
+                "dither.divergence_amplitude_per_s",
+                dither.divergence_amplitude_per_s,
+            )?;
+            positive("dither.frequency_hz", dither.frequency_hz)?;
+            check(
+                "dither.frequency_hz",
+                dither.frequency_hz,
+                dither.frequency_hz < 0.5 * self.sample_rate_hz,
+                "must be below half the sample rate",
+            )?;
+        }
         for run in &self.runs {
             if let Some(height_m) = run.vehicle_height_m {
                 positive("runs.vehicle_height_m", height_m)?;
