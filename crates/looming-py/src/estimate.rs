@@ -112,6 +112,7 @@ impl EstimatorOptions {
             update_iterations: self.update_iterations,
             state_form,
             gate: None,
+            adaptive_noise: false,
         };
         let estimator = Estimator::new(&config).context("invalid filter settings")?;
         let flight = Autopilot::new(estimator, ExternalInput::default(), LoopConfig::default())

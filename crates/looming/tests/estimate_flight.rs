@@ -123,17 +123,31 @@ fn an_oscillating_hover_with_wobble_drift_and_a_biased_imu_gives_the_height_with
         "12",
     );
     // Started 50 % off.
+    let rms_after_5_s = |rows: &[Row]| {
+        let errors: Vec<f64> = rows
+            .iter()
+            .filter(|row| row.0 >= 5.0)
+            .map(|&(_, z, _, _, truth)| ((z - truth) / truth).powi(2))
+            .collect();
+        (errors.iter().sum::<f64>() / errors.len() as f64).sqrt()
+    };
     let (rows, stderr) = estimate(&seq, &["--height0", "3"]);
-    let errors: Vec<f64> = rows
-        .iter()
-        .filter(|row| row.0 >= 5.0)
-        .map(|&(_, z, _, _, truth)| ((z - truth) / truth).powi(2))
-        .collect();
-    let rms = (errors.iter().sum::<f64>() / errors.len() as f64).sqrt();
+    let rms = rms_after_5_s(&rows);
     eprintln!("height error after 5 s: {:.2} % RMS", 100.0 * rms);
     assert!(rms < 0.02, "height error {rms}");
     assert!(rows.iter().filter(|row| row.0 >= 5.0).all(|row| row.3));
     assert!(stderr.contains("height observable"), "{stderr}");
+    // With the vision's own per-frame variance added to r: on this
+    // well-textured ground the vision is sure of every frame, so the
+    // estimate barely moves.
+    let (adaptive, _) = estimate(&seq, &["--height0", "3", "--adaptive-noise"]);
+    let adaptive_rms = rms_after_5_s(&adaptive);
+    eprintln!("with --adaptive-noise: {:.2} % RMS", 100.0 * adaptive_rms);
+    assert!(adaptive_rms < 0.02, "height error {adaptive_rms}");
+    assert!(
+        (adaptive_rms - rms).abs() < 0.002,
+        "{adaptive_rms} vs {rms}"
+    );
 }
 
 #[test]
@@ -204,6 +218,16 @@ fn a_flight_needs_its_imu_log_and_camera_and_a_log_takes_no_imu() {
             out_str,
         ]),
         &["--imu", "log.csv"],
+    );
+    assert_fails(
+        &looming(&[
+            "estimate",
+            log.to_str().unwrap(),
+            "--adaptive-noise",
+            "-o",
+            out_str,
+        ]),
+        &["--adaptive-noise", "--imu"],
     );
     assert!(!out.exists());
 }

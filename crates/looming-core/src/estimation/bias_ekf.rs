@@ -164,6 +164,13 @@ impl BiasEkf {
         &self.config
     }
 
+    /// Replaces the measurement noise variance r (1/s², finite and
+    /// positive: the caller's sum of the validated r and a variance).
+    pub(crate) fn set_divergence_noise_var(&mut self, r: f64) {
+        debug_assert!(r.is_finite() && r > 0.0);
+        self.config.divergence_noise_var = r;
+    }
+
     /// The bias estimate b (m/s²) and its variance (m²/s⁴).
     pub fn accel_bias(&self) -> (f64, f64) {
         (self.x[2], self.p[(2, 2)])

@@ -84,6 +84,12 @@ pub struct EstimatorConfig {
     /// the paper.
     #[cfg_attr(feature = "serde", serde(default))]
     pub gate: Option<GateConfig>,
+    /// Add each measurement's own variance, as the vision reports it
+    /// (the pipeline's `uncertainty_per_s`, squared), to `r` for that
+    /// update ([`Estimator::step_with_uncertainty`]); `false`: the fixed
+    /// `r` of the paper.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub adaptive_noise: bool,
 }
 
 #[cfg(feature = "serde")]
@@ -108,6 +114,7 @@ impl Default for EstimatorConfig {
             update_iterations: 1,
             state_form: StateForm::HeightVelocity,
             gate: None,
+            adaptive_noise: false,
         }
     }
 }
@@ -150,6 +157,7 @@ impl Estimator {
                     .into()
             }
         };
+        let estimator = estimator.with_adaptive_noise(config.adaptive_noise);
         match config.gate {
             None => Ok(estimator),
             Some(gate) => estimator.with_gate(gate),

@@ -32,6 +32,8 @@ use super::{
 pub struct Estimator {
     filter: Filter,
     gate: Option<InnovationGate>,
+    /// Whether a measurement's reported uncertainty adds to `r`.
+    adaptive_noise: bool,
 }
 
 /// The filters [`Estimator`] can run.
@@ -72,6 +74,15 @@ impl Filter {
         }
     }
 
+    /// Sets the measurement noise variance r (1/s²).
+    fn set_divergence_noise_var(&mut self, r: f64) {
+        match self {
+            Self::Paper(filter) => filter.set_divergence_noise_var(r),
+            Self::Bias(filter) => filter.set_divergence_noise_var(r),
+            Self::InverseDepth(filter) => filter.set_divergence_noise_var(r),
+        }
+    }
+
     fn step(&mut self, t_s: f64, divergence_per_s: Option<f64>) -> Result<StepOutput, EkfError> {
         match self {
             Self::Paper(filter) => filter.step(t_s, divergence_per_s),
@@ -83,7 +94,44 @@ impl Filter {
 
 impl Estimator {
     fn ungated(filter: Filter) -> Self {
-        Self { filter, gate: None }
+        Self {
+            filter,
+            gate: None,
+            adaptive_noise: false,
+        }
+    }
+
+    /// The same estimator, adding (`true`) or not each measurement's
+    /// reported variance to `r` in [`Self::step_with_uncertainty`].
+    pub fn with_adaptive_noise(mut self, adaptive_noise: bool) -> Self {
+        self.adaptive_noise = adaptive_noise;
+        self
+    }
+
+    /// [`Self::step`] with the measurement's own standard error
+    /// (1/s, as the vision pipeline reports it): with adaptive noise on,
+    /// this update uses `r + uncertainty²` (`r` alone for a missing,
+    /// negative or non-finite uncertainty); off, it is [`Self::step`].
+    /// `r` covers what the measurement's own spread does not (the
+    /// model's errors), so the sum only de-weights the frames the vision
+    /// itself finds poor.
+    pub fn step_with_uncertainty(
+        &mut self,
+        t_s: f64,
+        divergence_per_s: Option<f64>,
+        uncertainty_per_s: Option<f64>,
+    ) -> Result<StepOutput, EkfError> {
+        let extra_var = uncertainty_per_s
+            .filter(|u| self.adaptive_noise && u.is_finite() && *u >= 0.0)
+            .map(|u| u * u);
+        let Some(extra_var) = extra_var else {
+            return self.step(t_s, divergence_per_s);
+        };
+        let r = self.filter.config().divergence_noise_var;
+        self.filter.set_divergence_noise_var(r + extra_var);
+        let output = self.step(t_s, divergence_per_s);
+        self.filter.set_divergence_noise_var(r);
+        output
     }
 
     /// The same estimator with an innovation gate (see
@@ -229,5 +277,69 @@ mod tests {
             rejected < outliers + 10,
             "{rejected} rejected of {outliers} outliers"
         );
+    }
+
+    #[test]
+    fn adaptive_noise_adds_the_reported_variance_to_r_for_that_update_only() {
+        let initial = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: -0.2,
+            covariance: Covariance2::diagonal(1.0, 0.1),
+        };
+        let base = EkfConfig::default();
+        let uncertainty_per_s = 0.02;
+        let inflated = EkfConfig {
+            divergence_noise_var: base.divergence_noise_var + uncertainty_per_s * uncertainty_per_s,
+            ..base
+        };
+        for with_bias in [false, true] {
+            let make = |config: EkfConfig| -> Estimator {
+                if with_bias {
+                    BiasEkf::new(config, super::super::BiasConfig::default(), initial)
+                        .unwrap()
+                        .into()
+                } else {
+                    DivergenceEkf::new(config, initial).unwrap().into()
+                }
+            };
+            let mut adaptive = make(base).with_adaptive_noise(true);
+            let mut reference = make(inflated);
+            let mut fixed = make(base);
+            let (mut plain, mut plain_reference) =
+                (make(base).with_adaptive_noise(true), make(base));
+            for k in 0..20 {
+                let t_s = k as f64 / 30.0;
+                let d = -0.1 - 0.002 * k as f64;
+                let a = adaptive
+                    .step_with_uncertainty(t_s, Some(d), Some(uncertainty_per_s))
+                    .unwrap();
+                let r = reference.step(t_s, Some(d)).unwrap();
+                assert_eq!(a, r, "step {k}");
+                // Off: the uncertainty is ignored.
+                let f = fixed
+                    .step_with_uncertainty(t_s, Some(d), Some(uncertainty_per_s))
+                    .unwrap();
+                // On, but no usable uncertainty: the fixed r.
+                let bad = [None, Some(f64::NAN), Some(-1.0), Some(f64::INFINITY)][k % 4];
+                let p = plain.step_with_uncertainty(t_s, Some(d), bad).unwrap();
+                let q = plain_reference.step(t_s, Some(d)).unwrap();
+                assert_eq!(p, q, "step {k}");
+                assert_ne!(f, a, "step {k}");
+                for estimator in [
+                    &mut adaptive,
+                    &mut reference,
+                    &mut fixed,
+                    &mut plain,
+                    &mut plain_reference,
+                ] {
+                    estimator.hold_input(-0.05).unwrap();
+                }
+            }
+            // r itself is unchanged after the inflated updates.
+            assert_eq!(
+                adaptive.filter.config().divergence_noise_var,
+                base.divergence_noise_var
+            );
+        }
     }
 }

@@ -168,6 +168,19 @@ impl<P: Pilot> Autopilot<P> {
         t_s: f64,
         raw_divergence_per_s: Option<f64>,
     ) -> Result<FlightStep, FlightError> {
+        self.on_measurement(t_s, raw_divergence_per_s, None)
+    }
+
+    /// [`Self::on_sample`] with the divergence's standard error as the
+    /// vision reports it (1/s, e.g. the pipeline's `uncertainty_per_s`),
+    /// which an estimator with adaptive noise adds to its `r`
+    /// ([`Estimator::step_with_uncertainty`]).
+    pub fn on_measurement(
+        &mut self,
+        t_s: f64,
+        raw_divergence_per_s: Option<f64>,
+        uncertainty_per_s: Option<f64>,
+    ) -> Result<FlightStep, FlightError> {
         let estimator_error = |source| FlightError::Estimator { t_s, source };
         // A non-finite divergence is refused, not filtered (the low-pass
         // would hold its last output and feed that as a measurement).
@@ -190,7 +203,10 @@ impl<P: Pilot> Autopilot<P> {
         });
         let divergence_used = self.pilot.trusts_vision();
         let used = divergence_per_s.filter(|_| divergence_used);
-        let estimate = self.estimator.step(t_s, used).map_err(estimator_error)?;
+        let estimate = self
+            .estimator
+            .step_with_uncertainty(t_s, used, uncertainty_per_s)
+            .map_err(estimator_error)?;
         // The sample is accepted from here on.
         self.low_pass = low_pass;
         self.last_t_s = Some(t_s);

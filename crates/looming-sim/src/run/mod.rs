@@ -195,7 +195,7 @@ pub fn fly(
         }
         let reading = delay.pass(sensor.measure(t_s, &vehicle)?);
         let step = autopilot
-            .on_sample(t_s, reading.divergence_per_s)
+            .on_measurement(t_s, reading.divergence_per_s, reading.uncertainty_per_s)
             .map_err(flight_error)?;
         let command = step.command;
         let flow = sink.record(&Sample {

@@ -120,6 +120,7 @@ impl CameraSensor {
                 divergence_per_s: None,
                 corners: Some(0),
                 tracked: Some(0),
+                uncertainty_per_s: None,
             });
         }
         self.renderer
@@ -138,6 +139,7 @@ impl CameraSensor {
             divergence_per_s,
             corners: Some(measurement.corners),
             tracked: Some(measurement.tracked),
+            uncertainty_per_s: measurement.uncertainty_per_s,
         })
     }
 }

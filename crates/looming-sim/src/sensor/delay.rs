@@ -13,7 +13,12 @@ use super::Reading;
 /// ```
 /// use looming_sim::sensor::{DelayLine, Reading};
 ///
-/// let reading = |d| Reading { divergence_per_s: Some(d), corners: None, tracked: None };
+/// let reading = |d| Reading {
+///     divergence_per_s: Some(d),
+///     corners: None,
+///     tracked: None,
+///     uncertainty_per_s: None,
+/// };
 /// let mut delay = DelayLine::new(1);
 /// assert_eq!(delay.pass(reading(-0.1)).divergence_per_s, None);
 /// assert_eq!(delay.pass(reading(-0.2)).divergence_per_s, Some(-0.1));
@@ -51,4 +56,5 @@ const NOTHING: Reading = Reading {
     divergence_per_s: None,
     corners: None,
     tracked: None,
+    uncertainty_per_s: None,
 };

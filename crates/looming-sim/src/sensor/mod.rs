@@ -27,6 +27,9 @@ pub struct Reading {
     pub corners: Option<usize>,
     /// Corners tracked (vision only).
     pub tracked: Option<usize>,
+    /// The divergence's standard error the vision predicts from its
+    /// tracks' agreement (1/s; vision with its consistency check only).
+    pub uncertainty_per_s: Option<f64>,
 }
 
 /// A sensor built from a scenario's `[sensor]`.
@@ -61,6 +64,7 @@ impl Sensor {
                 divergence_per_s: Some(sensor.measure(vehicle.divergence_per_s())),
                 corners: None,
                 tracked: None,
+                uncertainty_per_s: None,
             }),
             Self::Camera(camera) => camera.measure(t_s, vehicle.pose()),
         }

@@ -94,6 +94,12 @@ pub struct EstimateArgs {
     /// `--filter ekf-bias`: random-walk spectral density of the bias (m²/s⁵).
     #[arg(long, default_value_t = BiasConfig::default().bias_noise_density)]
     bias_noise: f64,
+    /// On a flight (a sequence or video with --imu): add each frame's
+    /// divergence variance as the vision estimates it from its tracks'
+    /// agreement to r for that frame, so frames the vision finds poor
+    /// weigh less. Needs the consistency check (on by default).
+    #[arg(long)]
+    pub(super) adaptive_noise: bool,
     /// A sequence's frames.csv may name images outside its folder (an
     /// absolute path or `..`), refused otherwise.
     #[arg(long)]
@@ -340,6 +346,7 @@ fn estimator_config(args: &EstimateArgs, filter: Filter, is_log: bool) -> Estima
             Filter::Ekf | Filter::EkfBias => StateForm::HeightVelocity,
             Filter::InverseDepth | Filter::InverseDepthBias => StateForm::InverseDepth,
         },
+        adaptive_noise: args.adaptive_noise,
     }
 }
 
@@ -348,6 +355,11 @@ const FLIGHT_UPDATE_ITERATIONS: u32 = 5;
 
 /// The estimator over a measurements log.
 fn run_log(args: &EstimateArgs, config: &EstimatorConfig) -> Result<()> {
+    if args.adaptive_noise {
+        bail!(
+            "--adaptive-noise needs the vision's per-frame uncertainty: give a sequence or video with --imu, not a measurements log"
+        );
+    }
     refuse_overwriting_inputs(&args.output, std::slice::from_ref(&args.input))?;
     let rows = read_measurements(&args.input)?;
     let estimator = Estimator::new(config).context("invalid filter settings")?;

@@ -71,7 +71,8 @@ pub fn run(
     while let Some(frame) = source.next_frame()? {
         let origin = frame.origin.to_string();
         let t_s = frame.t_s;
-        let divergence_per_s = vision.process(&frame)?.divergence_per_s;
+        let measurement = vision.process(&frame)?;
+        let divergence_per_s = measurement.divergence_per_s;
         // A frame pair's divergence is its mean over the interval: it
         // belongs to the interval's middle. The estimator steps there,
         // predicting with the accelerometer's mean between the middles.
@@ -91,7 +92,7 @@ pub fn run(
         previous_t_s = Some(t_s);
         previous_sample_t_s = Some(sample_t_s);
         let step = flight
-            .on_sample(sample_t_s, divergence_per_s)
+            .on_measurement(sample_t_s, divergence_per_s, measurement.uncertainty_per_s)
             .map_err(flight_error)
             .with_context(|| origin.clone())?;
         let state = step.estimate.state;

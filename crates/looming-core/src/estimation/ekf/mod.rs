@@ -231,6 +231,13 @@ impl DivergenceEkf {
         &self.config
     }
 
+    /// Replaces the measurement noise variance r (1/s², finite and
+    /// positive: the caller's sum of the validated r and a variance).
+    pub(crate) fn set_divergence_noise_var(&mut self, r: f64) {
+        debug_assert!(r.is_finite() && r > 0.0);
+        self.config.divergence_noise_var = r;
+    }
+
     /// Time of the last accepted step (s).
     pub fn last_time_s(&self) -> Option<f64> {
         self.last_t_s
