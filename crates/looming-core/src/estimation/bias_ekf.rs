@@ -28,7 +28,7 @@
 
 use nalgebra::{Matrix3, RowVector3, Vector3};
 
-use super::ekf::{check_step_inputs, guarded_height};
+use super::ekf::{check_step_inputs, checked_input, guarded_height};
 use super::{Covariance2, EkfConfig, EkfError, StateAndCovariance, StepOutput};
 
 /// Tuning of the bias state of [`BiasEkf`]. In settings files the keys
@@ -178,10 +178,7 @@ impl BiasEkf {
 
     /// See [`super::DivergenceEkf::hold_input`].
     pub fn hold_input(&mut self, accel_mps2: f64) -> Result<(), EkfError> {
-        if !accel_mps2.is_finite() {
-            return Err(EkfError::NonFiniteInput { accel_mps2 });
-        }
-        self.held_accel_mps2 = accel_mps2;
+        self.held_accel_mps2 = checked_input(accel_mps2)?;
         Ok(())
     }
 

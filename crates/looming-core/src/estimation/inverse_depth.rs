@@ -56,7 +56,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Vector3};
 
-use super::ekf::{check_step_inputs, guarded_height};
+use super::ekf::{check_step_inputs, checked_input, guarded_height};
 use super::{BiasConfig, Covariance2, EkfConfig, EkfError, StateAndCovariance, StepOutput};
 
 /// Longest substep of the prediction's integration (s).
@@ -190,10 +190,7 @@ impl InverseDepthEkf {
 
     /// See [`super::DivergenceEkf::hold_input`].
     pub fn hold_input(&mut self, accel_mps2: f64) -> Result<(), EkfError> {
-        if !accel_mps2.is_finite() {
-            return Err(EkfError::NonFiniteInput { accel_mps2 });
-        }
-        self.held_accel_mps2 = accel_mps2;
+        self.held_accel_mps2 = checked_input(accel_mps2)?;
         Ok(())
     }
 

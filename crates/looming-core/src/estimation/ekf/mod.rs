@@ -257,10 +257,7 @@ impl DivergenceEkf {
     /// Sets the acceleration μ (m/s²) that acts from the last step until
     /// the next: the next [`Self::step`] predicts with it.
     pub fn hold_input(&mut self, accel_mps2: f64) -> Result<(), EkfError> {
-        if !accel_mps2.is_finite() {
-            return Err(EkfError::NonFiniteInput { accel_mps2 });
-        }
-        self.held_accel_mps2 = accel_mps2;
+        self.held_accel_mps2 = checked_input(accel_mps2)?;
         Ok(())
     }
 
@@ -429,6 +426,16 @@ pub(super) fn check_step_inputs(t_s: f64, divergence_per_s: Option<f64>) -> Resu
         return Err(EkfError::NonFiniteMeasurement { divergence_per_s });
     }
     Ok(())
+}
+
+/// The acceleration input (m/s²) to hold, or the refusal of a non-finite
+/// one (every filter's `hold_input`).
+pub(super) fn checked_input(accel_mps2: f64) -> Result<f64, EkfError> {
+    if accel_mps2.is_finite() {
+        Ok(accel_mps2)
+    } else {
+        Err(EkfError::NonFiniteInput { accel_mps2 })
+    }
 }
 
 /// The height after the floor (`Some`: clamped up to it) or the refusal of
