@@ -10,7 +10,11 @@
 //! first step is an update without prediction, every later one predicts
 //! from the previous time with the previous step's acceleration held, then
 //! updates with the Jacobian of Eq. 11 and the Joseph form of Eq. 13.
-//! `filter="ekf-bias"` also estimates an acceleration bias (m/s²).
+//! `filter="ekf-bias"` also estimates an acceleration bias (m/s²);
+//! `"inverse-depth"` and `"inverse-depth-bias"` are the same models in
+//! [D, 1/Z]. `gate=NIS` rejects measurements whose normalised innovation
+//! squared exceeds NIS (the CLI's `--gate`, at most 5 in a row); each
+//! step's `rejected` then says which.
 //!
 //! The options and their defaults are the CLI's: `height0` 2 m,
 //! `velocity0` 0 m/s, `var_height0` 4 m², `var_velocity0` 1 m²/s², `q`
@@ -20,7 +24,7 @@
 use anyhow::{Context, Result, bail};
 use looming::commands::estimate::{EstimatorNumbers, check_limits, flight_error};
 use looming_core::estimation::{
-    BiasConfig, EkfConfig, EkfError, Estimator, EstimatorConfig, StateForm,
+    BiasConfig, EkfConfig, EkfError, Estimator, EstimatorConfig, GateConfig, StateForm,
 };
 use looming_core::flight::{Autopilot, ExternalInput, FlightStep, LoopConfig};
 use numpy::PyArray2;
@@ -64,6 +68,9 @@ pub struct EstimatorOptions {
     /// Gauss–Newton iterations of each update (1 = the paper's EKF, the
     /// CLI's default on a measurements log).
     pub update_iterations: u32,
+    /// Reject measurements whose ν²/S exceeds this (the CLI's `--gate`
+    /// NIS); `None`: every measurement is used.
+    pub gate: Option<f64>,
 }
 
 impl EstimatorOptions {
@@ -111,7 +118,10 @@ impl EstimatorOptions {
             accel_bias,
             update_iterations: self.update_iterations,
             state_form,
-            gate: None,
+            gate: self.gate.map(|nis_threshold| GateConfig {
+                nis_threshold,
+                ..GateConfig::default()
+            }),
             adaptive_noise: false,
         };
         let estimator = Estimator::new(&config).context("invalid filter settings")?;
@@ -154,6 +164,15 @@ impl EstimatorLoop {
     pub fn state(&self) -> looming_core::estimation::StateAndCovariance {
         self.flight.estimator().state()
     }
+
+    /// With a gate: whether the last step's measurement was rejected
+    /// (`false` for a step without one); `None` without a gate.
+    pub fn last_rejected(&self, measured: bool) -> Option<bool> {
+        self.flight
+            .estimator()
+            .gate()
+            .map(|gate| measured && gate.last_rejected())
+    }
 }
 
 /// A divergence argument: `None` and NaN mean no measurement.
@@ -182,12 +201,15 @@ pub struct EkfStep {
     pub cov_height_velocity: f64,
     /// Velocity variance (m²/s²).
     pub var_velocity: f64,
-    /// `ekf-bias` only: the acceleration bias estimate (m/s²).
+    /// The bias filters only: the acceleration bias estimate (m/s²).
     pub accel_bias: Option<f64>,
+    /// With `gate`: whether this step's measurement was rejected; `None`
+    /// without a gate.
+    pub rejected: Option<bool>,
 }
 
 impl EkfStep {
-    fn new(t_s: f64, step: &FlightStep) -> Self {
+    fn new(t_s: f64, step: &FlightStep, rejected: Option<bool>) -> Self {
         let out = &step.estimate;
         let state = out.state;
         Self {
@@ -200,6 +222,7 @@ impl EkfStep {
             cov_height_velocity: state.covariance.cov_height_velocity,
             var_velocity: state.covariance.var_velocity,
             accel_bias: step.accel_bias.map(|(bias_mps2, _)| bias_mps2),
+            rejected,
         }
     }
 }
@@ -251,6 +274,7 @@ impl Ekf {
         var_bias0 = BiasConfig::default().var_bias0,
         bias_noise = BiasConfig::default().bias_noise_density,
         update_iterations = 1,
+        gate = None,
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -266,6 +290,7 @@ impl Ekf {
         var_bias0: f64,
         bias_noise: f64,
         update_iterations: u32,
+        gate: Option<f64>,
     ) -> PyResult<Self> {
         let options = EstimatorOptions {
             filter,
@@ -279,6 +304,7 @@ impl Ekf {
             var_bias0,
             bias_noise,
             update_iterations,
+            gate,
         };
         let native = options.build().map_err(|error| to_py_err(py, &error))?;
         Ok(Self { native })
@@ -296,10 +322,13 @@ impl Ekf {
         accel: f64,
         divergence: Option<f64>,
     ) -> PyResult<EkfStep> {
-        self.native
-            .step(t, accel, measured(divergence))
-            .map(|step| EkfStep::new(t, &step))
-            .map_err(|error| to_py_err(py, &error))
+        let divergence = measured(divergence);
+        let step = self
+            .native
+            .step(t, accel, divergence)
+            .map_err(|error| to_py_err(py, &error))?;
+        let rejected = self.native.last_rejected(divergence.is_some());
+        Ok(EkfStep::new(t, &step, rejected))
     }
 
     /// The current height estimate (m).
@@ -339,10 +368,12 @@ pub fn estimate_rows(
     for (row, ((&t_s, &divergence_per_s), &accel_mps2)) in
         t_s.iter().zip(divergence_per_s).zip(accel_mps2).enumerate()
     {
+        let divergence_per_s = measured(Some(divergence_per_s));
         let step = estimator
-            .step(t_s, accel_mps2, measured(Some(divergence_per_s)))
+            .step(t_s, accel_mps2, divergence_per_s)
             .with_context(|| format!("row {row}"))?;
-        steps.push(EkfStep::new(t_s, &step));
+        let rejected = estimator.last_rejected(divergence_per_s.is_some());
+        steps.push(EkfStep::new(t_s, &step, rejected));
     }
     Ok(steps)
 }
@@ -351,7 +382,8 @@ pub fn estimate_rows(
 /// measurement) and `accel` (m/s²) of equal length; returns the CLI's
 /// columns `t, height, velocity, innovation (NaN without a measurement),
 /// var_height, cov_height_velocity, var_velocity` (and `accel_bias` for
-/// `filter="ekf-bias"`) as a dict of float64 arrays.
+/// the bias filters, `rejected` (1.0 where the gate rejected the
+/// measurement, else 0.0) with `gate`) as a dict of float64 arrays.
 #[pyfunction]
 #[pyo3(signature = (
     t,
@@ -369,6 +401,7 @@ pub fn estimate_rows(
     var_bias0 = BiasConfig::default().var_bias0,
     bias_noise = BiasConfig::default().bias_noise_density,
     update_iterations = 1,
+    gate = None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn estimate<'py>(
@@ -387,6 +420,7 @@ pub fn estimate<'py>(
     var_bias0: f64,
     bias_noise: f64,
     update_iterations: u32,
+    gate: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = EstimatorOptions {
         filter,
@@ -400,8 +434,9 @@ pub fn estimate<'py>(
         var_bias0,
         bias_noise,
         update_iterations,
+        gate,
     };
-    let with_bias = options.filter == "ekf-bias";
+    let with_bias = options.filter.ends_with("-bias");
     let (t, divergence, accel) = (
         float_vector(t, "t")?,
         float_vector(divergence, "divergence")?,
@@ -427,6 +462,15 @@ pub fn estimate<'py>(
     if with_bias {
         columns.optional_numbers("accel_bias", steps.iter().map(|s| s.accel_bias))?;
     }
+    if options.gate.is_some() {
+        columns.numbers(
+            "rejected",
+            steps
+                .iter()
+                .map(|s| f64::from(u8::from(s.rejected == Some(true))))
+                .collect(),
+        )?;
+    }
     Ok(columns.into_dict())
 }
 
@@ -447,6 +491,7 @@ mod tests {
             var_bias0: BiasConfig::default().var_bias0,
             bias_noise: BiasConfig::default().bias_noise_density,
             update_iterations: 1,
+            gate: None,
         }
     }
 
@@ -460,7 +505,7 @@ mod tests {
         for (k, row) in rows.iter().enumerate() {
             let divergence = (k != 1).then_some(divergence_per_s[k]);
             let step = native.step(t_s[k], accel_mps2[k], divergence)?;
-            assert_eq!(*row, EkfStep::new(t_s[k], &step));
+            assert_eq!(*row, EkfStep::new(t_s[k], &step, None));
             assert_eq!(row.innovation.is_none(), k == 1);
         }
         Ok(())

@@ -42,8 +42,10 @@ def write_measurements(path, t, divergence, accel):
         ),
         ({"filter": "ekf-bias", "height_floor": 0.05}, ["--filter", "ekf-bias", "--height-floor", "0.05"]),
         ({"update_iterations": 5, "height0": 3.0}, ["--update-iterations", "5", "--height0", "3"]),
+        ({"filter": "inverse-depth-bias"}, ["--filter", "inverse-depth-bias"]),
+        ({"gate": 4.0}, ["--gate", "4"]),
     ],
-    ids=["defaults", "options", "ekf-bias", "iterated"],
+    ids=["defaults", "options", "ekf-bias", "iterated", "inverse-depth-bias", "gated"],
 )
 def test_estimate_equals_the_cli_bit_for_bit(cli, tmp_path, options, flags):
     t, divergence, accel, _ = oscillation()
@@ -138,3 +140,18 @@ def test_a_diverged_filter_is_a_looming_error_not_a_value_error():
             ekf.step(k * 0.1, -50.0, None)
     assert not isinstance(error.value, ValueError)
     assert "is not positive" in str(error.value)
+
+
+def test_a_gated_ekf_rejects_an_outlier_and_says_so():
+    t, divergence, accel, _ = oscillation()
+    divergence[50] = 1.0
+    gated = looming.Ekf(1.5, gate=9.0)
+    plain = looming.Ekf(1.5)
+    steps = [gated.step(tk, ak, dk) for tk, dk, ak in zip(t, divergence, accel)]
+    assert steps[50].rejected is True
+    assert steps[0].rejected is False and steps[5].rejected is False  # no measurement at 5
+    assert plain.step(0.0, 0.0, -0.1).rejected is None
+    result = looming.estimate(t, divergence, accel, height0=1.5, gate=9.0)
+    assert result["rejected"][50] == 1.0
+    assert [s.height for s in steps] == list(result["height"])
+

@@ -73,8 +73,8 @@ fn other_biases_and_drags_of_the_same_size_also_pass() {
 
 #[test]
 fn without_the_excitation_the_bias_filter_is_fooled() {
-    // The same filter on the same vehicle, no dither: 1.0–17.2 %, three of
-    // the six above 9 %.
+    // The same filter on the same vehicle, no dither: 1.0–17.2 %, four of
+    // the six above 9 % (11.1, 17.2, 13.3, 9.1).
     let mut scenario = fig7_bias();
     scenario.dither = None;
     let fooled = landings(&scenario)

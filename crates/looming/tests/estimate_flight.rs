@@ -148,6 +148,13 @@ fn an_oscillating_hover_with_wobble_drift_and_a_biased_imu_gives_the_height_with
         (adaptive_rms - rms).abs() < 0.002,
         "{adaptive_rms} vs {rms}"
     );
+    // ... but it does act: the added variance widens the height's.
+    let wider = adaptive
+        .iter()
+        .zip(&rows)
+        .filter(|(adaptive, fixed)| adaptive.2 > fixed.2)
+        .count();
+    assert!(wider > rows.len() / 2, "{wider} of {} rows", rows.len());
 }
 
 #[test]

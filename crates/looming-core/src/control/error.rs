@@ -17,6 +17,14 @@ pub enum ControlError {
         /// The offending step (s).
         dt_s: f64,
     },
+    /// A setting of the strategy is out of range (e.g. a dither with a
+    /// zero frequency).
+    InvalidSetting {
+        /// Which setting.
+        setting: &'static str,
+        /// Its value.
+        value: f64,
+    },
 }
 
 impl fmt::Display for ControlError {
@@ -30,6 +38,9 @@ impl fmt::Display for ControlError {
             }
             Self::InvalidTimeStep { dt_s } => {
                 write!(f, "controller time step {dt_s} s is not positive")
+            }
+            Self::InvalidSetting { setting, value } => {
+                write!(f, "landing setting {setting} = {value} is out of range")
             }
         }
     }

@@ -111,7 +111,8 @@ impl Estimator {
     /// [`Self::step`] with the measurement's own standard error
     /// (1/s, as the vision pipeline reports it): with adaptive noise on,
     /// this update uses `r + uncertainty²` (`r` alone for a missing,
-    /// negative or non-finite uncertainty); off, it is [`Self::step`].
+    /// negative or non-finite uncertainty, or one whose square overflows);
+    /// off, it is [`Self::step`].
     /// `r` covers what the measurement's own spread does not (the
     /// model's errors), so the sum only de-weights the frames the vision
     /// itself finds poor.
@@ -121,13 +122,15 @@ impl Estimator {
         divergence_per_s: Option<f64>,
         uncertainty_per_s: Option<f64>,
     ) -> Result<StepOutput, EkfError> {
+        let r = self.filter.config().divergence_noise_var;
+        // An uncertainty so large that r + u² overflows is ignored too.
         let extra_var = uncertainty_per_s
             .filter(|u| self.adaptive_noise && u.is_finite() && *u >= 0.0)
-            .map(|u| u * u);
+            .map(|u| u * u)
+            .filter(|extra_var| (r + extra_var).is_finite());
         let Some(extra_var) = extra_var else {
             return self.step(t_s, divergence_per_s);
         };
-        let r = self.filter.config().divergence_noise_var;
         self.filter.set_divergence_noise_var(r + extra_var);
         let output = self.step(t_s, divergence_per_s);
         self.filter.set_divergence_noise_var(r);
@@ -320,7 +323,13 @@ mod tests {
                     .step_with_uncertainty(t_s, Some(d), Some(uncertainty_per_s))
                     .unwrap();
                 // On, but no usable uncertainty: the fixed r.
-                let bad = [None, Some(f64::NAN), Some(-1.0), Some(f64::INFINITY)][k % 4];
+                let bad = [
+                    None,
+                    Some(f64::NAN),
+                    Some(-1.0),
+                    Some(f64::INFINITY),
+                    Some(1e200),
+                ][k % 5];
                 let p = plain.step_with_uncertainty(t_s, Some(d), bad).unwrap();
                 let q = plain_reference.step(t_s, Some(d)).unwrap();
                 assert_eq!(p, q, "step {k}");

@@ -81,6 +81,17 @@ impl LowPass {
         next
     }
 
+    /// The steady-state ratio of the output's variance to the input's for
+    /// white input noise at a sample step `dt_s` (s): `α/(2 − α)`,
+    /// `α = dt/(τ + dt)`; 1 without filtering.
+    pub fn variance_ratio(&self, dt_s: f64) -> f64 {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return 1.0;
+        }
+        let alpha = dt_s / (self.time_constant_s + dt_s);
+        alpha / (2.0 - alpha)
+    }
+
     /// The last output, if any sample was accepted.
     pub fn output(&self) -> Option<f64> {
         self.output

@@ -196,11 +196,15 @@ impl<P: Pilot> Autopilot<P> {
             None => self.config.first_step_s,
         };
         let mut low_pass = self.low_pass;
+        let since_s = self.last_measured_t_s.map_or(dt_s, |last| t_s - last);
         let divergence_per_s = raw_divergence_per_s.and_then(|raw| {
-            let since_s = self.last_measured_t_s.map_or(dt_s, |last| t_s - last);
             let filtered = low_pass.update(raw, since_s);
             filtered.is_finite().then_some(filtered)
         });
+        // The estimator sees the low-passed divergence, whose noise is the
+        // raw frame's times the filter's steady-state variance ratio.
+        let uncertainty_per_s =
+            uncertainty_per_s.map(|u| u * libm::sqrt(low_pass.variance_ratio(since_s)));
         let divergence_used = self.pilot.trusts_vision();
         let used = divergence_per_s.filter(|_| divergence_used);
         let estimate = self

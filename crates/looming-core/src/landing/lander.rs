@@ -183,8 +183,6 @@ pub struct Lander {
     stage: Stage,
     /// Time the current phase started (s); `None` before the first update.
     phase_start_s: Option<f64>,
-    /// Time of the first update (s), the dither's phase origin.
-    start_s: Option<f64>,
 }
 
 impl Lander {
@@ -238,7 +236,6 @@ impl Lander {
             config,
             stage,
             phase_start_s: None,
-            start_s: None,
         }
     }
 
@@ -300,8 +297,20 @@ impl Lander {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(ControlError::InvalidTimeStep { dt_s });
         }
+        if let Some(dither) = self.config.dither
+            && !dither.is_valid()
+        {
+            let (setting, value) = if dither.frequency_hz.is_finite() && dither.frequency_hz > 0.0 {
+                (
+                    "dither.divergence_amplitude_per_s",
+                    dither.divergence_amplitude_per_s,
+                )
+            } else {
+                ("dither.frequency_hz", dither.frequency_hz)
+            };
+            return Err(ControlError::InvalidSetting { setting, value });
+        }
         let phase_start_s = *self.phase_start_s.get_or_insert(t_s);
-        let start_s = *self.start_s.get_or_insert(t_s);
         let in_phase_s = t_s - phase_start_s;
         // Touchdown pre-empts every other phase.
         if let Some(touchdown) = self.config.touchdown
@@ -406,7 +415,9 @@ impl Lander {
         );
         let accel_mps2 = match self.config.dither {
             Some(dither) if dithered => {
-                let dither_mps2 = dither.accel_mps2(start_s, t_s, dt_s, estimate.height_m);
+                // Counted from the start of this phase (after a switch).
+                let in_phase_s = t_s - self.phase_start_s.unwrap_or(t_s);
+                let dither_mps2 = dither.accel_mps2(in_phase_s, dt_s, estimate.height_m);
                 (accel_mps2 + finite("dither", dither_mps2)?).clamp(-limit, limit)
             }
             _ => accel_mps2,

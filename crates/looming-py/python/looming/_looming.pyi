@@ -93,7 +93,10 @@ class EkfStep:
     def var_velocity(self) -> float: ...
     @property
     def accel_bias(self) -> Optional[float]:
-        """filter="ekf-bias" only: the acceleration bias estimate (m/s²)."""
+        """The bias filters only: the acceleration bias estimate (m/s²)."""
+    @property
+    def rejected(self) -> Optional[bool]:
+        """With ``gate``: whether this step's measurement was rejected."""
     @property
     def covariance(self) -> npt.NDArray[np.float64]:
         """The 2x2 covariance of [height, velocity]."""
@@ -120,6 +123,7 @@ class Ekf:
         var_bias0: float = 0.01,
         bias_noise: float = 1e-4,
         update_iterations: int = 1,
+        gate: Optional[float] = None,
     ) -> None: ...
     def step(self, t: float, accel: float, divergence: Optional[float] = None) -> EkfStep:
         """One step: time ``t`` (s), acceleration commanded from ``t`` until the
@@ -145,12 +149,14 @@ def estimate(
     var_bias0: float = 0.01,
     bias_noise: float = 1e-4,
     update_iterations: int = 1,
+    gate: Optional[float] = None,
 ) -> Dict[str, npt.NDArray[np.float64]]:
     """``looming estimate`` over arrays (divergence NaN = no measurement).
 
     Returns t, height, velocity, innovation (NaN without a measurement),
-    var_height, cov_height_velocity, var_velocity (and accel_bias for
-    filter="ekf-bias"); errors name the 0-based row.
+    var_height, cov_height_velocity, var_velocity (and accel_bias for the
+    bias filters, rejected (1.0 where the gate rejected the measurement)
+    with ``gate``, the CLI's ``--gate NIS``); errors name the 0-based row.
     """
 
 def divergence(

@@ -16,6 +16,7 @@
 //! | `strategy.kp`, `strategy.ki` (on divergence) | m/s, m | k = 2·k' (μ = k'·ΔD' = 2k'·ΔD) |
 //! | `sensor.noise_std_per_s` | 1/s | σ = σ'/2 |
 //! | `estimator.divergence_noise_var` | 1/s² | R = R'/4 |
+//! | `dither.divergence_amplitude_per_s` | 1/s | δD* = δD*'/2 |
 //!
 //! Dimensionless settings (`sensor.noise_proportional`) and those on
 //! heights and velocities are the same in both conventions.

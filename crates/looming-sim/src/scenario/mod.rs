@@ -21,8 +21,8 @@ mod validate;
 pub use builtin::{BUILTIN_NAMES, builtin};
 pub use config::{
     AttitudeDynamicsConfig, BiasConfig, CameraSensorConfig, CosineInput, CovarianceMethod,
-    DivergenceConvention, EstimatorConfig, EstimatorInput, GustConfig, HeightGains, ImuConfig,
-    OnsetCalibration, OscillationConfig, RunOverride, Scenario, SensorConfig, Strategy,
+    DitherConfig, DivergenceConvention, EstimatorConfig, EstimatorInput, GustConfig, HeightGains,
+    ImuConfig, OnsetCalibration, OscillationConfig, RunOverride, Scenario, SensorConfig, Strategy,
     TimingConfig, TouchdownConfig, VehicleConfig,
 };
 pub use gain::MODEL_CALIBRATION_RELATIVE_STD;

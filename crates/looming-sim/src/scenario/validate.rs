@@ -20,6 +20,17 @@ pub enum ScenarioError {
     /// `estimator_input = "imu"` without a `[sensor.imu]`.
     #[error("`estimator_input` = \"imu\" needs a `[sensor.imu]` table (an IMU in the loop)")]
     ImuInputWithoutImu,
+    /// `[estimator] adaptive_noise` without a camera (only the vision
+    /// reports a per-frame uncertainty).
+    #[error(
+        "`estimator.adaptive_noise` needs `[sensor] kind = \"camera\"`: only the vision reports a per-frame uncertainty"
+    )]
+    AdaptiveNoiseWithoutCamera,
+    /// `[dither]` with a strategy that has no dithered phase.
+    #[error(
+        "`[dither]` acts only in constant-divergence and profile phases: strategy `{0}` has none"
+    )]
+    DitherWithoutDitheredPhase(&'static str),
     /// The `[estimator]` settings are refused by the estimator.
     #[error("`estimator`: {0}")]
     Estimator(looming_core::estimation::EkfError),
@@ -295,6 +306,9 @@ impl Scenario {
         if self.estimator_input == super::EstimatorInput::Imu && !has_imu {
             return Err(ScenarioError::ImuInputWithoutImu);
         }
+        if self.estimator.adaptive_noise && !matches!(self.sensor, SensorConfig::Camera(_)) {
+            return Err(ScenarioError::AdaptiveNoiseWithoutCamera);
+        }
         // The estimator checks its own settings.
         looming_core::estimation::Estimator::new(&self.estimator)
             .map_err(ScenarioError::Estimator)?;
@@ -317,6 +331,19 @@ impl Scenario {
             )?;
         }
         if let Some(dither) = &self.dither {
+            let undithered = match self.strategy {
+                Strategy::OpenLoop { .. } => Some("open-loop"),
+                Strategy::FixedGain { .. } => Some("fixed-gain"),
+                Strategy::AdaptiveGain { .. } => Some("adaptive-gain"),
+                Strategy::ExponentialGain { .. } => Some("exponential-gain"),
+                Strategy::ScheduledGain { .. } => Some("scheduled-gain"),
+                Strategy::ConstantDivergence { .. }
+                | Strategy::ExcitationStart { .. }
+                | Strategy::DivergenceStart { .. } => None,
+            };
+            if let Some(kind) = undithered {
+                return Err(ScenarioError::DitherWithoutDitheredPhase(kind));
+            }
             positive(
                 "dither.divergence_amplitude_per_s",
                 dither.divergence_amplitude_per_s,
@@ -464,6 +491,41 @@ mod tests {
 
     fn fig3_with(replace: &str, by: &str) -> String {
         builtin("fig3").unwrap().replacen(replace, by, 1)
+    }
+
+    #[test]
+    fn a_dither_or_adaptive_noise_that_would_do_nothing_is_refused() {
+        use crate::scenario::DitherConfig;
+        let dither = DitherConfig {
+            divergence_amplitude_per_s: 0.06,
+            frequency_hz: 0.6,
+        };
+        // fig5 is open loop: no dithered phase.
+        let mut open_loop = Scenario::from_toml(builtin("fig5").unwrap()).unwrap();
+        open_loop.dither = Some(dither);
+        let error = open_loop.validate().unwrap_err().to_string();
+        assert!(error.contains("open-loop"), "{error}");
+        let mut fixed_gain = Scenario::from_toml(builtin("fixed-gain").unwrap()).unwrap();
+        fixed_gain.dither = Some(dither);
+        assert!(matches!(
+            fixed_gain.validate(),
+            Err(ScenarioError::DitherWithoutDitheredPhase("fixed-gain"))
+        ));
+        let mut fig7_bias = Scenario::from_toml(builtin("fig7-bias").unwrap()).unwrap();
+        assert!(fig7_bias.validate().is_ok());
+        fig7_bias.dither = Some(DitherConfig {
+            frequency_hz: 15.0,
+            ..dither
+        });
+        let error = fig7_bias.validate().unwrap_err().to_string();
+        assert!(error.contains("dither.frequency_hz"), "{error}");
+        // fig3's sensor is ideal: no per-frame uncertainty.
+        let mut ideal = Scenario::from_toml(builtin("fig3").unwrap()).unwrap();
+        ideal.estimator.adaptive_noise = true;
+        assert!(matches!(
+            ideal.validate(),
+            Err(ScenarioError::AdaptiveNoiseWithoutCamera)
+        ));
     }
 
     #[test]
