@@ -24,6 +24,30 @@
 //! thrust, a wobble disturbs the attitude, and the camera and the IMU see
 //! the true pose ([`Vehicle::pose`], [`Vehicle::imu_truth`]). Without it
 //! the vehicle stays level over the origin and flies exactly as before.
+//!
+//! **Integration.** A level vehicle's vertical channel is linear, and over a
+//! step of length h with the command μ and the gust g held it is solved
+//! exactly ([`Vehicle::step`]): with λ = 1/τ, A = a₀ − μ and the constant
+//! forcing F = μ + b + c·w + g,
+//!
+//! ```text
+//! a(s)  = μ + A·e^(−λs)
+//! Vz(s) = Vz₀·e^(−cs) + F·φ₁(c, s) + A·χ(s)
+//! Z(s)  = Z₀ + Vz₀·φ₁(c, s) + F·φ₂(c, s) + A·ψ(s)
+//! ```
+//!
+//! where φ₁(c, s) = (1 − e^(−cs))/c, φ₂(c, s) = ∫₀ˢ φ₁, χ(s) = ∫₀ˢ
+//! e^(−c(s−r))·e^(−λr) dr and ψ(s) = ∫₀ˢ χ (their limits at c = 0 or
+//! c = λ; evaluated without cancellation, [`LinearStep`]). The coefficients
+//! depend only on h and are computed once per step length. So a run
+//! without gusts or attitude dynamics needs one step per control period
+//! whatever `physics_rate_hz` is ([`Vehicle::needs_physics_steps`]); the
+//! gusts (an Ornstein–Uhlenbeck process drawn at the physics rate, held
+//! over each physics step) and the attitude dynamics are what the physics
+//! rate is for. With `[vehicle.attitude]` the thrust is tilted by the
+//! current attitude, which makes the channel nonlinear: such a vehicle
+//! takes each physics step at the constant acceleration of its start, as
+//! before.
 
 use crate::attitude::Attitude;
 use crate::camera::CameraPose;
@@ -115,15 +139,108 @@ pub struct Vehicle {
     pub actuator_accel_mps2: f64,
     /// The current gust acceleration g (m/s²).
     pub gust_mps2: f64,
-    /// The vertical acceleration d²Z/dt² of the last step (m/s²).
+    /// The vertical acceleration d²Z/dt² (m/s²): at the end of the last
+    /// step (a level vehicle), or held over it (a tilting one).
     pub vertical_accel_mps2: f64,
     /// Attitude and horizontal motion, with `[vehicle.attitude]`.
     pub attitude: Option<AttitudeDynamics>,
     rng: SplitMix64,
-    /// The step length of the last step (s) and its decay factors of the
-    /// actuator lag and the gusts: a run's physics steps are nearly all
-    /// of one length, and `exp` was a sixth of a sweep's time.
-    decay: Option<(f64, f64, f64)>,
+    /// The coefficients of the last step length: a run's steps are nearly
+    /// all of one length, and `exp` was a sixth of a sweep's time.
+    step_coefficients: Option<LinearStep>,
+}
+
+/// φ₁(rate, s) = (1 − e^(−rate·s))/rate, = s at rate = 0 (s): the response
+/// of a first-order lag of `rate` (1/s) to a unit step, integrated.
+fn phi1(rate_per_s: f64, s: f64) -> f64 {
+    if rate_per_s == 0.0 {
+        s
+    } else {
+        -(-rate_per_s * s).exp_m1() / rate_per_s
+    }
+}
+
+/// φ₂(rate, s) = ∫₀ˢ φ₁(rate, r) dr = (s − φ₁(rate, s))/rate (s²), by its
+/// series where the difference would cancel.
+fn phi2(rate_per_s: f64, s: f64) -> f64 {
+    let x = rate_per_s * s;
+    if x.abs() < 1e-3 {
+        s * s * (0.5 - x / 6.0 + x * x / 24.0 - x * x * x / 120.0)
+    } else {
+        (s - phi1(rate_per_s, s)) / rate_per_s
+    }
+}
+
+/// The exact step of the level vehicle's linear channel over `dt_s`: the
+/// coefficients of the module's solution at s = `dt_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LinearStep {
+    /// The step length h (s).
+    dt_s: f64,
+    /// e^(−ch): the drag's decay of Vz₀.
+    velocity_decay: f64,
+    /// φ₁(c, h) (s).
+    phi1_s: f64,
+    /// φ₂(c, h) (s²).
+    phi2_s2: f64,
+    /// e^(−λh): the actuator's decay towards the command (0 without lag).
+    actuator_decay: f64,
+    /// χ(h) (s): the actuator's transient in Vz.
+    chi_s: f64,
+    /// ψ(h) (s²): the actuator's transient in Z.
+    psi_s2: f64,
+    /// e^(−h/T_g) of the gusts (1 without).
+    gust_decay: f64,
+}
+
+impl LinearStep {
+    /// The coefficients at `dt_s` for drag `drag_per_s` (c ≥ 0), actuator
+    /// time constant `tau_s` (≥ 0; 0: the actuator follows the command at
+    /// once) and gust correlation time `gust_time_s` (none: no gusts).
+    fn new(dt_s: f64, drag_per_s: f64, tau_s: f64, gust_time_s: Option<f64>) -> Self {
+        let c = drag_per_s;
+        let (actuator_decay, chi_s, psi_s2) = if tau_s > 0.0 {
+            let lambda = 1.0 / tau_s;
+            // χ = e^(−ch)·φ₁(λ − c, h): no cancellation at c ≈ λ.
+            let chi_s = (-c * dt_s).exp() * phi1(lambda - c, dt_s);
+            // χ' = e^(−n·s) − m·χ for (m, n) either order of (c, λ), so
+            // ψ = (φ₁(n, h) − χ(h))/m with m the larger rate; its series
+            // where m·h is small.
+            let (m, n) = if c > lambda { (c, lambda) } else { (lambda, c) };
+            let x = m * dt_s;
+            let psi_s2 = if x < 1e-3 {
+                let h1 = c + lambda;
+                let h2 = c * c + c * lambda + lambda * lambda;
+                let h3 = c * h2 + lambda * lambda * lambda;
+                dt_s * dt_s
+                    * (0.5 - h1 * dt_s / 6.0 + h2 * dt_s * dt_s / 24.0
+                        - h3 * dt_s * dt_s * dt_s / 120.0)
+            } else {
+                (phi1(n, dt_s) - chi_s) / m
+            };
+            ((-dt_s / tau_s).exp(), chi_s, psi_s2)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        Self {
+            dt_s,
+            velocity_decay: (-c * dt_s).exp(),
+            phi1_s: phi1(c, dt_s),
+            phi2_s2: phi2(c, dt_s),
+            actuator_decay,
+            chi_s,
+            psi_s2,
+            gust_decay: gust_time_s.map_or(1.0, |time_s| (-dt_s / time_s).exp()),
+        }
+    }
+}
+
+/// A level vehicle's vertical state at time s into a step, from its start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LevelState {
+    height_m: f64,
+    velocity_mps: f64,
+    actuator_accel_mps2: f64,
 }
 
 impl Vehicle {
@@ -140,26 +257,32 @@ impl Vehicle {
                 .attitude
                 .map(|attitude| AttitudeDynamics::new(&attitude, config.seed)),
             rng: SplitMix64::new(config.seed),
-            decay: None,
+            step_coefficients: None,
         }
     }
 
-    /// e^(−dt/τ) of the actuator and e^(−dt/T_g) of the gusts (1 when
-    /// absent), computed once per step length.
-    fn decay_factors(&mut self, dt_s: f64) -> (f64, f64) {
-        if let Some((cached_dt_s, actuator, gust)) = self.decay
-            && cached_dt_s == dt_s
+    /// The step coefficients for `dt_s`, computed once per step length.
+    fn coefficients(&mut self, dt_s: f64) -> LinearStep {
+        if let Some(coefficients) = self.step_coefficients
+            && coefficients.dt_s == dt_s
         {
-            return (actuator, gust);
+            return coefficients;
         }
-        let tau = self.config.actuator_time_constant_s;
-        let actuator = if tau > 0.0 { (-dt_s / tau).exp() } else { 0.0 };
-        let gust = self
-            .config
-            .gusts
-            .map_or(1.0, |gusts| (-dt_s / gusts.correlation_time_s).exp());
-        self.decay = Some((dt_s, actuator, gust));
-        (actuator, gust)
+        let coefficients = LinearStep::new(
+            dt_s,
+            self.config.drag_per_s,
+            self.config.actuator_time_constant_s,
+            self.config.gusts.map(|gusts| gusts.correlation_time_s),
+        );
+        self.step_coefficients = Some(coefficients);
+        coefficients
+    }
+
+    /// Whether the vehicle needs steps at the physics rate: its gusts are
+    /// drawn at that rate, and a tilting vehicle's channel is not linear.
+    /// Without either, one [`Vehicle::step`] per control period is exact.
+    pub fn needs_physics_steps(&self) -> bool {
+        self.config.gusts.is_some() || self.attitude.is_some()
     }
 
     /// Where the camera is: the true position, height and attitude (level
@@ -205,18 +328,181 @@ impl Vehicle {
 
     /// Advances `dt_s` seconds under the command `accel_cmd_mps2`; returns
     /// the contact if Z reached 0 (the state is then at the contact).
+    ///
+    /// The gust is drawn at the step's start and held over it. A level
+    /// vehicle's step is exact (the module's solution), for any `dt_s`; a
+    /// tilting one's is taken at the constant acceleration of the step's
+    /// start.
     pub fn step(&mut self, accel_cmd_mps2: f64, dt_s: f64) -> Option<Contact> {
-        let (actuator_decay, gust_decay) = self.decay_factors(dt_s);
-        self.actuator_accel_mps2 = if self.config.actuator_time_constant_s > 0.0 {
-            accel_cmd_mps2 + (self.actuator_accel_mps2 - accel_cmd_mps2) * actuator_decay
-        } else {
-            accel_cmd_mps2
-        };
+        let coefficients = self.coefficients(dt_s);
         if let Some(gusts) = self.config.gusts {
-            let decay = gust_decay;
+            let decay = coefficients.gust_decay;
             self.gust_mps2 = self.gust_mps2 * decay
                 + gusts.std_mps2 * (1.0 - decay * decay).sqrt() * self.rng.next_gaussian();
         }
+        if self.attitude.is_some() {
+            return self.step_tilting(accel_cmd_mps2, dt_s, &coefficients);
+        }
+        let start = LevelState {
+            height_m: self.height_m,
+            velocity_mps: self.velocity_mps,
+            actuator_accel_mps2: self.actuator_accel_mps2,
+        };
+        let end = self.level_state(&start, accel_cmd_mps2, &coefficients);
+        let contact_s = if end.height_m > 0.0 {
+            self.dip_below_ground(&start, &end, accel_cmd_mps2, dt_s)
+        } else {
+            Some(self.contact_time_s(&start, accel_cmd_mps2, dt_s))
+        };
+        let (end, contact) = match contact_s {
+            None => (end, None),
+            Some(after_s) => {
+                let at = LevelState {
+                    height_m: 0.0,
+                    ..self.level_state_at(&start, accel_cmd_mps2, after_s)
+                };
+                let contact = Contact {
+                    after_s,
+                    speed_mps: at.velocity_mps.abs(),
+                };
+                (at, Some(contact))
+            }
+        };
+        self.height_m = end.height_m;
+        self.velocity_mps = end.velocity_mps;
+        self.actuator_accel_mps2 = end.actuator_accel_mps2;
+        self.vertical_accel_mps2 = self.accel_mps2();
+        contact
+    }
+
+    /// The state `coefficients.dt_s` after `start` under the held command
+    /// and the current gust (the module's solution).
+    fn level_state(
+        &self,
+        start: &LevelState,
+        accel_cmd_mps2: f64,
+        coefficients: &LinearStep,
+    ) -> LevelState {
+        let config = &self.config;
+        let transient_mps2 = if config.actuator_time_constant_s > 0.0 {
+            start.actuator_accel_mps2 - accel_cmd_mps2
+        } else {
+            0.0
+        };
+        let forcing_mps2 = accel_cmd_mps2
+            + config.trim_bias_mps2
+            + config.drag_per_s * config.wind_mps
+            + self.gust_mps2;
+        LevelState {
+            height_m: start.height_m
+                + start.velocity_mps * coefficients.phi1_s
+                + forcing_mps2 * coefficients.phi2_s2
+                + transient_mps2 * coefficients.psi_s2,
+            velocity_mps: start.velocity_mps * coefficients.velocity_decay
+                + forcing_mps2 * coefficients.phi1_s
+                + transient_mps2 * coefficients.chi_s,
+            actuator_accel_mps2: accel_cmd_mps2 + transient_mps2 * coefficients.actuator_decay,
+        }
+    }
+
+    /// The state `s` seconds after `start` (coefficients computed for `s`).
+    fn level_state_at(&self, start: &LevelState, accel_cmd_mps2: f64, s: f64) -> LevelState {
+        let coefficients = LinearStep::new(
+            s,
+            self.config.drag_per_s,
+            self.config.actuator_time_constant_s,
+            None,
+        );
+        self.level_state(start, accel_cmd_mps2, &coefficients)
+    }
+
+    /// Within a step that ends above the ground: the time of the contact if
+    /// the vehicle dipped below it and came back up (its velocity turned
+    /// from down to up, and the lowest point is at or below 0). A velocity
+    /// of the form α + β·e^(−cs) + γ·e^(−λs) has at most two zeros; two
+    /// reversals within one step are not looked for.
+    fn dip_below_ground(
+        &self,
+        start: &LevelState,
+        end: &LevelState,
+        accel_cmd_mps2: f64,
+        dt_s: f64,
+    ) -> Option<f64> {
+        if !(start.velocity_mps < 0.0 && end.velocity_mps > 0.0) {
+            return None;
+        }
+        // The single zero of Vz in the step, by bisection: the lowest point.
+        let (mut low_s, mut high_s) = (0.0, dt_s);
+        for _ in 0..200 {
+            let mid_s = 0.5 * (low_s + high_s);
+            if mid_s <= low_s || mid_s >= high_s {
+                break;
+            }
+            if self
+                .level_state_at(start, accel_cmd_mps2, mid_s)
+                .velocity_mps
+                < 0.0
+            {
+                low_s = mid_s;
+            } else {
+                high_s = mid_s;
+            }
+        }
+        let lowest = self.level_state_at(start, accel_cmd_mps2, high_s);
+        (lowest.height_m <= 0.0).then(|| self.contact_time_s(start, accel_cmd_mps2, high_s))
+    }
+
+    /// The earliest s in (0, `until_s`] at which Z(s) = 0, for Z(0) > 0 ≥
+    /// Z(`until_s`): Newton's method on the exact Z(s), kept inside the
+    /// bracket by bisection.
+    fn contact_time_s(&self, start: &LevelState, accel_cmd_mps2: f64, until_s: f64) -> f64 {
+        if start.height_m <= 0.0 {
+            return 0.0;
+        }
+        let (mut low_s, mut high_s) = (0.0, until_s);
+        // Start from the constant-velocity guess.
+        let mut s = if start.velocity_mps < 0.0 {
+            (start.height_m / -start.velocity_mps).clamp(0.0, until_s)
+        } else {
+            0.5 * until_s
+        };
+        for _ in 0..100 {
+            let state = self.level_state_at(start, accel_cmd_mps2, s);
+            if state.height_m > 0.0 {
+                low_s = s;
+            } else {
+                high_s = s;
+            }
+            let newton_s = s - state.height_m / state.velocity_mps;
+            let next_s = if newton_s.is_finite() && newton_s > low_s && newton_s < high_s {
+                newton_s
+            } else {
+                0.5 * (low_s + high_s)
+            };
+            let converged = (next_s - s).abs() <= 1e-15 * until_s;
+            s = next_s;
+            if converged {
+                break;
+            }
+        }
+        s.clamp(0.0, until_s)
+    }
+
+    /// A tilting vehicle's step: the actuator lag exactly, then the
+    /// vertical acceleration (the tilt dynamics take their share of it)
+    /// held over the step.
+    fn step_tilting(
+        &mut self,
+        accel_cmd_mps2: f64,
+        dt_s: f64,
+        coefficients: &LinearStep,
+    ) -> Option<Contact> {
+        self.actuator_accel_mps2 = if self.config.actuator_time_constant_s > 0.0 {
+            accel_cmd_mps2
+                + (self.actuator_accel_mps2 - accel_cmd_mps2) * coefficients.actuator_decay
+        } else {
+            accel_cmd_mps2
+        };
         let mut accel_mps2 = self.accel_mps2();
         if let Some(dynamics) = &mut self.attitude {
             accel_mps2 = dynamics.step(accel_mps2, dt_s);
@@ -316,6 +602,150 @@ mod tests {
         });
         biased.step(0.0, 1.0);
         assert!((biased.velocity_mps + 0.2).abs() < 1e-12);
+    }
+
+    /// The linear channel integrated by classic RK4 at `steps` steps: the
+    /// reference the exact step must meet.
+    fn rk4(config: &VehicleConfig, accel_cmd_mps2: f64, duration_s: f64, steps: usize) -> [f64; 3] {
+        let tau = config.actuator_time_constant_s;
+        let derivative = |[_, v, a]: [f64; 3]| {
+            let a_dot = (accel_cmd_mps2 - a) / tau;
+            let v_dot = a + config.trim_bias_mps2 - config.drag_per_s * (v - config.wind_mps);
+            [v, v_dot, a_dot]
+        };
+        let h = duration_s / steps as f64;
+        let mut x = [config.height_m, config.velocity_mps, 0.0];
+        let add =
+            |x: [f64; 3], k: [f64; 3], f: f64| [x[0] + f * k[0], x[1] + f * k[1], x[2] + f * k[2]];
+        for _ in 0..steps {
+            let k1 = derivative(x);
+            let k2 = derivative(add(x, k1, 0.5 * h));
+            let k3 = derivative(add(x, k2, 0.5 * h));
+            let k4 = derivative(add(x, k3, h));
+            for i in 0..3 {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        x
+    }
+
+    #[test]
+    fn one_exact_step_matches_a_fine_integration() {
+        // Typical, no drag, drag equal to and near the actuator's rate
+        // (the formulas' special cases), a slow actuator.
+        for (tau, drag) in [
+            (0.05, 0.3),
+            (0.05, 0.0),
+            (0.05, 20.0),
+            (0.05, 20.0 + 1e-9),
+            (0.05, 19.9),
+            (5.0, 1e-7),
+            (0.02, 60.0),
+        ] {
+            let config = VehicleConfig {
+                velocity_mps: -0.4,
+                actuator_time_constant_s: tau,
+                drag_per_s: drag,
+                wind_mps: 0.5,
+                trim_bias_mps2: -0.05,
+                ..config()
+            };
+            for dt_s in [1.0 / 600.0, 1.0 / 30.0, 0.5] {
+                let mut vehicle = Vehicle::new(&config);
+                assert!(vehicle.step(0.7, dt_s).is_none());
+                let [z, v, a] = rk4(&config, 0.7, dt_s, 20_000);
+                let case = format!("tau {tau} drag {drag} dt {dt_s}");
+                assert!(
+                    (vehicle.height_m - z).abs() < 1e-12,
+                    "{case}: Z {} vs {z}",
+                    vehicle.height_m
+                );
+                assert!(
+                    (vehicle.velocity_mps - v).abs() < 1e-12,
+                    "{case}: Vz {} vs {v}",
+                    vehicle.velocity_mps
+                );
+                assert!((vehicle.actuator_accel_mps2 - a).abs() < 1e-12, "{case}: a");
+            }
+        }
+    }
+
+    #[test]
+    fn steps_of_any_length_agree() {
+        let config = VehicleConfig {
+            velocity_mps: 0.3,
+            actuator_time_constant_s: 0.05,
+            drag_per_s: 0.2,
+            wind_mps: -0.5,
+            trim_bias_mps2: 0.05,
+            ..config()
+        };
+        let (mut one, mut many) = (Vehicle::new(&config), Vehicle::new(&config));
+        one.step(-1.2, 1.0 / 30.0);
+        for _ in 0..20 {
+            many.step(-1.2, 1.0 / 600.0);
+        }
+        assert!((one.height_m - many.height_m).abs() < 1e-13);
+        assert!((one.velocity_mps - many.velocity_mps).abs() < 1e-13);
+        assert!((one.actuator_accel_mps2 - many.actuator_accel_mps2).abs() < 1e-13);
+        assert!(!one.needs_physics_steps());
+        let gusty = VehicleConfig {
+            gusts: Some(GustConfig {
+                std_mps2: 0.1,
+                correlation_time_s: 1.0,
+            }),
+            ..config
+        };
+        assert!(Vehicle::new(&gusty).needs_physics_steps());
+    }
+
+    #[test]
+    fn contact_is_found_within_a_long_step() {
+        let config = VehicleConfig {
+            height_m: 0.05,
+            velocity_mps: -0.3,
+            actuator_time_constant_s: 0.05,
+            drag_per_s: 0.3,
+            ..config()
+        };
+        let mut vehicle = Vehicle::new(&config);
+        let contact = vehicle.step(1.0, 1.0).unwrap();
+        // The same contact by a fine integration to the first Z ≤ 0.
+        let mut fine = Vehicle::new(&config);
+        let dt_s = 1e-6;
+        let mut t_s = 0.0;
+        while fine.step(1.0, dt_s).is_none() {
+            t_s += dt_s;
+        }
+        assert!(
+            (contact.after_s - t_s).abs() < 2e-6,
+            "{} vs {t_s}",
+            contact.after_s
+        );
+        assert!((contact.speed_mps - fine.velocity_mps.abs()).abs() < 1e-6);
+        assert_eq!(vehicle.height_m, 0.0);
+        assert_eq!(vehicle.velocity_mps.abs(), contact.speed_mps);
+    }
+
+    #[test]
+    fn a_dip_below_the_ground_within_a_step_is_a_contact() {
+        // Falling at 0.5 m/s from 5 mm, braking at 20 m/s²: the lowest
+        // point is 1.25 mm below the ground, and the step ends above it.
+        let config = VehicleConfig {
+            height_m: 0.005,
+            velocity_mps: -0.5,
+            ..config()
+        };
+        let mut vehicle = Vehicle::new(&config);
+        let contact = vehicle.step(20.0, 0.1).unwrap();
+        // Z(s) = 0.005 − 0.5 s + 10 s²: first root at s = (0.5 − √0.05)/20.
+        let expected_s = (0.5 - 0.05f64.sqrt()) / 20.0;
+        assert!(
+            (contact.after_s - expected_s).abs() < 1e-12,
+            "{}",
+            contact.after_s
+        );
+        assert!((contact.speed_mps - (0.5 - 20.0 * expected_s)).abs() < 1e-12);
     }
 
     #[test]

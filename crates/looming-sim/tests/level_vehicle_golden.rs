@@ -1,10 +1,17 @@
 //! A level vehicle flies bit-identically: digests of every built-in
-//! paper scenario's traces (fig3–fig9, no `[vehicle.attitude]`), as the
-//! simulator produced them before it learnt attitude dynamics (measured on
-//! commit ea30529 of main; the camera scenarios fig6–fig9 re-pinned when the
-//! vision pipeline gained its consistency check, with the same landings to
-//! the reported digits: fig6 0.208 m/s, 1.58 %; fig7 0.99–5.61 %; fig8
-//! 0.178 m/s, 1.24 %; fig9 0.210 m/s, 14.09 %).
+//! paper scenario's traces (fig3–fig9, no `[vehicle.attitude]`). First
+//! measured on commit ea30529 of main; the camera scenarios fig6–fig9
+//! re-pinned when the vision pipeline gained its consistency check (same
+//! landings to the reported digits); all six re-pinned when the level
+//! vehicle's step became exact (one step per control period instead of 20
+//! semi-implicit ones at 600 Hz): fig3 and fig5 (ideal sensor) and every
+//! touchdown time and speed unchanged to the reported digits (fig6
+//! 8.85 s, 0.208 m/s; fig7 0.208–0.222 m/s; fig8 13.58 s, 0.178 m/s; fig9
+//! 17.32 s, 0.210 m/s); the camera landings' height errors moved in their
+//! last digit (fig6 1.58 → 1.61 %, fig8 1.24 → 1.16 %, fig9 14.09 →
+//! 14.18 %), as they do when the old scheme is run 100 times finer
+//! (60 kHz: fig6 1.61 %, fig8 1.18 %): the rendered frames follow the
+//! heights, and the vision's errors follow the frames.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use looming_sim::run::simulate;
@@ -53,12 +60,12 @@ fn digest(runs: &[RunTrace]) -> u64 {
 #[test]
 fn level_vehicle_traces_are_unchanged() {
     let expected: [(&str, u64); 6] = [
-        ("fig3", 0x9d87_0eb0_860e_a956),
-        ("fig5", 0xd599_df0f_be9d_9be1),
-        ("fig6", 0x96ee_c44e_ead1_6544),
-        ("fig7", 0x6389_3b69_eb1a_7739),
-        ("fig8", 0x2c3c_23e2_f634_7b67),
-        ("fig9", 0x8424_181a_0447_0e1a),
+        ("fig3", 0x24d7_6687_e01e_0aea),
+        ("fig5", 0x0c2d_5f78_7e0c_db50),
+        ("fig6", 0xa74b_5ba3_7521_b687),
+        ("fig7", 0xb1b6_7471_c0b0_5efd),
+        ("fig8", 0xb484_3192_3043_a517),
+        ("fig9", 0xa698_40c6_6325_5760),
     ];
     let mut got = Vec::new();
     for (name, _) in expected {

@@ -7,9 +7,10 @@
 //! it filters it, steps the estimator, asks the strategy for the command
 //! μ_k and holds it as the efference copy (the loop's rules are in its
 //! docs: they are the same on board). The vehicle integrates μ_k —
-//! through its own lag, bias, drag and gusts — at `physics_rate_hz` until
-//! the next sample or ground contact. The estimator and the controller
-//! never see the truth.
+//! through its own lag, bias, drag and gusts — until the next sample or
+//! ground contact: in one exact step, or at `physics_rate_hz` when it has
+//! gusts or attitude dynamics ([`physics_steps_per_sample`]). The
+//! estimator and the controller never see the truth.
 //!
 //! With an IMU in the loop (`[sensor.imu]`), the physics steps are split
 //! at the IMU's own ticks (`offset + k / rate`, not aligned with the
@@ -83,6 +84,20 @@ pub fn sample_count(scenario: &Scenario) -> usize {
     (scenario.duration_s * scenario.sample_rate_hz + 1e-9).floor() as usize + 1
 }
 
+/// Physics steps per sample interval: `physics_rate_hz / sample_rate_hz`
+/// for a vehicle with gusts or attitude dynamics, and 1 for the others,
+/// whose step over a whole control period is exact
+/// ([`Vehicle::needs_physics_steps`]).
+pub fn physics_steps_per_sample(scenario: &Scenario, vehicle: &Vehicle) -> usize {
+    if vehicle.needs_physics_steps() {
+        (scenario.physics_rate_hz / scenario.sample_rate_hz)
+            .round()
+            .max(1.0) as usize
+    } else {
+        1
+    }
+}
+
 /// Samples in all runs of `scenario`, for progress reporting.
 pub fn total_sample_count(scenario: &Scenario) -> usize {
     sample_count(scenario) * scenario.runs.len().max(1)
@@ -147,13 +162,11 @@ pub fn fly(
         &converted
     };
     let sample_dt_s = 1.0 / scenario.sample_rate_hz;
-    let substeps = (scenario.physics_rate_hz / scenario.sample_rate_hz)
-        .round()
-        .max(1.0) as usize;
     let total = sample_count(scenario);
     let mut clock = SampleClock::new(&scenario.timing, scenario.sample_rate_hz);
 
     let mut vehicle = Vehicle::new(&scenario.vehicle);
+    let substeps = physics_steps_per_sample(scenario, &vehicle);
     let mut sensor = Sensor::new(&scenario.sensor)?;
     let estimator = Estimator::new(&scenario.estimator)
         .map_err(|source| SimError::Estimator { t_s: 0.0, source })?;
