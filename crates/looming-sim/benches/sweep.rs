@@ -1,20 +1,27 @@
 //! Sweep speed: landings per second.
 //!
 //! **Ideal sensor, fig7-like**: the landings of `looming sweep` on fig7's
-//! six landings with an ideal sensor (σ = 0.01 1/s): one landing as a
-//! sweep flies it (`fly_and_judge`: figures only, no trace), against the
-//! same landing collecting its whole trace (`simulate_run`'s way, the
-//! baseline), and a batch of 256 landings over the machine's cores
-//! (rayon) for the throughput.
+//! six landings with an ideal sensor (σ = 0.01 1/s,
+//! `scenarios/fig7-ideal.toml`): one landing as a sweep flies it
+//! (`fly_and_judge`: figures only, no trace), the same landing collecting
+//! its whole trace (`simulate`'s way), and a batch of 256 landings over
+//! the machine's cores (rayon): its throughput is the landings per second.
+//!
+//! **Robustness**: the same for `scenarios/robustness.toml` (the three
+//! strategies from 1.5–6 m under lag, trim, drag, wind, gusts, noise and
+//! jitter: longer landings, with the gusts drawn at 600 Hz), batches of 64.
 //!
 //! **Camera in the loop**: fig7's first landing (D* = −0.1 1/s from 2 m,
 //! 320×240 over the fine texture) whole, and where its time goes: the
 //! same frames rendered alone, and the vision pipeline alone on those
 //! frames rendered beforehand (the loop, estimator and physics are the
 //! rest).
+//!
+//! The baseline (main's code before the exact vehicle step) is a
+//! whole-command timing, docs/benchmarks.md "Sweeps".
 #![allow(missing_docs, clippy::unwrap_used, clippy::panic)]
 
-use criterion::{Criterion, black_box, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, black_box, criterion_group, criterion_main};
 use looming_sim::camera::{
     CameraPose, DEFAULT_PROCEDURAL_SIZE_PX, DEFAULT_TEXTURE_WIDTH_M, PinholeCamera, RenderOptions,
     Renderer, Texture, TextureKind,
@@ -27,16 +34,17 @@ use looming_vision::{GrayImage, Pipeline, PipelineConfig};
 use rayon::prelude::*;
 
 fn ideal_fig7() -> Sweep {
-    let text = builtin("fig7").unwrap().replace(
-        "kind = \"camera\"\ntexture = \"fine\"\nnoise_std_gray = 2.0",
-        "kind = \"ideal\"\nnoise_std_per_s = 0.01",
-    );
-    Sweep::from_toml(&text).unwrap()
+    Sweep::from_toml(include_str!("../../../scenarios/fig7-ideal.toml")).unwrap()
 }
 
-fn bench_ideal(c: &mut Criterion) {
-    let sweep = ideal_fig7();
-    let mut group = c.benchmark_group("sweep_ideal_fig7");
+fn robustness() -> Sweep {
+    Sweep::from_toml(include_str!("../../../scenarios/robustness.toml")).unwrap()
+}
+
+/// One landing figures-only, one with its whole trace, and `batch`
+/// landings over all cores (throughput: landings per second).
+fn bench_landings(c: &mut Criterion, name: &str, sweep: &Sweep, batch: u64) {
+    let mut group = c.benchmark_group(name);
     let mut index = 0u64;
     group.bench_function("one_landing_figures_only", |b| {
         b.iter(|| {
@@ -46,7 +54,7 @@ fn bench_ideal(c: &mut Criterion) {
         });
     });
     let mut index = 0u64;
-    group.bench_function("one_landing_whole_trace_baseline", |b| {
+    group.bench_function("one_landing_whole_trace", |b| {
         b.iter(|| {
             index += 1;
             let run = sweep.plan(1, index).unwrap();
@@ -55,11 +63,12 @@ fn bench_ideal(c: &mut Criterion) {
             black_box(samples);
         });
     });
-    let mut batch = 0u64;
-    group.bench_function("batch_256_landings_all_cores", |b| {
+    group.throughput(Throughput::Elements(batch));
+    let mut round = 0u64;
+    group.bench_function(format!("batch_{batch}_landings_all_cores"), |b| {
         b.iter(|| {
-            batch += 1;
-            let figures: Vec<_> = (batch * 256..(batch + 1) * 256)
+            round += 1;
+            let figures: Vec<_> = (round * batch..(round + 1) * batch)
                 .into_par_iter()
                 .map(|index| {
                     let run = sweep.plan(1, index).unwrap();
@@ -70,6 +79,14 @@ fn bench_ideal(c: &mut Criterion) {
         });
     });
     group.finish();
+}
+
+fn bench_ideal(c: &mut Criterion) {
+    bench_landings(c, "sweep_ideal_fig7", &ideal_fig7(), 256);
+}
+
+fn bench_robustness(c: &mut Criterion) {
+    bench_landings(c, "sweep_robustness", &robustness(), 64);
 }
 
 fn bench_camera(c: &mut Criterion) {
@@ -159,5 +176,5 @@ fn bench_camera(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_ideal, bench_camera);
+criterion_group!(benches, bench_ideal, bench_robustness, bench_camera);
 criterion_main!(benches);

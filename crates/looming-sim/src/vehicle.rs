@@ -44,7 +44,9 @@
 //! whatever `physics_rate_hz` is ([`Vehicle::needs_physics_steps`]); the
 //! gusts (an Ornstein–Uhlenbeck process drawn at the physics rate, held
 //! over each physics step) and the attitude dynamics are what the physics
-//! rate is for. With `[vehicle.attitude]` the thrust is tilted by the
+//! rate is for. A level vehicle with gusts still takes a control period
+//! in one exact step, plus the response to its gust values
+//! ([`Vehicle::step_period`]): what costs is the draws. With `[vehicle.attitude]` the thrust is tilted by the
 //! current attitude, which makes the channel nonlinear: such a vehicle
 //! takes each physics step at the constant acceleration of its start, as
 //! before.
@@ -145,9 +147,10 @@ pub struct Vehicle {
     /// Attitude and horizontal motion, with `[vehicle.attitude]`.
     pub attitude: Option<AttitudeDynamics>,
     rng: SplitMix64,
-    /// The coefficients of the last step length: a run's steps are nearly
-    /// all of one length, and `exp` was a sixth of a sweep's time.
-    step_coefficients: Option<LinearStep>,
+    /// The coefficients of the last two step lengths (a control period
+    /// and its gust steps): a run's steps are nearly all of one or two
+    /// lengths, and `exp` was a sixth of a sweep's time.
+    step_coefficients: [Option<LinearStep>; 2],
 }
 
 /// φ₁(rate, s) = (1 − e^(−rate·s))/rate, = s at rate = 0 (s): the response
@@ -257,13 +260,14 @@ impl Vehicle {
                 .attitude
                 .map(|attitude| AttitudeDynamics::new(&attitude, config.seed)),
             rng: SplitMix64::new(config.seed),
-            step_coefficients: None,
+            step_coefficients: [None; 2],
         }
     }
 
-    /// The step coefficients for `dt_s`, computed once per step length.
-    fn coefficients(&mut self, dt_s: f64) -> LinearStep {
-        if let Some(coefficients) = self.step_coefficients
+    /// The step coefficients for `dt_s`, computed once per step length
+    /// (kept in `slot`: 0 for the gust steps, 1 for whole control periods).
+    fn coefficients(&mut self, dt_s: f64, slot: usize) -> LinearStep {
+        if let Some(coefficients) = self.step_coefficients[slot]
             && coefficients.dt_s == dt_s
         {
             return coefficients;
@@ -274,7 +278,7 @@ impl Vehicle {
             self.config.actuator_time_constant_s,
             self.config.gusts.map(|gusts| gusts.correlation_time_s),
         );
-        self.step_coefficients = Some(coefficients);
+        self.step_coefficients[slot] = Some(coefficients);
         coefficients
     }
 
@@ -334,7 +338,7 @@ impl Vehicle {
     /// tilting one's is taken at the constant acceleration of the step's
     /// start.
     pub fn step(&mut self, accel_cmd_mps2: f64, dt_s: f64) -> Option<Contact> {
-        let coefficients = self.coefficients(dt_s);
+        let coefficients = self.coefficients(dt_s, 0);
         if let Some(gusts) = self.config.gusts {
             let decay = coefficients.gust_decay;
             self.gust_mps2 = self.gust_mps2 * decay
@@ -373,6 +377,88 @@ impl Vehicle {
         self.actuator_accel_mps2 = end.actuator_accel_mps2;
         self.vertical_accel_mps2 = self.accel_mps2();
         contact
+    }
+
+    /// Advances a control period of `dt_s` seconds under the command
+    /// `accel_cmd_mps2` in `steps` equal steps — the same as `steps` calls
+    /// of [`Vehicle::step`] of `dt_s / steps`, to rounding — and returns
+    /// the contact (its time from the period's start).
+    ///
+    /// A level vehicle with gusts takes the period in one exact step and
+    /// adds the response to the `steps` gust values (each held over its
+    /// step) as they are drawn: a gust step costs its draw and five
+    /// multiply-adds. Where the ground is within reach in the period
+    /// (Z₀ ≤ h·|Vz₀| + h²·A/2, A a bound on |Z̈| over it), the period is
+    /// flown again step by step from its start, with the same draws, to
+    /// find the contact.
+    pub fn step_period(&mut self, accel_cmd_mps2: f64, dt_s: f64, steps: usize) -> Option<Contact> {
+        let steps = steps.max(1);
+        let step_s = dt_s / steps as f64;
+        let Some(gusts) = self
+            .config
+            .gusts
+            .filter(|_| self.attitude.is_none() && steps > 1)
+        else {
+            return self.steps(accel_cmd_mps2, step_s, steps);
+        };
+        let start = LevelState {
+            height_m: self.height_m,
+            velocity_mps: self.velocity_mps,
+            actuator_accel_mps2: self.actuator_accel_mps2,
+        };
+        let (start_gust_mps2, start_rng) = (self.gust_mps2, self.rng.clone());
+        let small = self.coefficients(step_s, 0);
+        let period = self.coefficients(dt_s, 1);
+        // The gusts' part of (Vz, Z), propagated over each gust step.
+        let (mut gust_velocity_mps, mut gust_height_m, mut largest_gust_mps2) = (0.0, 0.0, 0.0f64);
+        let spread_mps2 = gusts.std_mps2 * (1.0 - small.gust_decay * small.gust_decay).sqrt();
+        for _ in 0..steps {
+            self.gust_mps2 =
+                self.gust_mps2 * small.gust_decay + spread_mps2 * self.rng.next_gaussian();
+            largest_gust_mps2 = largest_gust_mps2.max(self.gust_mps2.abs());
+            gust_height_m += gust_velocity_mps * small.phi1_s + self.gust_mps2 * small.phi2_s2;
+            gust_velocity_mps =
+                gust_velocity_mps * small.velocity_decay + self.gust_mps2 * small.phi1_s;
+        }
+        let config = &self.config;
+        let drag_per_s = config.drag_per_s;
+        let bound_mps2 = (start.actuator_accel_mps2.abs().max(accel_cmd_mps2.abs())
+            + config.trim_bias_mps2.abs()
+            + drag_per_s * (config.wind_mps.abs() + start.velocity_mps.abs())
+            + largest_gust_mps2)
+            / (1.0 - drag_per_s * dt_s);
+        let reach_m = dt_s * start.velocity_mps.abs() + 0.5 * dt_s * dt_s * bound_mps2;
+        if !(drag_per_s * dt_s < 1.0 && start.height_m > 1.01 * reach_m + 1e-12) {
+            self.height_m = start.height_m;
+            self.velocity_mps = start.velocity_mps;
+            self.actuator_accel_mps2 = start.actuator_accel_mps2;
+            self.gust_mps2 = start_gust_mps2;
+            self.rng = start_rng;
+            return self.steps(accel_cmd_mps2, step_s, steps);
+        }
+        // The deterministic part without the gust, then the gusts' part.
+        let gust_mps2 = self.gust_mps2;
+        self.gust_mps2 = 0.0;
+        let end = self.level_state(&start, accel_cmd_mps2, &period);
+        self.gust_mps2 = gust_mps2;
+        self.height_m = end.height_m + gust_height_m;
+        self.velocity_mps = end.velocity_mps + gust_velocity_mps;
+        self.actuator_accel_mps2 = end.actuator_accel_mps2;
+        self.vertical_accel_mps2 = self.accel_mps2();
+        None
+    }
+
+    /// `steps` steps of `step_s`; the contact's time from the first's start.
+    fn steps(&mut self, accel_cmd_mps2: f64, step_s: f64, steps: usize) -> Option<Contact> {
+        for step in 0..steps {
+            if let Some(contact) = self.step(accel_cmd_mps2, step_s) {
+                return Some(Contact {
+                    after_s: step as f64 * step_s + contact.after_s,
+                    ..contact
+                });
+            }
+        }
+        None
     }
 
     /// The state `coefficients.dt_s` after `start` under the held command
@@ -697,6 +783,46 @@ mod tests {
             ..config
         };
         assert!(Vehicle::new(&gusty).needs_physics_steps());
+    }
+
+    #[test]
+    fn a_gusty_period_is_its_gust_steps() {
+        let config = VehicleConfig {
+            height_m: 3.0,
+            velocity_mps: -0.5,
+            actuator_time_constant_s: 0.05,
+            drag_per_s: 0.2,
+            wind_mps: 0.4,
+            trim_bias_mps2: -0.03,
+            gusts: Some(GustConfig {
+                std_mps2: 0.5,
+                correlation_time_s: 0.3,
+            }),
+            ..config()
+        };
+        let (mut period, mut steps) = (Vehicle::new(&config), Vehicle::new(&config));
+        let mut contact = None;
+        for k in 0..400 {
+            let command = if k % 2 == 0 { 0.02 } else { -0.05 };
+            let by_period = period.step_period(command, 1.0 / 30.0, 20);
+            let by_steps = steps.steps(command, 1.0 / 600.0, 20);
+            assert_eq!(by_period.is_some(), by_steps.is_some(), "period {k}");
+            assert_eq!(period.gust_mps2, steps.gust_mps2);
+            assert!(
+                (period.height_m - steps.height_m).abs() < 1e-12,
+                "period {k}"
+            );
+            assert!((period.velocity_mps - steps.velocity_mps).abs() < 1e-12);
+            assert!((period.actuator_accel_mps2 - steps.actuator_accel_mps2).abs() < 1e-12);
+            if let (Some(a), Some(b)) = (by_period, by_steps) {
+                // Near the ground the period is flown step by step.
+                assert!((a.after_s - b.after_s).abs() < 1e-9, "{a:?} {b:?}");
+                assert!((a.speed_mps - b.speed_mps).abs() < 1e-9, "{a:?} {b:?}");
+                contact = Some(a);
+                break;
+            }
+        }
+        assert!(contact.is_some(), "it lands");
     }
 
     #[test]

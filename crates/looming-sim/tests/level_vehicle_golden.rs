@@ -11,7 +11,10 @@
 //! last digit (fig6 1.58 → 1.61 %, fig8 1.24 → 1.16 %, fig9 14.09 →
 //! 14.18 %), as they do when the old scheme is run 100 times finer
 //! (60 kHz: fig6 1.61 %, fig8 1.18 %): the rendered frames follow the
-//! heights, and the vision's errors follow the frames.
+//! heights, and the vision's errors follow the frames. fig9 (gusts) once
+//! more when a gusty control period became one exact step plus the
+//! response to its 20 gust values: rounding only, its summary's figures
+//! equal to 13 digits.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use looming_sim::run::simulate;
@@ -65,7 +68,7 @@ fn level_vehicle_traces_are_unchanged() {
         ("fig6", 0xa74b_5ba3_7521_b687),
         ("fig7", 0xb1b6_7471_c0b0_5efd),
         ("fig8", 0xb484_3192_3043_a517),
-        ("fig9", 0xa698_40c6_6325_5760),
+        ("fig9", 0x94db_d790_ce07_92c1),
     ];
     let mut got = Vec::new();
     for (name, _) in expected {

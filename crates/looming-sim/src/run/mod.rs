@@ -244,25 +244,31 @@ pub fn fly(
         if sample_index + 1 == total {
             break;
         }
-        let physics_dt_s = clock.interval_s(sample_index, t_s) / substeps as f64;
-        for substep in 0..substeps {
-            let substep_s = t_s + substep as f64 * physics_dt_s;
-            let contact = advance(
-                &mut vehicle,
-                command.accel_mps2,
-                substep_s,
-                physics_dt_s,
-                sensor.imu_mut(),
-            );
-            if let Some(contact) = contact {
-                touchdown = Some(Touchdown {
-                    time_s: substep_s + contact.after_s,
-                    speed_mps: contact.speed_mps,
-                });
-                break;
-            }
-        }
-        if touchdown.is_some() {
+        let interval_s = clock.interval_s(sample_index, t_s);
+        // The contact and the start of the step it is counted from.
+        let contact = if sensor.imu_mut().is_none() {
+            vehicle
+                .step_period(command.accel_mps2, interval_s, substeps)
+                .map(|contact| (t_s, contact))
+        } else {
+            let physics_dt_s = interval_s / substeps as f64;
+            (0..substeps).find_map(|substep| {
+                let substep_s = t_s + substep as f64 * physics_dt_s;
+                advance(
+                    &mut vehicle,
+                    command.accel_mps2,
+                    substep_s,
+                    physics_dt_s,
+                    sensor.imu_mut(),
+                )
+                .map(|contact| (substep_s, contact))
+            })
+        };
+        if let Some((from_s, contact)) = contact {
+            touchdown = Some(Touchdown {
+                time_s: from_s + contact.after_s,
+                speed_mps: contact.speed_mps,
+            });
             break;
         }
     }
