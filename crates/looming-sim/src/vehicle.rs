@@ -38,7 +38,7 @@
 //!
 //! where φ₁(c, s) = (1 − e^(−cs))/c, φ₂(c, s) = ∫₀ˢ φ₁, χ(s) = ∫₀ˢ
 //! e^(−c(s−r))·e^(−λr) dr and ψ(s) = ∫₀ˢ χ (their limits at c = 0 or
-//! c = λ; evaluated without cancellation, [`LinearStep`]). The coefficients
+//! c = λ; evaluated without cancellation, `LinearStep`). The coefficients
 //! depend only on h and are computed once per step length. So a run
 //! without gusts or attitude dynamics needs one step per control period
 //! whatever `physics_rate_hz` is ([`Vehicle::needs_physics_steps`]); the
