@@ -4,7 +4,7 @@
 //! truth is meaningful: while the true height is above
 //! [`METRIC_MIN_HEIGHT_M`] and after the first [`METRIC_SETTLE_S`] seconds.
 
-use crate::trace::RunTrace;
+use crate::trace::{RunTrace, Sample, Touchdown};
 
 /// Estimation errors are measured only above this true height (m).
 pub const METRIC_MIN_HEIGHT_M: f64 = 0.3;
@@ -92,49 +92,104 @@ pub fn velocity_rmse_mps(run: &RunTrace, settle_s: f64, min_height_m: f64) -> Op
 impl RunSummary {
     /// The figures of `run`.
     pub fn of(run: &RunTrace) -> Self {
-        let innovations: Vec<f64> = run
-            .samples
-            .iter()
-            .filter_map(|s| s.innovation_per_s)
-            .collect();
-        let count = innovations.len() as f64;
-        let mean = (!innovations.is_empty()).then(|| innovations.iter().sum::<f64>() / count);
-        let std = mean.map(|mean| {
-            (innovations
+        let mut builder = RunSummaryBuilder::default();
+        for sample in &run.samples {
+            builder.record(sample);
+        }
+        let mean = builder.innovation_mean_per_s();
+        let squared_deviations = mean.map(|mean| {
+            run.samples
                 .iter()
+                .filter_map(|s| s.innovation_per_s)
                 .map(|v| (v - mean) * (v - mean))
                 .sum::<f64>()
-                / count)
-                .sqrt()
         });
-        Self {
-            name: run.name.clone(),
-            touchdown_time_s: run.touchdown.map(|t| t.time_s),
-            touchdown_speed_mps: run.touchdown.map(|t| t.speed_mps),
-            height_rel_rmse: height_rel_rmse(run, METRIC_SETTLE_S, METRIC_MIN_HEIGHT_M),
-            velocity_rmse_mps: velocity_rmse_mps(run, METRIC_SETTLE_S, METRIC_MIN_HEIGHT_M),
-            innovation_mean_per_s: mean,
-            innovation_std_per_s: std,
-            final_height_m: run.samples.last().map(|s| s.height_m),
-            samples: run.samples.len(),
-            first_height_observation: run.samples.iter().find_map(|s| {
-                s.height_observed_m
-                    .map(|height_observed_m| HeightAtObservation {
-                        t_s: s.t_s,
-                        gain: s.gain,
-                        height_observed_m,
-                        height_true_m: s.height_m,
-                        height_est_m: s.height_est_m,
-                    })
-            }),
-            height_observations: {
-                let count = run
-                    .samples
-                    .iter()
-                    .filter(|s| s.height_observed_m.is_some())
-                    .count();
-                (count > 0).then_some(count)
-            },
+        builder.finish(&run.name, run.touchdown, squared_deviations)
+    }
+}
+
+/// A run's [`RunSummary`] built as its samples go by, in bounded memory
+/// (the trace need not be kept): the same figures, bit for bit, as
+/// [`RunSummary::of`] over the whole trace. The innovation's standard
+/// deviation is the one figure that needs a second pass: the sum of the
+/// squared deviations from [`RunSummaryBuilder::innovation_mean_per_s`],
+/// in sample order, handed to [`RunSummaryBuilder::finish`] (e.g. read
+/// back from the trace file the samples went to).
+#[derive(Debug, Clone, Default)]
+pub struct RunSummaryBuilder {
+    height_sum_sq: f64,
+    velocity_sum_sq: f64,
+    metric_count: usize,
+    innovation_sum_per_s: Option<f64>,
+    innovation_count: usize,
+    final_height_m: Option<f64>,
+    samples: usize,
+    first_height_observation: Option<HeightAtObservation>,
+    height_observations: usize,
+}
+
+impl RunSummaryBuilder {
+    /// Takes the next sample.
+    pub fn record(&mut self, s: &Sample) {
+        if s.t_s >= METRIC_SETTLE_S && s.height_m > METRIC_MIN_HEIGHT_M {
+            let relative = (s.height_est_m - s.height_m) / s.height_m;
+            let velocity = s.velocity_est_mps - s.velocity_mps;
+            self.height_sum_sq += relative * relative;
+            self.velocity_sum_sq += velocity * velocity;
+            self.metric_count += 1;
+        }
+        if let Some(innovation) = s.innovation_per_s {
+            // `Sum` of f64 starts from −0.0.
+            self.innovation_sum_per_s =
+                Some(self.innovation_sum_per_s.unwrap_or(-0.0) + innovation);
+            self.innovation_count += 1;
+        }
+        if let Some(height_observed_m) = s.height_observed_m {
+            self.height_observations += 1;
+            self.first_height_observation
+                .get_or_insert(HeightAtObservation {
+                    t_s: s.t_s,
+                    gain: s.gain,
+                    height_observed_m,
+                    height_true_m: s.height_m,
+                    height_est_m: s.height_est_m,
+                });
+        }
+        self.final_height_m = Some(s.height_m);
+        self.samples += 1;
+    }
+
+    /// The mean innovation so far (1/s), `None` without any.
+    pub fn innovation_mean_per_s(&self) -> Option<f64> {
+        self.innovation_sum_per_s
+            .map(|sum| sum / self.innovation_count as f64)
+    }
+
+    /// The summary of run `name`, given its touchdown and the sum of the
+    /// squared deviations of its innovations from their mean (1/s²).
+    pub fn finish(
+        &self,
+        name: &str,
+        touchdown: Option<Touchdown>,
+        innovation_squared_deviations: Option<f64>,
+    ) -> RunSummary {
+        let rms = |sum_sq: f64| {
+            (self.metric_count > 0).then(|| (sum_sq / self.metric_count as f64).sqrt())
+        };
+        RunSummary {
+            name: name.to_owned(),
+            touchdown_time_s: touchdown.map(|t| t.time_s),
+            touchdown_speed_mps: touchdown.map(|t| t.speed_mps),
+            height_rel_rmse: rms(self.height_sum_sq),
+            velocity_rmse_mps: rms(self.velocity_sum_sq),
+            innovation_mean_per_s: self.innovation_mean_per_s(),
+            innovation_std_per_s: innovation_squared_deviations
+                .filter(|_| self.innovation_count > 0)
+                .map(|sum| (sum / self.innovation_count as f64).sqrt()),
+            final_height_m: self.final_height_m,
+            samples: self.samples,
+            first_height_observation: self.first_height_observation,
+            height_observations: (self.height_observations > 0).then_some(self.height_observations),
         }
     }
 }

@@ -50,6 +50,86 @@ fn fig3_scenario_file_runs_like_the_builtin() {
     assert_eq!(builtin, file);
 }
 
+#[test]
+fn streamed_trace_and_summary_equal_those_of_the_whole_traces() {
+    // Six runs in parallel, each streamed to its own part of trace.csv.
+    let dir = tempfile::tempdir().unwrap();
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/fig7-ideal.toml"
+    );
+    let out = dir.path().join("fig7-ideal");
+    let result = looming(&["simulate", file, "-o", out.to_str().unwrap()]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let scenario =
+        looming_sim::scenario::Scenario::from_toml(&std::fs::read_to_string(file).unwrap())
+            .unwrap();
+    let runs = looming_sim::run::simulate(&scenario, &|_| {}).unwrap();
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert!(
+        trace == looming::io::trace_csv::trace_csv(&runs),
+        "trace.csv differs"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    // Through text both ways: serde_json's parser may round the last bit.
+    let expected: Vec<serde_json::Value> = runs
+        .iter()
+        .map(|run| {
+            let text = serde_json::to_string(&looming_sim::metrics::RunSummary::of(run)).unwrap();
+            serde_json::from_str(&text).unwrap()
+        })
+        .collect();
+    assert_eq!(summary["runs"], serde_json::Value::Array(expected));
+    let mut files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|entry| entry.unwrap().file_name().into_string().unwrap())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["plot.png", "summary.json", "trace.csv"]);
+}
+
+#[test]
+fn a_long_run_is_written_whole_and_plotted_decimated() {
+    // 40,001 samples at 20 Hz: twice what the plot keeps of one run.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/fig5.toml"
+    ))
+    .unwrap();
+    let duration = text
+        .lines()
+        .find(|line| line.starts_with("duration_s"))
+        .unwrap();
+    let file = dir.path().join("long.toml");
+    std::fs::write(&file, text.replace(duration, "duration_s = 2000.0")).unwrap();
+    let out = dir.path().join("long");
+    let result = looming(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let samples = summary["runs"][0]["samples"].as_u64().unwrap() as usize;
+    assert!(samples > 20_000, "{samples} samples");
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert_eq!(trace.lines().count(), samples + 1);
+    let png = std::fs::read(out.join("plot.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
+
 fn refused(toml: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.toml");

@@ -11,7 +11,7 @@
 
 use std::fmt::Write as _;
 
-use looming_sim::trace::RunTrace;
+use looming_sim::trace::{RunTrace, Sample};
 
 use super::csv_table::optional_cell;
 
@@ -25,31 +25,40 @@ pub fn trace_csv(runs: &[RunTrace]) -> String {
     csv.push_str(TRACE_HEADER);
     csv.push('\n');
     for run in runs {
-        for s in &run.samples {
-            // Writing to a String cannot fail.
-            let _ = writeln!(
-                csv,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                run.name,
-                s.t_s,
-                s.height_m,
-                s.velocity_mps,
-                s.divergence_per_s,
-                optional_cell(s.divergence_measured_per_s),
-                s.height_est_m,
-                s.velocity_est_mps,
-                optional_cell(s.innovation_per_s),
-                s.accel_cmd_mps2,
-                optional_cell(s.height_ref_m),
-                s.phase,
-                optional_cell(s.corners),
-                optional_cell(s.tracked),
-                optional_cell(s.accel_bias_est_mps2),
-                optional_cell(s.gain),
-                optional_cell(s.oscillation_covariance),
-                optional_cell(s.height_observed_m)
-            );
+        for sample in &run.samples {
+            push_row(&mut csv, &run.name, sample);
         }
     }
     csv
 }
+
+/// Appends the row of `s`, a sample of run `run`, to `csv`.
+pub fn push_row(csv: &mut String, run: &str, s: &Sample) {
+    // Writing to a String cannot fail.
+    let _ = writeln!(
+        csv,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        run,
+        s.t_s,
+        s.height_m,
+        s.velocity_mps,
+        s.divergence_per_s,
+        optional_cell(s.divergence_measured_per_s),
+        s.height_est_m,
+        s.velocity_est_mps,
+        optional_cell(s.innovation_per_s),
+        s.accel_cmd_mps2,
+        optional_cell(s.height_ref_m),
+        s.phase,
+        optional_cell(s.corners),
+        optional_cell(s.tracked),
+        optional_cell(s.accel_bias_est_mps2),
+        optional_cell(s.gain),
+        optional_cell(s.oscillation_covariance),
+        optional_cell(s.height_observed_m)
+    );
+}
+
+/// The column of `innovation` (0-based), after `run` and `t` and the six
+/// before it.
+pub const INNOVATION_COLUMN: usize = 8;
