@@ -89,18 +89,15 @@ impl Simulator {
             bail!("acceleration command {accel_mps2} m/s² is not a finite number");
         }
         let sample_dt_s = self.sample_dt_s();
-        let substeps = (self.scenario.physics_rate_hz / self.scenario.sample_rate_hz)
-            .round()
-            .max(1.0) as usize;
-        let physics_dt_s = sample_dt_s / substeps as f64;
-        for substep in 0..substeps {
-            if let Some(contact) = self.vehicle.step(accel_mps2, physics_dt_s) {
-                let time_s = self.t_s + substep as f64 * physics_dt_s + contact.after_s;
-                self.touchdown = Some((time_s, contact.speed_mps));
-                self.divergence_per_s = None;
-                self.t_s = time_s;
-                return Ok(());
-            }
+        // As `looming simulate` flies it: one exact step per sample, or the
+        // gust steps at the physics rate.
+        let substeps = looming_sim::run::physics_steps_per_sample(&self.scenario, &self.vehicle);
+        if let Some(contact) = self.vehicle.step_period(accel_mps2, sample_dt_s, substeps) {
+            let time_s = self.t_s + contact.after_s;
+            self.touchdown = Some((time_s, contact.speed_mps));
+            self.divergence_per_s = None;
+            self.t_s = time_s;
+            return Ok(());
         }
         self.t_s += sample_dt_s;
         self.divergence_per_s = self
