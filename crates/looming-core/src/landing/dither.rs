@@ -25,9 +25,9 @@
 //! `(A/ω)·(1 − cos ωt)`: a climb of `A/ω = δD*·Ẑ` on average, which the
 //! divergence loop then takes out. That start works as an excitation of
 //! its own, when the estimate is least certain: on `fig7-bias` the sine
-//! gives 1.7–2.9 % height error where a cosine (no mean velocity, but a
-//! step of `A` in the command) gives 2.3–3.7 % and a cosine ramped in
-//! over its first period 2.2–4.0 %. Each command is the sine at the
+//! gives 1.8–2.9 % height error where a cosine (no mean velocity, but a
+//! step of `A` in the command) gave up to 3.7 % and a cosine ramped in
+//! over its first period up to 4.0 % (docs/oscillation.md). Each command is the sine at the
 //! middle of the interval it is held for (taken as the last step's
 //! length: a constant control rate), so the zero-order hold integrates it
 //! to second order instead of lagging it by half a step.
