@@ -88,12 +88,45 @@ pub fn registered_paths() -> Vec<PathBuf> {
 fn remove_paths(paths: &[PathBuf]) {
     for path in paths {
         let removed = match std::fs::symlink_metadata(path) {
-            Ok(metadata) if metadata.is_dir() => std::fs::remove_dir_all(path),
+            Ok(metadata) if metadata.is_dir() => remove_folder_being_written(path),
             Ok(_) => std::fs::remove_file(path),
             Err(_) => Ok(()),
         };
         if let Err(error) = removed {
             eprintln!("warning: cannot remove {}: {error}", path.display());
+        }
+    }
+}
+
+/// Attempts at removing a folder that other threads may still write into.
+const REMOVE_ATTEMPTS: usize = 50;
+
+/// Removes a folder while the command's worker threads may still be
+/// writing into it (an interrupt does not stop them): the folder is first
+/// renamed, so that files they create by its old path fail, then removed,
+/// again while a file created just before the rename keeps it non-empty.
+fn remove_folder_being_written(path: &Path) -> std::io::Result<()> {
+    let mut doomed = path.as_os_str().to_owned();
+    doomed.push(".removing");
+    let doomed = PathBuf::from(doomed);
+    let target = if std::fs::rename(path, &doomed).is_ok() {
+        doomed
+    } else {
+        path.to_path_buf()
+    };
+    let mut attempt = 0;
+    loop {
+        match std::fs::remove_dir_all(&target) {
+            Ok(()) => return Ok(()),
+            // Gone (an entry vanishing under the walk is retried).
+            Err(_) if std::fs::symlink_metadata(&target).is_err() => return Ok(()),
+            Err(error) => {
+                attempt += 1;
+                if attempt >= REMOVE_ATTEMPTS {
+                    return Err(error);
+                }
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
         }
     }
 }
