@@ -1,12 +1,5 @@
-//! The scenario parser and validator on arbitrary text, then the size of
-//! the run it describes: an error or a scenario, never a panic.
+//! The `scenario_toml` body of crates/looming-fuzz under libFuzzer (its module
+//! doc says what the bytes feed).
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
-use looming_sim::scenario::Scenario;
-
-fuzz_target!(|text: &str| {
-    if let Ok(scenario) = Scenario::from_toml(text) {
-        let _ = looming_sim::run::total_sample_count(&scenario);
-    }
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| looming_fuzz::scenario_toml::run(data));
