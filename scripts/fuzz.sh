@@ -9,7 +9,7 @@
 # into fuzz/work/TARGET/ (not committed); after a clean run corpus/TARGET
 # is rebuilt as a smallest set of inputs covering every edge reached so far
 # (commit it).
-# Limits per input: 10 s (-timeout), 2 GiB of resident memory
+# Limits per input: 10 s (-timeout; 60 s for sequence_image), 2 GiB of resident memory
 # (-rss_limit_mb). A crash, panic, timeout or memory blow-up stops the
 # target, its input lands in fuzz/artifacts/TARGET/, and this script fails:
 # fix the bug, add a unit test beside the code and copy the input into
@@ -49,11 +49,21 @@ minimize() {
     rm -rf "$fresh"
     mkdir -p "$fresh" "work/$1" "corpus/$1"
     "${fuzz[@]}" run "${build_flags[@]}" "$target" "$fresh" "corpus/$target" "work/$target" -- \
-        -set_cover_merge=1 -use_counters=0 -timeout=10 -rss_limit_mb=2048 \
+        -set_cover_merge=1 -use_counters=0 -timeout="$(timeout_of "$target")" -rss_limit_mb=2048 \
         -max_len="$(max_len_of "$target")" </dev/null >"work/$target.merge.log" 2>&1
     rm -rf "corpus/$target"
     mv "$fresh" "corpus/$target"
     echo "fuzz.sh: $target: corpus/$target has $(find "corpus/$target" -type f | wc -l) inputs covering the $(grep -o '[0-9]* new coverage edges' "work/$target.merge.log" | tail -n 1)"
+}
+
+# Seconds one input may take: the largest frame looming decodes (8192² px,
+# MAX_FRAME_PIXELS) takes 7.4 s of CPU through `looming divergence` here, so
+# sequence_image gets more than the others.
+timeout_of() {
+    case "$1" in
+        sequence_image) echo 60 ;;
+        *) echo 10 ;;
+    esac
 }
 
 max_len_of() {
@@ -86,7 +96,7 @@ for target in "${targets[@]}"; do
     echo "fuzz.sh: $target for $seconds s ($(date -u +%FT%TZ), sanitizer $sanitizer, log fuzz/$log)"
     status=0
     "${fuzz[@]}" run "${build_flags[@]}" "$target" "${inputs[@]}" -- \
-        -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+        -max_total_time="$seconds" -timeout="$(timeout_of "$target")" -rss_limit_mb=2048 \
         -max_len="$(max_len_of "$target")" -print_final_stats=1 </dev/null >"$log" 2>&1 || status=$?
     grep -E "^(#[0-9]+ +DONE|stat::number_of_executed_units|stat::peak_rss_mb|==[0-9]+==|SUMMARY|thread '.*' panicked)" "$log" || true
     if ((status != 0)); then

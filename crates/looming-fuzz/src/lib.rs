@@ -30,6 +30,10 @@ pub struct Target {
     pub body: fn(&[u8]),
     /// The longest input worth generating (bytes; libFuzzer's `-max_len`).
     pub max_len: usize,
+    /// The longest one input may run (s; libFuzzer's `-timeout`). The
+    /// largest frame looming decodes (8192² px) takes 7.4 s of CPU through
+    /// `looming divergence`, so `sequence_image` gets 60 s, the others 10.
+    pub timeout_s: u64,
 }
 
 /// Every target, in the order `scripts/fuzz.sh` runs them.
@@ -38,31 +42,37 @@ pub const TARGETS: &[Target] = &[
         name: "measurements_csv",
         body: measurements_csv::run,
         max_len: 16_384,
+        timeout_s: 10,
     },
     Target {
         name: "imu_csv",
         body: imu_csv::run,
         max_len: 16_384,
+        timeout_s: 10,
     },
     Target {
         name: "frames_csv",
         body: frames_csv::run,
         max_len: 4_096,
+        timeout_s: 10,
     },
     Target {
         name: "scenario_toml",
         body: scenario_toml::run,
         max_len: 16_384,
+        timeout_s: 10,
     },
     Target {
         name: "sequence_image",
         body: sequence_image::run,
         max_len: 262_144,
+        timeout_s: 60,
     },
     Target {
         name: "pipeline_process",
         body: pipeline_process::run,
         max_len: 65_536,
+        timeout_s: 10,
     },
 ];
 

@@ -3,8 +3,8 @@
 //! scenarios and example log) and a bounded number of seeded mutations of
 //! them. A panic fails the test and names the input (generated ones are
 //! written to `target/fuzz-failures/`, to add to `fuzz/regressions/`); so
-//! does an input that takes longer than libFuzzer's `-timeout` in
-//! `scripts/fuzz.sh`.
+//! does an input that takes longer than the target's `timeout_s`
+//! (libFuzzer's `-timeout` in `scripts/fuzz.sh`).
 //!
 //! `LOOMING_FUZZ_INPUTS` (default 100) is the number of generated inputs
 //! per target, `LOOMING_FUZZ_SEED` (default 1) their seed.
@@ -17,9 +17,6 @@ use std::time::{Duration, Instant};
 
 use looming_core::rng::SplitMix64;
 use looming_fuzz::{Target, mutate::mutate, target};
-
-/// The longest one input may run (as `-timeout=10` in scripts/fuzz.sh).
-const TIMEOUT: Duration = Duration::from_secs(10);
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -61,15 +58,16 @@ fn checked_in(target: &Target) -> Vec<(PathBuf, Vec<u8>)> {
 
 /// Runs one input; a panic or a timeout is an error naming `label`.
 fn run_one(target: &Target, data: &[u8], label: &str) -> Result<(), String> {
+    let timeout = Duration::from_secs(target.timeout_s);
     let start = Instant::now();
     let outcome = catch_unwind(AssertUnwindSafe(|| (target.body)(data)));
     let elapsed = start.elapsed();
     if outcome.is_err() {
         return Err(format!("{}: {label} panicked", target.name));
     }
-    if elapsed > TIMEOUT {
+    if elapsed > timeout {
         return Err(format!(
-            "{}: {label} took {elapsed:?} (limit {TIMEOUT:?})",
+            "{}: {label} took {elapsed:?} (limit {timeout:?})",
             target.name
         ));
     }
