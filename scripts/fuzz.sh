@@ -9,8 +9,8 @@
 # into fuzz/work/TARGET/ (not committed); after a clean run corpus/TARGET
 # is rebuilt as a smallest set of inputs covering every edge reached so far
 # (commit it).
-# Limits per input: 10 s (-timeout; 60 s for sequence_image), 2 GiB of resident memory
-# (-rss_limit_mb). A crash, panic, timeout or memory blow-up stops the
+# Limits per input: 10 s (-timeout; 60 s for sequence_image), 2 GiB of
+# resident memory (-rss_limit_mb). A crash, panic, timeout or memory blow-up stops the
 # target, its input lands in fuzz/artifacts/TARGET/, and this script fails:
 # fix the bug, add a unit test beside the code and copy the input into
 # fuzz/regressions/TARGET/ (the stable replay test runs it on every CI run).
@@ -53,7 +53,7 @@ minimize() {
         -max_len="$(max_len_of "$target")" </dev/null >"work/$target.merge.log" 2>&1
     rm -rf "corpus/$target"
     mv "$fresh" "corpus/$target"
-    echo "fuzz.sh: $target: corpus/$target has $(find "corpus/$target" -type f | wc -l) inputs covering the $(grep -o '[0-9]* new coverage edges' "work/$target.merge.log" | tail -n 1)"
+    echo "fuzz.sh: $target: corpus/$target has $(find "corpus/$target" -type f | wc -l) inputs ($(grep -o '[0-9]* new features' "work/$target.merge.log" | tail -n 1 | cut -d' ' -f1) edges)"
 }
 
 # Seconds one input may take: the largest frame looming decodes (8192² px,
