@@ -52,3 +52,29 @@ impl HeightProfile for ExponentialProfile {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn follows_the_exponential_exactly_over_uneven_steps() {
+        let mut profile = ExponentialProfile::new(3.0, -0.3);
+        assert_eq!(profile.divergence_per_s(), -0.3);
+        for dt_s in [0.01, 0.5, 0.033, 1.2] {
+            profile.advance(dt_s);
+        }
+        let t_s: f64 = 0.01 + 0.5 + 0.033 + 1.2;
+        assert!((profile.height_m() - 3.0 * (-0.3 * t_s).exp()).abs() < 1e-12);
+        assert!((profile.velocity_mps() - (-0.3) * profile.height_m()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn ignores_time_steps_that_are_not_positive_and_finite() {
+        let mut profile = ExponentialProfile::new(2.0, -0.5);
+        for dt_s in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            profile.advance(dt_s);
+            assert_eq!(profile.height_m(), 2.0, "dt = {dt_s}");
+        }
+    }
+}

@@ -54,3 +54,44 @@ impl HeightProfile for RampProfile {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn descends_at_its_velocity_until_the_floor_then_holds_it() {
+        let mut profile = RampProfile::new(1.0, -0.2, 0.5);
+        assert_eq!(profile.velocity_mps(), -0.2);
+        profile.advance(1.0);
+        assert!((profile.height_m() - 0.8).abs() < 1e-12);
+        assert_eq!(
+            profile.velocity_mps(),
+            -0.2,
+            "above the floor it still moves"
+        );
+        profile.advance(2.0);
+        assert_eq!(profile.height_m(), 0.5);
+        assert_eq!(profile.velocity_mps(), 0.0, "at the floor it holds");
+    }
+
+    #[test]
+    fn a_climbing_ramp_keeps_its_velocity_at_the_floor() {
+        let profile = RampProfile::new(0.5, 0.3, 0.5);
+        assert_eq!(profile.velocity_mps(), 0.3);
+    }
+
+    #[test]
+    fn starts_no_lower_than_the_floor() {
+        assert_eq!(RampProfile::new(0.1, -0.2, 0.5).height_m(), 0.5);
+    }
+
+    #[test]
+    fn ignores_time_steps_that_are_not_positive_and_finite() {
+        let mut profile = RampProfile::new(2.0, -0.2, 0.0);
+        for dt_s in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            profile.advance(dt_s);
+            assert_eq!(profile.height_m(), 2.0, "dt = {dt_s}");
+        }
+    }
+}
