@@ -593,6 +593,48 @@ mod tests {
         assert!((consensus.noise_px - 0.06).abs() < 0.02, "{consensus:?}");
     }
 
+    /// The first estimate is the object's (the object's tracks come
+    /// first, so the first pairs are theirs): the candidates, drawn from
+    /// pairs all over the frame, find the ground's scale all the same.
+    #[test]
+    fn the_majority_wins_when_the_first_estimate_is_the_minoritys() {
+        let scale = 1.01;
+        let mut tracks = scaled_tracks(2, 20, 1.0, [3.0, 1.0], 0.03, 0);
+        let ground = scaled_tracks(1, 40, scale, [0.4, -0.2], 0.03, 0);
+        tracks.extend(&ground);
+        let mut consistency = Consistency::new(ConsistencyConfig::default()).unwrap();
+        let consensus = consistency
+            .consensus(&tracks, 0.0, None, DT, RatioForm::Eq14)
+            .unwrap();
+        let kept_ground = consistency
+            .kept()
+            .iter()
+            .filter(|t| ground.iter().any(|g| g.from == t.from))
+            .count();
+        assert!(
+            kept_ground >= 38,
+            "{consensus:?}, {kept_ground} ground tracks"
+        );
+        assert!(consensus.kept <= kept_ground + 1, "{consensus:?}");
+    }
+
+    /// One pair is enough to agree on.
+    #[test]
+    fn two_tracks_make_a_consensus() {
+        let tracks = scaled_tracks(5, 2, 1.01, [0.0, 0.0], 0.0, 0);
+        let mut consistency = Consistency::new(ConsistencyConfig::default()).unwrap();
+        let consensus = consistency
+            .consensus(&tracks, (1.0 - 1.01) / DT, None, DT, RatioForm::Eq14)
+            .unwrap();
+        assert_eq!(consensus.kept, 2);
+        let one = &tracks[..1];
+        assert!(
+            consistency
+                .consensus(one, 0.0, None, DT, RatioForm::Eq14)
+                .is_none()
+        );
+    }
+
     /// Drift and yaw do not change distances: nothing is dropped.
     #[test]
     fn translation_and_rotation_keep_every_track() {

@@ -57,3 +57,33 @@ pub(crate) fn finite(input: &'static str, value: f64) -> Result<f64, ControlErro
         Err(ControlError::NonFiniteInput { input, value })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_name_the_input_and_its_value() {
+        let input = ControlError::NonFiniteInput {
+            input: "divergence",
+            value: f64::NAN,
+        };
+        assert_eq!(
+            input.to_string(),
+            "controller input divergence = NaN is not a finite number"
+        );
+        let step = ControlError::InvalidTimeStep { dt_s: -0.5 };
+        assert_eq!(
+            step.to_string(),
+            "controller time step -0.5 s is not positive"
+        );
+        let setting = ControlError::InvalidSetting {
+            setting: "dither frequency_hz",
+            value: 0.0,
+        };
+        assert_eq!(
+            setting.to_string(),
+            "landing setting dither frequency_hz = 0 is out of range"
+        );
+    }
+}

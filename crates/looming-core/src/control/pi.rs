@@ -250,4 +250,38 @@ mod tests {
         assert_eq!(pi.update_with_term(-0.1, 5.0, 0.1).unwrap(), 1.0);
         assert_relative_eq!(pi.integral(), 1.99, epsilon = 1e-12);
     }
+    #[test]
+    fn integrates_exactly_while_the_unsaturated_output_stays_within_the_limits() {
+        // kp·e = 0.5, candidate I = 0.65: 0.5 + 1·0.65 = 1.15 > 1 with an
+        // error pushing further up: the integral is held.
+        let mut pi = PiController::new(PiGains { kp: 1.0, ki: 1.0 }, OutputLimits::symmetric(1.0));
+        pi.set_integral(0.6);
+        assert_eq!(pi.update(0.5, 0.1).unwrap(), 1.0);
+        assert_eq!(pi.integral(), 0.6);
+        // 0.1 + 1·0.2 = 0.3 < 1: the integral moves, although kp·e + ki + I
+        // would exceed the limit.
+        pi.set_integral(0.19);
+        assert_relative_eq!(pi.update(0.1, 0.1).unwrap(), 0.3, epsilon = 1e-12);
+        assert_relative_eq!(pi.integral(), 0.2, epsilon = 1e-15);
+    }
+
+    #[test]
+    fn an_output_exactly_at_a_limit_still_integrates() {
+        // 0.5·1 + 0.5·1 = 1 = max (exact in binary): not beyond the limit.
+        let mut pi = PiController::new(PiGains { kp: 0.5, ki: 0.5 }, OutputLimits::symmetric(1.0));
+        assert_eq!(pi.update(1.0, 1.0).unwrap(), 1.0);
+        assert_eq!(pi.integral(), 1.0);
+        let mut pi = PiController::new(PiGains { kp: 0.5, ki: 0.5 }, OutputLimits::symmetric(1.0));
+        assert_eq!(pi.update(-1.0, 1.0).unwrap(), -1.0);
+        assert_eq!(pi.integral(), -1.0);
+    }
+
+    #[test]
+    fn a_small_error_beyond_the_lower_limit_does_not_wind_up() {
+        // ki·e = 2·(−0.5) < 0 (while ki + e > 0): saturated low and pushing
+        // lower, the integral is held.
+        let mut pi = PiController::new(PiGains { kp: 4.0, ki: 2.0 }, OutputLimits::symmetric(1.0));
+        assert_eq!(pi.update(-0.5, 0.1).unwrap(), -1.0);
+        assert_eq!(pi.integral(), 0.0);
+    }
 }
