@@ -201,6 +201,24 @@ mod tests {
         }
     }
 
+    /// With an attitude, the current end of each track moves too: onto
+    /// the level view of the current frame.
+    #[test]
+    fn both_ends_move_onto_the_virtual_camera() {
+        let camera = camera();
+        let attitude = Rotation3::from_roll_pitch(0.1, 0.0);
+        let tracks = [track([160.0, 120.0], [170.0, 125.0])];
+        let rotation = FrameRotation {
+            attitude: Some(attitude),
+            since_previous: None,
+        };
+        let corrected = corrected(&rotation, &tracks);
+        let level = virtual_pixel(&camera, &attitude, tracks[0].to).unwrap();
+        assert_eq!(corrected[0].to, level);
+        let moved = (level[0] - 170.0).abs() + (level[1] - 125.0).abs();
+        assert!(moved > 10.0, "{level:?}");
+    }
+
     #[test]
     fn points_beyond_the_horizon_are_dropped() {
         let tracks = [track([160.0, 120.0], [160.0, 120.0])];
