@@ -133,9 +133,9 @@ pub(crate) fn ekf_status(error: EkfError) -> i32 {
         | EkfError::NonFiniteMeasurement { .. }
         | EkfError::InvalidConfig { .. } => LOOMING_ERR_INVALID_ARGUMENT,
         EkfError::NonIncreasingTime { .. } => LOOMING_ERR_NON_INCREASING_TIME,
-        EkfError::HeightNotPositive { .. } | EkfError::CovarianceNotPositiveDefinite { .. } => {
-            LOOMING_ERR_ESTIMATE_DIVERGED
-        }
+        EkfError::HeightNotPositive { .. }
+        | EkfError::StateNotFinite { .. }
+        | EkfError::CovarianceNotPositiveDefinite { .. } => LOOMING_ERR_ESTIMATE_DIVERGED,
     }
 }
 

@@ -96,7 +96,9 @@ pub fn kind_of(error: &anyhow::Error) -> ErrorKind {
     let diverged = |ekf: &EkfError| {
         matches!(
             ekf,
-            EkfError::HeightNotPositive { .. } | EkfError::CovarianceNotPositiveDefinite { .. }
+            EkfError::HeightNotPositive { .. }
+                | EkfError::StateNotFinite { .. }
+                | EkfError::CovarianceNotPositiveDefinite { .. }
         )
     };
     for cause in error.chain() {

@@ -232,9 +232,13 @@ impl BiasEkf {
             innovation_var = Some(s);
         }
         p = 0.5 * (p + p.transpose());
-        if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite()))
-            || p.cholesky().is_none()
-        {
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(EkfError::StateNotFinite {
+                height_m: x[0],
+                velocity_mps: x[1],
+            });
+        }
+        if !p.iter().all(|v| v.is_finite()) || p.cholesky().is_none() {
             return Err(EkfError::CovarianceNotPositiveDefinite {
                 var_height: p[(0, 0)],
                 cov_height_velocity: p[(0, 1)],
@@ -359,5 +363,109 @@ mod tests {
         assert!(ekf.step(0.1, Some(f64::NAN)).is_err());
         assert!(ekf.step(100.0, None).is_err());
         assert_eq!(ekf, before);
+    }
+    /// Relative agreement to 1e-9 (or both NaN, or equal).
+    fn near(a: f64, b: f64) -> bool {
+        (a.is_nan() && b.is_nan()) || a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+    }
+
+    /// With the bias known to be zero (a negligible variance that never
+    /// grows) the three-state filter is the paper's, step by step: the
+    /// state, the innovation and its variance, with one update iteration
+    /// and with three, and the same refusals, leaving it unchanged.
+    #[test]
+    #[allow(clippy::panic)]
+    fn with_a_known_zero_bias_it_is_the_paper_filter_step_by_step() {
+        let config = EkfConfig {
+            accel_noise_var: 1e-3,
+            divergence_noise_var: 1e-5,
+            height_floor_m: Some(0.05),
+        };
+        let known = BiasConfig {
+            bias0_mps2: 0.0,
+            var_bias0: 1e-300,
+            bias_noise_density: 0.0,
+        };
+        let initial = StateAndCovariance {
+            height_m: 5.0,
+            velocity_mps: -0.2,
+            covariance: Covariance2::diagonal(4.0, 1.0),
+        };
+        let mut noise = SplitMix64::new(11);
+        let mut steps = std::vec::Vec::new();
+        let mut t_s = 0.0;
+        for k in 0..600 {
+            let accel = 0.3 * (k as f64 * 0.05).sin();
+            let d = (k % 13 != 0).then(|| -0.1 + 0.05 * noise.next_gaussian());
+            steps.push((t_s, d, accel));
+            t_s += 0.02 + 0.03 * noise.next_f64();
+        }
+        // Refusals: time not increasing, a NaN measurement, a height
+        // driven below zero without a floor is floored here instead, and
+        // a measurement so large the velocity overflows.
+        steps.push((t_s - 1.0, Some(-0.1), 0.0));
+        steps.push((t_s + 0.1, Some(f64::NAN), 0.0));
+        steps.push((t_s + 0.2, Some(f64::MAX), 0.0));
+        for iterations in [1, 3] {
+            let mut paper = DivergenceEkf::new(config, initial)
+                .unwrap()
+                .with_update_iterations(iterations)
+                .unwrap();
+            let mut biased = BiasEkf::new(config, known, initial)
+                .unwrap()
+                .with_update_iterations(iterations)
+                .unwrap();
+            assert_eq!(biased.config(), &config);
+            for &(t_s, d, accel) in &steps {
+                let before = biased.clone();
+                match (paper.step(t_s, d), biased.step(t_s, d)) {
+                    (Ok(want), Ok(got)) => {
+                        let (w, g) = (want.state, got.state);
+                        assert!(near(w.height_m, g.height_m), "{t_s}: {w:?} vs {g:?}");
+                        assert!(
+                            near(w.velocity_mps, g.velocity_mps),
+                            "{t_s}: {w:?} vs {g:?}"
+                        );
+                        let (wc, gc) = (w.covariance, g.covariance);
+                        assert!(near(wc.var_height, gc.var_height), "{wc:?} vs {gc:?}");
+                        assert!(near(wc.var_velocity, gc.var_velocity), "{wc:?} vs {gc:?}");
+                        assert_eq!(want.innovation_per_s.is_some(), d.is_some());
+                        assert!(near(
+                            want.innovation_per_s.unwrap_or(0.0),
+                            got.innovation_per_s.unwrap_or(0.0)
+                        ));
+                        assert!(near(
+                            want.innovation_var.unwrap_or(0.0),
+                            got.innovation_var.unwrap_or(0.0)
+                        ));
+                        paper.hold_input(accel).unwrap();
+                        biased.hold_input(accel).unwrap();
+                    }
+                    (Err(want), Err(got)) => {
+                        assert_eq!(
+                            core::mem::discriminant(&want),
+                            core::mem::discriminant(&got),
+                            "{t_s} {d:?}: {want:?} vs {got:?}"
+                        );
+                        assert_eq!(biased, before, "a refused step changed the filter");
+                    }
+                    (want, got) => panic!("{t_s} {d:?}: {want:?} vs {got:?}"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn update_iterations_are_checked() {
+        let initial = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: 0.0,
+            covariance: Covariance2::diagonal(1.0, 1.0),
+        };
+        let ekf = BiasEkf::new(EkfConfig::default(), BiasConfig::default(), initial).unwrap();
+        assert!(ekf.clone().with_update_iterations(0).is_err());
+        assert!(ekf.clone().with_update_iterations(3).is_ok());
+        let too_many = crate::estimation::ekf::MAX_UPDATE_ITERATIONS + 1;
+        assert!(ekf.with_update_iterations(too_many).is_err());
     }
 }

@@ -36,6 +36,14 @@ pub enum EkfError {
         /// The offending height estimate (m).
         height_m: f64,
     },
+    /// The update overflowed: the state is no longer finite (an input far
+    /// out of range, e.g. a divergence of 1e308 1/s).
+    StateNotFinite {
+        /// The height estimate it gave (m).
+        height_m: f64,
+        /// The velocity estimate it gave (m/s).
+        velocity_mps: f64,
+    },
     /// The state covariance is no longer symmetric positive definite (or
     /// not finite).
     CovarianceNotPositiveDefinite {
@@ -83,6 +91,13 @@ impl fmt::Display for EkfError {
                 f,
                 "height estimate {height_m:.4} m is not positive: divergence Vz/Z is undefined"
             ),
+            Self::StateNotFinite {
+                height_m,
+                velocity_mps,
+            } => write!(
+                f,
+                "the update overflowed (height {height_m:.3e} m, velocity {velocity_mps:.3e} m/s): an input far out of range?"
+            ),
             // Four significant digits: enough to see which entry collapsed
             // or overflowed, short enough for one line.
             Self::CovarianceNotPositiveDefinite {
@@ -124,5 +139,14 @@ mod tests {
         assert!(overflowed.contains("not a finite number"), "{overflowed}");
         let negative = EkfError::HeightNotPositive { height_m: -0.1 }.to_string();
         assert!(negative.contains("-0.1000 m is not positive"), "{negative}");
+        let overflowed = EkfError::StateNotFinite {
+            height_m: 4.96e307,
+            velocity_mps: f64::INFINITY,
+        }
+        .to_string();
+        assert_eq!(
+            overflowed,
+            "the update overflowed (height 4.960e307 m, velocity inf m/s): an input far out of range?"
+        );
     }
 }

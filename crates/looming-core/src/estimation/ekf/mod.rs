@@ -400,7 +400,10 @@ impl DivergenceEkf {
         }
         .checked()?;
         if !(height_m.is_finite() && velocity_mps.is_finite()) {
-            return Err(EkfError::HeightNotPositive { height_m });
+            return Err(EkfError::StateNotFinite {
+                height_m,
+                velocity_mps,
+            });
         }
         Ok(StepOutput {
             state: StateAndCovariance {

@@ -164,7 +164,10 @@ impl Reference {
                 p = a * p * a.transpose() + k * r * k.transpose();
                 Self::checked(&p)?;
                 if !(x[0].is_finite() && x[1].is_finite()) {
-                    return Err(EkfError::HeightNotPositive { height_m: x[0] });
+                    return Err(EkfError::StateNotFinite {
+                        height_m: x[0],
+                        velocity_mps: x[1],
+                    });
                 }
                 x[0] = guarded_height(floor, x[0])?;
                 innovation_per_s = Some(e);
@@ -223,6 +226,16 @@ fn same_error(a: &EkfError, b: &EkfError) -> bool {
             },
         ) => near(x, y),
         (HeightNotPositive { height_m: x }, HeightNotPositive { height_m: y }) => near(x, y),
+        (
+            StateNotFinite {
+                height_m: x,
+                velocity_mps: u,
+            },
+            StateNotFinite {
+                height_m: y,
+                velocity_mps: w,
+            },
+        ) => near(x, y) && near(u, w),
         (
             CovarianceNotPositiveDefinite {
                 var_height: a0,
@@ -346,7 +359,7 @@ fn errors_and_their_order_match_the_reference() {
         for d in [f64::MAX, -f64::MAX] {
             let result = agree(config, uncertain, &[(0.0, Some(d), 0.0)]);
             assert!(
-                matches!(result, Err(HeightNotPositive { .. })),
+                matches!(result, Err(StateNotFinite { .. })),
                 "{d}: {result:?}"
             );
         }
@@ -365,7 +378,7 @@ fn errors_and_their_order_match_the_reference() {
     };
     let result = agree(floor, skewed, &[(0.0, Some(-1e308), 0.0)]);
     assert!(
-        matches!(result, Err(HeightNotPositive { height_m }) if height_m == f64::NEG_INFINITY),
+        matches!(result, Err(StateNotFinite { height_m, .. }) if height_m == f64::NEG_INFINITY),
         "{result:?}"
     );
     // Where the floor clamps instead, both accept.
