@@ -164,3 +164,54 @@ impl Estimator {
         }
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_filter_tuning_is_the_configured_one() {
+        let config = EstimatorConfig {
+            accel_noise_var: 0.02,
+            divergence_noise_var: 3e-4,
+            height_floor_m: Some(0.1),
+            ..EstimatorConfig::default()
+        };
+        assert_eq!(
+            config.ekf(),
+            EkfConfig {
+                accel_noise_var: 0.02,
+                divergence_noise_var: 3e-4,
+                height_floor_m: Some(0.1),
+            }
+        );
+    }
+
+    /// Left out of a settings file, the update is the paper's single
+    /// iteration, at [Z, Vz], without bias, gate or adaptive noise.
+    #[cfg(feature = "serde")]
+    #[test]
+    fn omitted_settings_take_the_papers_defaults() {
+        use serde::Deserialize;
+        use serde::de::value::{Error, MapDeserializer};
+        let required = [
+            ("height_m", 2.0),
+            ("var_height", 1.0),
+            ("var_velocity", 1.0),
+            ("accel_noise_var", 0.01),
+            ("divergence_noise_var", 1e-4),
+        ];
+        let config =
+            EstimatorConfig::deserialize(MapDeserializer::<_, Error>::new(required.into_iter()))
+                .unwrap();
+        assert_eq!(
+            config,
+            EstimatorConfig {
+                height_m: 2.0,
+                ..EstimatorConfig::default()
+            }
+        );
+        assert_eq!(config.update_iterations, 1);
+    }
+}

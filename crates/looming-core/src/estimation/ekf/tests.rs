@@ -473,3 +473,54 @@ fn invalid_configuration_is_refused() {
         Err(EkfError::CovarianceNotPositiveDefinite { .. })
     ));
 }
+
+#[test]
+fn each_setting_is_checked_at_its_bound() {
+    let with = |accel_noise_var: f64, divergence_noise_var: f64, height_floor_m: Option<f64>| {
+        DivergenceEkf::new(
+            EkfConfig {
+                accel_noise_var,
+                divergence_noise_var,
+                height_floor_m,
+            },
+            initial(2.0, 0.0),
+        )
+        .map(|_| ())
+    };
+    // q ≥ 0, r > 0, a floor > 0, all finite.
+    assert!(with(0.0, 1e-4, Some(1e-3)).is_ok());
+    for (q, r, floor) in [
+        (-1.0, 1e-4, None),
+        (f64::INFINITY, 1e-4, None),
+        (0.01, 0.0, None),
+        (0.01, -1e-4, None),
+        (0.01, f64::INFINITY, None),
+        (0.01, 1e-4, Some(0.0)),
+        (0.01, 1e-4, Some(-0.05)),
+        (0.01, 1e-4, Some(f64::INFINITY)),
+    ] {
+        assert!(
+            matches!(with(q, r, floor), Err(EkfError::InvalidConfig { .. })),
+            "q {q}, r {r}, floor {floor:?}"
+        );
+    }
+}
+
+#[test]
+fn accessors_report_the_settings_and_the_last_step() {
+    let config = EkfConfig {
+        accel_noise_var: 0.02,
+        divergence_noise_var: 3e-4,
+        height_floor_m: Some(0.1),
+    };
+    let mut ekf = DivergenceEkf::new(config, initial(2.0, 0.0)).unwrap();
+    assert_eq!(ekf.config(), &config);
+    assert_eq!(ekf.update_iterations(), 1);
+    assert_eq!(ekf.last_time_s(), None);
+    ekf.step(2.5, Some(-0.1)).unwrap();
+    ekf.hold_input(0.75).unwrap();
+    assert_eq!(ekf.last_time_s(), Some(2.5));
+    assert_eq!(ekf.held_input_mps2(), 0.75);
+    let iterated = ekf.with_update_iterations(4).unwrap();
+    assert_eq!(iterated.update_iterations(), 4);
+}
