@@ -137,4 +137,19 @@ mod tests {
         let single = GrayImage::from_slice(&pixels[..1], 1, 1).unwrap();
         assert_eq!(GrayLevelSample::of(&single).change_fraction, 0.0);
     }
+
+    /// At most [`SAMPLE_GRID`] points per row are read (each with its
+    /// right-hand neighbour), whatever the width: a frame whose every
+    /// column has its own level shows at most twice that many levels.
+    #[test]
+    fn at_most_sample_grid_columns_are_read() {
+        let (width, height) = (320, 8);
+        let pixels: Vec<u8> = (0..height)
+            .flat_map(|_| (0..width).map(|x| (x % 256) as u8))
+            .collect();
+        let image = GrayImage::new(&pixels, width, height, width).unwrap();
+        let sample = GrayLevelSample::of(&image);
+        assert!(sample.distinct_levels <= 2 * SAMPLE_GRID, "{sample:?}");
+        assert!(sample.distinct_levels >= SAMPLE_GRID, "{sample:?}");
+    }
 }

@@ -340,3 +340,33 @@ pub(crate) mod test_tracks {
             .collect()
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::TrackStatus;
+
+    /// A pair 10 px apart that grows to 11 px: Eq. 14's ratio is
+    /// (10 − 11)/10 = −0.1, from the distances or from their squares.
+    #[test]
+    fn the_ratio_from_distances_and_from_their_squares_agree() {
+        let track = |from: [f32; 2], to: [f32; 2]| Track {
+            from,
+            to,
+            status: TrackStatus::Converged,
+            residual: 0.0,
+        };
+        let a = track([0.0, 0.0], [0.0, 0.0]);
+        let b = track([6.0, 8.0], [6.6, 8.8]);
+        let direct = pair_ratio(&a, &b, 5.0).unwrap();
+        let q = pair_square_ratio(&a, &b, 5.0).unwrap();
+        assert!((q - 1.21).abs() < 1e-6, "{q}");
+        assert!((direct + 0.1).abs() < 1e-6, "{direct}");
+        assert!((ratio_from_square_ratio(q) - direct).abs() < 1e-12);
+        assert_eq!(ratio_from_square_ratio(0.81), 1.0 - 0.9);
+        // Shorter than the baseline: no ratio either way.
+        assert_eq!(pair_ratio(&a, &b, 11.0), None);
+        assert_eq!(pair_square_ratio(&a, &b, 11.0), None);
+    }
+}

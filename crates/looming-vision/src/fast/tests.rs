@@ -433,3 +433,51 @@ fn rows_longer_than_one_bitmap_word_match_reference() {
         }
     }
 }
+
+/// A frame with far too few candidates at the current threshold is
+/// detected again, in the same call, at a lower one.
+#[test]
+fn too_few_candidates_are_retried_at_a_lower_threshold_in_the_same_frame() {
+    let frame = render(&Texture::new(1), 160, 120, 1.0, [0.0, 0.0]);
+    let start = 60;
+    let mut probe = FastDetector::new(FastConfig::default()).unwrap();
+    let at_start = probe.detect_candidates(frame.view(), start).len();
+    let a = AdaptiveThreshold::default();
+    assert!(
+        at_start < a.target_min / 2,
+        "{at_start} candidates at {start}"
+    );
+    let mut detector = FastDetector::new(FastConfig {
+        threshold: start,
+        ..FastConfig::default()
+    })
+    .unwrap();
+    detector.detect(frame.view());
+    assert!(
+        detector.candidates().len() >= a.target_min / 2,
+        "{} candidates after the retries",
+        detector.candidates().len()
+    );
+    assert!(!detector.at_min_threshold());
+}
+
+#[test]
+fn a_fixed_threshold_is_always_at_its_minimum() {
+    let detector = FastDetector::new(FastConfig {
+        adaptive: None,
+        ..FastConfig::default()
+    })
+    .unwrap();
+    assert!(detector.at_min_threshold());
+}
+
+/// Pixels whose circle leaves the image have no score (and are not
+/// read outside it).
+#[test]
+fn pixels_near_the_border_score_zero() {
+    let pixels = random_image(3, 20, 20, 2);
+    let image = GrayImage::new(&pixels, 20, 20, 20).unwrap();
+    for (x, y) in [(2, 10), (10, 2), (17, 10), (10, 17), (0, 0), (19, 19)] {
+        assert_eq!(corner_score(image, x, y), 0, "({x}, {y})");
+    }
+}
