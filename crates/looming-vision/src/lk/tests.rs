@@ -891,3 +891,38 @@ fn large_windows_track_a_known_translation() {
         );
     }
 }
+
+/// The texture test is on the mean per pixel, `G / N`: a window of
+/// `128 + A·(sin(2πx/8) + sin(2πy/8))` has gradients of about
+/// `A·sin(π/4)·cos(…)` per axis, an isotropic `G / N` near `A²/4` = 16
+/// gray levels² per pixel² at A = 8. Tracked with bounds of 4, lost with
+/// bounds of 64.
+#[test]
+fn the_texture_test_is_on_the_mean_per_pixel() {
+    let (w, h) = (64, 48);
+    let amplitude = 8.0;
+    let pixels: Vec<u8> = (0..w * h)
+        .map(|i| {
+            let (x, y) = ((i % w) as f64, (i / w) as f64);
+            let phase = core::f64::consts::TAU / 8.0;
+            (128.0 + amplitude * ((phase * x).sin() + (phase * y).sin())).round() as u8
+        })
+        .collect();
+    let frame = GrayImage::from_slice(&pixels, w, h).unwrap();
+    let mut pyramid = Pyramid::new();
+    pyramid.build(frame, 1);
+    let status = |bound: f32| {
+        let mut tracker = LkTracker::new(LkConfig {
+            levels: 1,
+            min_eigenvalue: bound,
+            min_eigenvalue_isotropic: bound,
+            ..LkConfig::default()
+        })
+        .unwrap();
+        let mut tracks = Vec::new();
+        tracker.track(&pyramid, &pyramid, [[30.0, 22.0]], &mut tracks);
+        tracks[0].status
+    };
+    assert_eq!(status(4.0), TrackStatus::Converged);
+    assert_eq!(status(64.0), TrackStatus::Lost);
+}

@@ -524,3 +524,22 @@ fn accessors_report_the_settings_and_the_last_step() {
     let iterated = ekf.with_update_iterations(4).unwrap();
     assert_eq!(iterated.update_iterations(), 4);
 }
+
+#[test]
+fn reset_restarts_from_the_new_guess_with_the_same_tuning() {
+    let config = EkfConfig {
+        height_floor_m: Some(0.1),
+        ..EkfConfig::default()
+    };
+    let mut ekf = DivergenceEkf::new(config, initial(2.0, 0.0)).unwrap();
+    ekf.step(0.0, Some(-0.2)).unwrap();
+    ekf.hold_input(0.5).unwrap();
+    ekf.reset(initial(3.0, -0.1)).unwrap();
+    assert_eq!(ekf.state(), initial(3.0, -0.1));
+    assert_eq!(ekf.last_time_s(), None);
+    assert_eq!(ekf.held_input_mps2(), 0.0);
+    assert_eq!(ekf.config(), &config);
+    // A refused guess leaves the filter as it was.
+    assert!(ekf.reset(initial(-1.0, 0.0)).is_err());
+    assert_eq!(ekf.state(), initial(3.0, -0.1));
+}
