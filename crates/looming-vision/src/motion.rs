@@ -236,6 +236,28 @@ mod tests {
         );
     }
 
+    /// Below the series switch the series is the exact Rodrigues formula
+    /// to rounding (its error is of order θ⁵).
+    #[test]
+    fn the_small_angle_series_is_rodrigues_to_rounding() {
+        let theta = 0.99 * SMALL_ANGLE_RAD;
+        let axis = [0.48, -0.6, 0.64];
+        let v = axis.map(|c| theta * c);
+        let (a, b) = (
+            libm::sin(theta) / theta,
+            (1.0 - libm::cos(theta)) / (theta * theta),
+        );
+        let k = [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]];
+        let mut exact = Rotation3::IDENTITY;
+        for i in 0..3 {
+            for j in 0..3 {
+                let k_squared: f64 = (0..3).map(|m| k[i][m] * k[m][j]).sum();
+                exact.0[i][j] += a * k[i][j] + b * k_squared;
+            }
+        }
+        assert_close(&Rotation3::from_rotation_vector(v), &exact, 1e-15);
+    }
+
     proptest! {
         /// Rodrigues gives orthonormal matrices that rotate about their
         /// axis, continuous across the small-angle switch.

@@ -678,6 +678,43 @@ mod tests {
         assert!(pipeline.last_estimate().unwrap().samples > 500);
     }
 
+    /// A level pinhole camera with no rotation: the derotated chain
+    /// measures what the plain one does.
+    #[test]
+    fn an_unrotated_pinhole_camera_measures_as_the_plain_chain() {
+        let texture = Texture::new(1);
+        let camera = crate::CameraModel::from_hfov(W, H, 60f64.to_radians()).unwrap();
+        let config = PipelineConfig {
+            camera: Some(camera),
+            ..PipelineConfig::default()
+        };
+        let mut rotated = Pipeline::new(config).unwrap();
+        let mut plain = Pipeline::new(PipelineConfig::default()).unwrap();
+        let level = FrameRotation::default();
+        let mut measured = 0;
+        for (k, scale) in [1.0, 1.01, 1.0201].into_iter().enumerate() {
+            let frame = render(&texture, W, H, scale, [0.0, 0.0]);
+            let t_s = 0.05 * k as f64;
+            let got = rotated.process_rotated(frame.view(), t_s, &level).unwrap();
+            let want = plain.process(frame.view(), t_s).unwrap();
+            assert_eq!(got.quality, want.quality);
+            if let (Some(x), Some(y)) = (got.divergence_per_s, want.divergence_per_s) {
+                assert!((x - y).abs() < 1e-3, "{x} vs {y}");
+                measured += 1;
+            }
+        }
+        assert_eq!(measured, 2);
+    }
+
+    #[test]
+    fn the_unfiltered_chain_has_no_smoothing_and_no_consistency() {
+        let unfiltered = PipelineConfig::unfiltered();
+        assert_eq!(unfiltered.presmoothing, Presmoothing::None);
+        assert!(unfiltered.consistency.is_none());
+        assert!(PipelineConfig::default().consistency.is_some());
+        assert_eq!(unfiltered.lk, PipelineConfig::default().lk);
+    }
+
     #[test]
     fn errors_leave_the_state_unchanged() {
         let texture = Texture::new(2);

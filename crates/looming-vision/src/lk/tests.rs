@@ -926,3 +926,27 @@ fn the_texture_test_is_on_the_mean_per_pixel() {
     assert_eq!(status(4.0), TrackStatus::Converged);
     assert_eq!(status(64.0), TrackStatus::Lost);
 }
+
+/// A window may hang over the image by up to half its side: a point
+/// a quarter pixel beyond the right edge's limit is out of the image.
+#[test]
+fn the_window_may_hang_over_the_edge_by_half_its_side() {
+    let texture = Texture::new(3);
+    let frame = render(&texture, 64, 48, 1.0, [0.0, 0.0]);
+    let mut pyramid = Pyramid::new();
+    pyramid.build(frame.view(), 1);
+    let mut tracker = LkTracker::new(LkConfig {
+        levels: 1,
+        ..LkConfig::default()
+    })
+    .unwrap();
+    let half = (LkConfig::default().window_size / 2) as f32;
+    let mut tracks = Vec::new();
+    tracker.track(
+        &pyramid,
+        &pyramid,
+        [[63.0 + half + 0.25, 20.0]],
+        &mut tracks,
+    );
+    assert_eq!(tracks[0].status, TrackStatus::OutOfImage, "{:?}", tracks[0]);
+}
