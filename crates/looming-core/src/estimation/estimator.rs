@@ -282,6 +282,67 @@ mod tests {
         );
     }
 
+    /// A rejected sample is reported with the innovation and variance the
+    /// ungated filter computes for it (S with the configured r), and the
+    /// filter only predicts through it.
+    #[test]
+    fn a_rejected_sample_reports_the_filters_own_innovation() {
+        let initial = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: -0.3,
+            covariance: Covariance2::diagonal(0.05, 0.01),
+        };
+        let config = EkfConfig {
+            divergence_noise_var: 4e-4,
+            height_floor_m: Some(0.05),
+            ..EkfConfig::default()
+        };
+        let filter = DivergenceEkf::new(config, initial).unwrap();
+        let mut gated = Estimator::from(filter.clone())
+            .with_gate(GateConfig::default())
+            .unwrap();
+        let (mut ungated, mut predicted) = (filter.clone(), filter);
+        gated.step(0.0, Some(-0.15)).unwrap();
+        ungated.step(0.0, Some(-0.15)).unwrap();
+        predicted.step(0.0, Some(-0.15)).unwrap();
+        for filter in [&mut ungated, &mut predicted] {
+            filter.hold_input(0.2).unwrap();
+        }
+        gated.hold_input(0.2).unwrap();
+        let outlier = 0.2;
+        let got = gated.step(0.1, Some(outlier)).unwrap();
+        let want = ungated.step(0.1, Some(outlier)).unwrap();
+        assert_eq!(gated.gate().unwrap().rejected(), 1);
+        let near = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+        assert!(near(
+            got.innovation_per_s.unwrap(),
+            want.innovation_per_s.unwrap()
+        ));
+        assert!(near(
+            got.innovation_var.unwrap(),
+            want.innovation_var.unwrap()
+        ));
+        assert_eq!(got.state, predicted.step(0.1, None).unwrap().state);
+    }
+
+    #[test]
+    fn the_bias_estimate_comes_from_the_filters_that_have_one() {
+        let initial = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: 0.0,
+            covariance: Covariance2::diagonal(1.0, 1.0),
+        };
+        let bias = super::super::BiasConfig {
+            bias0_mps2: 0.25,
+            var_bias0: 0.04,
+            ..super::super::BiasConfig::default()
+        };
+        let paper = Estimator::from(DivergenceEkf::new(EkfConfig::default(), initial).unwrap());
+        assert_eq!(paper.accel_bias(), None);
+        let biased = BiasEkf::new(EkfConfig::default(), bias, initial).unwrap();
+        assert_eq!(Estimator::from(biased).accel_bias(), Some((0.25, 0.04)));
+    }
+
     #[test]
     fn adaptive_noise_adds_the_reported_variance_to_r_for_that_update_only() {
         let initial = StateAndCovariance {

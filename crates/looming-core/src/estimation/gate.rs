@@ -145,4 +145,16 @@ mod tests {
             assert!(InnovationGate::new(config).is_err());
         }
     }
+
+    /// An empty `[gate]` table is the default gate.
+    #[cfg(feature = "serde")]
+    #[test]
+    fn omitted_settings_are_the_default_gate() {
+        use serde::Deserialize;
+        use serde::de::value::{Error, MapDeserializer};
+        let empty: [(&str, f64); 0] = [];
+        let config =
+            GateConfig::deserialize(MapDeserializer::<_, Error>::new(empty.into_iter())).unwrap();
+        assert_eq!(config, GateConfig::default());
+    }
 }
