@@ -124,6 +124,9 @@ mod tests {
             max_consecutive_rejections: 2,
         })
         .unwrap();
+        assert_eq!(gate.config().max_consecutive_rejections, 2);
+        // A 3-σ innovation exactly (NIS = 9) is still admitted.
+        assert!(gate.admits(3.0, 1.0));
         assert!(gate.admits(2.9, 1.0));
         assert!(!gate.admits(3.1, 1.0));
         assert!(gate.last_rejected());
