@@ -428,6 +428,13 @@ mod tests {
             .unwrap();
         assert!((flow.divergence_per_s - truth).abs() < 0.01, "{flow:?}");
         assert!(flow.inliers >= 40 && flow.inliers <= 44, "{}", flow.inliers);
+        // The RMS residual of the inliers: the tracks' noise, 0.03 px per
+        // coordinate at each end (about 0.06 px per point).
+        assert!(
+            flow.fit_error_px > 0.03 && flow.fit_error_px < 0.1,
+            "{}",
+            flow.fit_error_px
+        );
         let plain = FlowFit::new(FlowFitConfig {
             ransac_iterations: 0,
             ..FlowFitConfig::default()
