@@ -66,9 +66,10 @@ pub(super) fn updated_two_state(
     .checked()?;
     let velocity_mps = state.velocity_mps + k[1] * innovation_m;
     let updated_height_m = state.height_m + k[0] * innovation_m;
-    if !velocity_mps.is_finite() {
-        return Err(EkfError::HeightNotPositive {
+    if !(velocity_mps.is_finite() && updated_height_m.is_finite()) {
+        return Err(EkfError::StateNotFinite {
             height_m: updated_height_m,
+            velocity_mps,
         });
     }
     Ok(StateAndCovariance {
@@ -95,9 +96,13 @@ pub(super) fn updated_three_state(
     let a = Matrix3::identity() - gain * h;
     let mut p = a * p * a.transpose() + gain * var_m2 * gain.transpose();
     p = 0.5 * (p + p.transpose());
-    if !(x.iter().all(|v| v.is_finite()) && p.iter().all(|v| v.is_finite()))
-        || p.cholesky().is_none()
-    {
+    if !x.iter().all(|v| v.is_finite()) {
+        return Err(EkfError::StateNotFinite {
+            height_m: x[0],
+            velocity_mps: x[1],
+        });
+    }
+    if !p.iter().all(|v| v.is_finite()) || p.cholesky().is_none() {
         return Err(EkfError::CovarianceNotPositiveDefinite {
             var_height: p[(0, 0)],
             cov_height_velocity: p[(0, 1)],
@@ -112,7 +117,8 @@ pub(super) fn updated_three_state(
 #[allow(clippy::unwrap_used)]
 mod tests {
     use crate::estimation::{
-        BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, Estimator, StateAndCovariance,
+        BiasConfig, BiasEkf, Covariance2, DivergenceEkf, EkfConfig, EkfError, Estimator,
+        StateAndCovariance,
     };
 
     fn initial() -> StateAndCovariance {
@@ -144,6 +150,91 @@ mod tests {
         }
     }
 
+    /// The Joseph form is the textbook update for the optimal gain:
+    /// `S = P₀₀ + σ²`, `x += P H ᵀ (y − Z) / S`, `P −= P Hᵀ H P / S`;
+    /// the three-state update with an uncorrelated bias is the two-state
+    /// one and leaves the bias alone.
+    #[test]
+    fn the_update_is_the_textbook_kalman_update() {
+        let (z, v, p00, p01, p11) = (2.0, -0.3, 0.5, 0.1, 0.2);
+        let (y, var_m2) = (2.4, 0.04);
+        let state = StateAndCovariance {
+            height_m: z,
+            velocity_mps: v,
+            covariance: Covariance2 {
+                var_height: p00,
+                cov_height_velocity: p01,
+                var_velocity: p11,
+            },
+        };
+        let s = p00 + var_m2;
+        let expected = StateAndCovariance {
+            height_m: z + p00 / s * (y - z),
+            velocity_mps: v + p01 / s * (y - z),
+            covariance: Covariance2 {
+                var_height: p00 - p00 * p00 / s,
+                cov_height_velocity: p01 - p00 * p01 / s,
+                var_velocity: p11 - p01 * p01 / s,
+            },
+        };
+        let close = |a: &StateAndCovariance, b: &StateAndCovariance| {
+            let pairs = [
+                (a.height_m, b.height_m),
+                (a.velocity_mps, b.velocity_mps),
+                (a.covariance.var_height, b.covariance.var_height),
+                (
+                    a.covariance.cov_height_velocity,
+                    b.covariance.cov_height_velocity,
+                ),
+                (a.covariance.var_velocity, b.covariance.var_velocity),
+            ];
+            pairs.iter().all(|(x, y)| (x - y).abs() < 1e-12)
+        };
+        let two = super::updated_two_state(&state, y, var_m2, None).unwrap();
+        assert!(close(&two, &expected), "{two:?} vs {expected:?}");
+        let x = nalgebra::Vector3::new(z, v, 0.05);
+        let p = nalgebra::Matrix3::new(p00, p01, 0.0, p01, p11, 0.0, 0.0, 0.0, 0.01);
+        let (x, p) = super::updated_three_state(&x, &p, y, var_m2, None).unwrap();
+        let three = StateAndCovariance {
+            height_m: x[0],
+            velocity_mps: x[1],
+            covariance: Covariance2 {
+                var_height: p[(0, 0)],
+                cov_height_velocity: p[(0, 1)],
+                var_velocity: p[(1, 1)],
+            },
+        };
+        assert!(close(&three, &expected), "{three:?} vs {expected:?}");
+        assert_eq!((x[2], p[(2, 2)], p[(0, 2)]), (0.05, 0.01, 0.0));
+    }
+
+    /// A height fix so far off that the correlated velocity overflows is
+    /// refused as an overflow, by both forms.
+    #[test]
+    fn an_overflowing_update_is_refused_as_such() {
+        let state = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: 0.0,
+            covariance: Covariance2 {
+                var_height: 1.0,
+                cov_height_velocity: 10.0,
+                var_velocity: 200.0,
+            },
+        };
+        let two = super::updated_two_state(&state, 1e308, 1e-6, None);
+        assert!(
+            matches!(two, Err(EkfError::StateNotFinite { .. })),
+            "{two:?}"
+        );
+        let x = nalgebra::Vector3::new(2.0, 0.0, 0.0);
+        let p = nalgebra::Matrix3::new(1.0, 10.0, 0.0, 10.0, 200.0, 0.0, 0.0, 0.0, 0.01);
+        let three = super::updated_three_state(&x, &p, 1e308, 1e-6, None);
+        assert!(
+            matches!(three, Err(EkfError::StateNotFinite { .. })),
+            "{three:?}"
+        );
+    }
+
     #[test]
     fn a_bad_height_is_refused_and_changes_nothing() {
         let mut estimator =
@@ -155,7 +246,11 @@ mod tests {
             (2.0, 0.0),
             (2.0, f64::INFINITY),
         ] {
-            assert!(estimator.observe_height(height_m, var_m2).is_err());
+            let refused = estimator.observe_height(height_m, var_m2);
+            assert!(
+                matches!(refused, Err(EkfError::InvalidConfig { .. })),
+                "{height_m} m, {var_m2} m²: {refused:?}"
+            );
             assert_eq!(estimator, before);
         }
     }
