@@ -343,6 +343,37 @@ mod tests {
         assert_eq!(Estimator::from(biased).accel_bias(), Some((0.25, 0.04)));
     }
 
+    /// The inverse-depth filter too: adaptive noise on it is its fixed
+    /// filter with r + u², and its tuning is the configured one.
+    #[test]
+    fn adaptive_noise_on_the_inverse_depth_filter() {
+        let initial = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: -0.2,
+            covariance: Covariance2::diagonal(1.0, 0.1),
+        };
+        let base = EkfConfig {
+            divergence_noise_var: 2e-4,
+            ..EkfConfig::default()
+        };
+        let u = 0.02;
+        let inflated = EkfConfig {
+            divergence_noise_var: base.divergence_noise_var + u * u,
+            ..base
+        };
+        let make = |config| Estimator::from(InverseDepthEkf::new(config, None, initial).unwrap());
+        let mut adaptive = make(base).with_adaptive_noise(true);
+        let mut reference = make(inflated);
+        for k in 0..20 {
+            let t_s = k as f64 / 30.0;
+            let d = -0.1 - 0.002 * k as f64;
+            let a = adaptive.step_with_uncertainty(t_s, Some(d), Some(u)).unwrap();
+            assert_eq!(a, reference.step(t_s, Some(d)).unwrap(), "step {k}");
+        }
+        // r is back to the configured value after each update.
+        assert_eq!(adaptive.filter.config(), &base);
+    }
+
     #[test]
     fn adaptive_noise_adds_the_reported_variance_to_r_for_that_update_only() {
         let initial = StateAndCovariance {
