@@ -367,7 +367,9 @@ mod tests {
         for k in 0..20 {
             let t_s = k as f64 / 30.0;
             let d = -0.1 - 0.002 * k as f64;
-            let a = adaptive.step_with_uncertainty(t_s, Some(d), Some(u)).unwrap();
+            let a = adaptive
+                .step_with_uncertainty(t_s, Some(d), Some(u))
+                .unwrap();
             assert_eq!(a, reference.step(t_s, Some(d)).unwrap(), "step {k}");
         }
         // r is back to the configured value after each update.

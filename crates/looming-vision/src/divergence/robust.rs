@@ -312,6 +312,21 @@ mod tests {
         }
     }
 
+    /// Two tracks are one pair: enough for an estimate; one is not.
+    #[test]
+    fn one_pair_is_enough() {
+        let tracks = scaled_tracks(4, 2, 1.015, [0.0, 0.0], 0.0, 0);
+        let mut estimator = RobustPairs::new(RobustConfig {
+            min_baseline_px: 0.0,
+            ..RobustConfig::default()
+        })
+        .unwrap();
+        let e = estimator.estimate(&tracks, DT).unwrap();
+        assert_eq!(e.samples, 1);
+        assert!((e.divergence_per_s - (1.0 - 1.015) / DT).abs() < 1e-4);
+        assert!(estimator.estimate(&tracks[..1], DT).is_none());
+    }
+
     #[test]
     fn survives_outliers_that_ruin_the_plain_mean() {
         let truth = (1.0 - 1.01) / DT;
