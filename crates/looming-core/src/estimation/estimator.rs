@@ -341,6 +341,10 @@ mod tests {
         assert_eq!(paper.accel_bias(), None);
         let biased = BiasEkf::new(EkfConfig::default(), bias, initial).unwrap();
         assert_eq!(Estimator::from(biased).accel_bias(), Some((0.25, 0.04)));
+        let inverse = |bias| InverseDepthEkf::new(EkfConfig::default(), bias, initial).unwrap();
+        assert_eq!(Estimator::from(inverse(None)).accel_bias(), None);
+        let inverse_biased = Estimator::from(inverse(Some(bias)));
+        assert_eq!(inverse_biased.accel_bias(), Some((0.25, 0.04)));
     }
 
     /// The inverse-depth filter too: adaptive noise on it is its fixed
