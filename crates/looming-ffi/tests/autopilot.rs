@@ -1,18 +1,18 @@
 //! The flight loop through the C API: a landing on a simulated vertical
 //! double integrator, the same as the Rust `Autopilot` bit for bit, and the
 //! refusals.
-#![allow(unsafe_code, clippy::unwrap_used, clippy::expect_used, missing_docs)]
+#![allow(unsafe_code, clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
 use std::ptr;
 
-use looming_core::control::PiGains;
+use looming_core::control::{HeightGains, PiGains};
 use looming_core::estimation::{Estimator, EstimatorConfig};
 use looming_core::flight::{Autopilot, LoopConfig};
 use looming_core::landing::{Lander, LandingConfig, LandingStrategy, TouchdownConfig};
 use looming_core::model::DoubleIntegrator;
 use looming_ffi::*;
 
-/// The Rust loop that `LoomingAutopilotConfig::default()` describes.
+/// The Rust loop that `config` describes, written out field by field.
 fn rust_autopilot(config: &LoomingAutopilotConfig) -> Autopilot<Lander> {
     let estimator = Estimator::new(&EstimatorConfig {
         height_m: config.height0_m,
@@ -21,19 +21,47 @@ fn rust_autopilot(config: &LoomingAutopilotConfig) -> Autopilot<Lander> {
         var_velocity: config.var_velocity0,
         accel_noise_var: config.ekf.accel_noise_var,
         divergence_noise_var: config.ekf.divergence_noise_var,
-        height_floor_m: None,
+        height_floor_m: (!config.ekf.height_floor_m.is_nan()).then_some(config.ekf.height_floor_m),
         ..EstimatorConfig::default()
     })
     .unwrap();
-    let lander = Lander::new(LandingConfig {
-        strategy: LandingStrategy::ConstantDivergence {
+    let divergence_gains = PiGains {
+        kp: config.divergence_kp,
+        ki: config.divergence_ki,
+    };
+    let height_gains = HeightGains {
+        kp: config.height_kp,
+        ki: config.height_ki,
+        kv: config.height_kv,
+    };
+    let strategy = match config.strategy {
+        LOOMING_STRATEGY_CONSTANT_DIVERGENCE => LandingStrategy::ConstantDivergence {
             setpoint_per_s: config.setpoint_per_s,
-            gains: PiGains {
-                kp: config.divergence_kp,
-                ki: config.divergence_ki,
-            },
+            gains: divergence_gains,
         },
-        touchdown: Some(TouchdownConfig::default()),
+        LOOMING_STRATEGY_EXCITATION_START => LandingStrategy::ExcitationStart {
+            block_accel_mps2: config.block_accel_mps2,
+            block_duration_s: config.block_duration_s,
+            doublet: config.doublet != 0,
+            ramp_velocity_mps: config.ramp_velocity_mps,
+            gains: height_gains,
+        },
+        LOOMING_STRATEGY_DIVERGENCE_START => LandingStrategy::DivergenceStart {
+            setpoint_per_s: config.setpoint_per_s,
+            divergence_gains,
+            duration_s: config.divergence_duration_s,
+            gains: height_gains,
+        },
+        other => panic!("strategy {other}"),
+    };
+    let lander = Lander::new(LandingConfig {
+        strategy,
+        touchdown: Some(TouchdownConfig {
+            height_m: config.touchdown_height_m,
+            velocity_mps: config.touchdown_velocity_mps,
+            velocity_gain_per_s: config.touchdown_velocity_gain_per_s,
+            trim_decrease_rate_mps3: config.touchdown_trim_decrease_rate_mps3,
+        }),
         accel_limit_mps2: config.accel_limit_mps2,
         dither: None,
     });
@@ -48,21 +76,17 @@ fn rust_autopilot(config: &LoomingAutopilotConfig) -> Autopilot<Lander> {
     .unwrap()
 }
 
-#[test]
-fn lands_like_the_rust_loop_bit_for_bit() {
-    let mut config = LoomingAutopilotConfig::default();
-    assert_eq!(
-        unsafe { looming_autopilot_config_default(&mut config) },
-        LOOMING_OK
-    );
-    config.ekf.height_floor_m = f64::NAN;
-    let handle = unsafe { looming_autopilot_new(&config) };
+/// Flies `config` through the C API and the Rust loop side by side on a
+/// double integrator from 2 m; every command and height estimate must be
+/// the same bits. Returns the phases the C loop reported.
+fn fly_both(config: &LoomingAutopilotConfig, steps: u32) -> (Vec<u32>, DoubleIntegrator) {
+    let handle = unsafe { looming_autopilot_new(config) };
     assert!(!handle.is_null());
-    let mut rust = rust_autopilot(&config);
+    let mut rust = rust_autopilot(config);
     let mut vehicle = DoubleIntegrator::new(2.0, 0.0);
     let dt_s = config.first_step_s;
     let mut phases = Vec::new();
-    for k in 0..600 {
+    for k in 0..steps {
         let t_s = f64::from(k) * dt_s;
         let divergence = vehicle.divergence_per_s();
         let mut out = std::mem::MaybeUninit::<LoomingCommand>::uninit();
@@ -76,12 +100,29 @@ fn lands_like_the_rust_loop_bit_for_bit() {
             out.height_m.to_bits(),
             step.estimate.state.height_m.to_bits()
         );
+        assert_eq!(
+            out.velocity_mps.to_bits(),
+            step.estimate.state.velocity_mps.to_bits()
+        );
         phases.push(out.phase);
         vehicle.step(out.accel_mps2, dt_s);
         if vehicle.height_m <= 0.0 {
             break;
         }
     }
+    unsafe { looming_autopilot_free(handle) };
+    (phases, vehicle)
+}
+
+#[test]
+fn lands_like_the_rust_loop_bit_for_bit() {
+    let mut config = LoomingAutopilotConfig::default();
+    assert_eq!(
+        unsafe { looming_autopilot_config_default(&mut config) },
+        LOOMING_OK
+    );
+    config.ekf.height_floor_m = f64::NAN;
+    let (phases, vehicle) = fly_both(&config, 600);
     assert!(vehicle.height_m <= 0.0, "no touchdown");
     assert!(
         -vehicle.velocity_mps < 0.5,
@@ -90,7 +131,33 @@ fn lands_like_the_rust_loop_bit_for_bit() {
     );
     assert_eq!(phases.first(), Some(&LOOMING_PHASE_CONSTANT_DIVERGENCE));
     assert!(phases.contains(&LOOMING_PHASE_TOUCHDOWN));
-    unsafe { looming_autopilot_free(handle) };
+}
+
+/// Every strategy, with every estimator setting away from its default:
+/// the C loop is the Rust loop bit for bit.
+#[test]
+fn every_strategy_and_estimator_setting_reaches_the_rust_loop() {
+    let mut base = LoomingAutopilotConfig::default();
+    unsafe { looming_autopilot_config_default(&mut base) };
+    base.velocity0_mps = -0.05;
+    base.var_velocity0 = 0.5;
+    base.ekf.accel_noise_var = 0.02;
+    base.ekf.divergence_noise_var = 2e-4;
+    base.ekf.height_floor_m = 0.05;
+    for (strategy, doublet) in [
+        (LOOMING_STRATEGY_CONSTANT_DIVERGENCE, 0),
+        (LOOMING_STRATEGY_EXCITATION_START, 0),
+        (LOOMING_STRATEGY_EXCITATION_START, 1),
+        (LOOMING_STRATEGY_DIVERGENCE_START, 0),
+    ] {
+        let config = LoomingAutopilotConfig {
+            strategy,
+            doublet,
+            ..base
+        };
+        let (phases, _) = fly_both(&config, 400);
+        assert!(phases.len() > 100, "strategy {strategy}: {phases:?}");
+    }
 }
 
 #[test]
@@ -116,6 +183,14 @@ fn refuses_null_pointers_bad_settings_and_bad_samples() {
             },
             LoomingAutopilotConfig {
                 accel_limit_mps2: f64::NAN,
+                ..Default::default()
+            },
+            LoomingAutopilotConfig {
+                accel_limit_mps2: 0.0,
+                ..Default::default()
+            },
+            LoomingAutopilotConfig {
+                accel_limit_mps2: f64::INFINITY,
                 ..Default::default()
             },
         ] {
