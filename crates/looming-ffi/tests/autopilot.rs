@@ -1,7 +1,13 @@
 //! The flight loop through the C API: a landing on a simulated vertical
 //! double integrator, the same as the Rust `Autopilot` bit for bit, and the
 //! refusals.
-#![allow(unsafe_code, clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+#![allow(
+    unsafe_code,
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    missing_docs
+)]
 
 use std::ptr;
 

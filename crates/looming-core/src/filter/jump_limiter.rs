@@ -89,4 +89,29 @@ mod tests {
         limiter.update(0.0, 0.1);
         assert_eq!(limiter.update(100.0, 0.1), 100.0);
     }
+
+    #[test]
+    fn small_changes_from_a_nonzero_output_pass_exactly() {
+        let mut limiter = JumpLimiter::new(2.0);
+        assert_eq!(limiter.output(), None);
+        limiter.update(1.0, 0.05);
+        // Within the 0.1 allowed per 0.05 s: taken as it is.
+        assert!((limiter.update(1.08, 0.05) - 1.08).abs() < 1e-12);
+        assert_eq!(limiter.output(), Some(limiter.update(1.08, 0.05)));
+        limiter.reset();
+        assert_eq!(limiter.output(), None);
+        assert_eq!(limiter.update(-3.0, 0.05), -3.0, "the first sample passes");
+    }
+
+    #[test]
+    fn a_step_that_is_not_positive_and_finite_allows_no_change() {
+        for dt_s in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            let mut limiter = JumpLimiter::new(2.0);
+            limiter.update(1.0, 0.05);
+            assert_eq!(limiter.update(5.0, dt_s), 1.0, "dt = {dt_s}");
+        }
+        let mut limiter = JumpLimiter::new(2.0);
+        limiter.update(1.0, 0.05);
+        assert_eq!(limiter.update(f64::NAN, 0.05), 1.0, "NaN input ignored");
+    }
 }

@@ -134,4 +134,15 @@ mod tests {
         filter.reset();
         assert!(filter.output().is_none());
     }
+
+    #[test]
+    fn a_step_that_is_not_positive_and_finite_leaves_the_output() {
+        let filter = LowPass::new(0.25);
+        assert_eq!(filter.time_constant_s(), 0.25);
+        for dt_s in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            let mut filter = filter.clone();
+            filter.update(1.0, 0.05);
+            assert_eq!(filter.update(5.0, dt_s), 1.0, "dt = {dt_s}");
+        }
+    }
 }
