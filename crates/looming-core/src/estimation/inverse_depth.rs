@@ -573,6 +573,81 @@ mod tests {
         assert_eq!(filter, before);
     }
 
+    /// The height fix is the linear Kalman update of ρ with the observed
+    /// `1/Z` and its first-order variance `σ²/Z⁴`; the floor caps ρ.
+    #[test]
+    fn a_height_observation_is_the_linear_update_of_the_inverse_depth() {
+        let initial = StateAndCovariance {
+            height_m: 3.0,
+            velocity_mps: -0.3,
+            covariance: Covariance2 {
+                var_height: 1.0,
+                cov_height_velocity: 0.1,
+                var_velocity: 0.1,
+            },
+        };
+        let mut filter = InverseDepthEkf::new(EkfConfig::default(), None, initial).unwrap();
+        let (x0, p0) = (filter.x, filter.p);
+        let (height_m, var_m2) = (2.0, 0.01);
+        filter.observe_height(height_m, var_m2).unwrap();
+        let var_rho = var_m2 / height_m.powi(4);
+        let s = p0[(1, 1)] + var_rho;
+        let gain = p0.column(1) / s;
+        let x = x0 + gain * (1.0 / height_m - x0[1]);
+        let p = p0 - gain * gain.transpose() * s;
+        for i in 0..3 {
+            assert!(
+                (filter.x[i] - x[i]).abs() < 1e-12,
+                "{:?} vs {x:?}",
+                filter.x
+            );
+            for j in 0..3 {
+                assert!(
+                    (filter.p[(i, j)] - p[(i, j)]).abs() < 1e-12,
+                    "{:?} vs {p:?}",
+                    filter.p
+                );
+            }
+        }
+        // Below the floor: the height is the floor.
+        let floored = EkfConfig {
+            height_floor_m: Some(0.5),
+            ..EkfConfig::default()
+        };
+        let mut filter = InverseDepthEkf::new(floored, None, initial).unwrap();
+        filter.observe_height(0.1, 1e-8).unwrap();
+        assert!(
+            (filter.state().height_m - 0.5).abs() < 1e-12,
+            "{:?}",
+            filter.state()
+        );
+    }
+
+    /// From an almost exactly known state, one prediction adds the
+    /// acceleration noise as the [Z, Vz] filter does, `q Γ Γᵀ` with
+    /// Γ = [dt²/2, dt] (to first order in dt).
+    #[test]
+    fn the_prediction_adds_the_acceleration_noise_of_the_height_form() {
+        let initial = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: -0.5,
+            covariance: Covariance2::diagonal(1e-16, 1e-16),
+        };
+        let config = EkfConfig {
+            accel_noise_var: 1.0,
+            ..EkfConfig::default()
+        };
+        let mut filter = InverseDepthEkf::new(config, None, initial).unwrap();
+        let dt_s = 0.02;
+        filter.step(0.0, None).unwrap();
+        let c = filter.step(dt_s, None).unwrap().state.covariance;
+        let expected = [0.25 * dt_s.powi(4), 0.5 * dt_s.powi(3), dt_s * dt_s];
+        let got = [c.var_height, c.cov_height_velocity, c.var_velocity];
+        for (g, e) in got.iter().zip(expected) {
+            assert!((g - e).abs() < 0.05 * e, "{got:?} vs {expected:?}");
+        }
+    }
+
     #[test]
     fn a_fast_final_approach_stays_finite() {
         // Down to 5 cm at 0.5 m/s: D reaches −10 1/s, 3 × the 1/MAX_SUBSTEP_S

@@ -145,4 +145,15 @@ mod tests {
             assert_eq!(filter.update(5.0, dt_s), 1.0, "dt = {dt_s}");
         }
     }
+
+    /// α = 0.05/(0.25 + 0.05) = 1/6: the output's variance is α/(2 − α) =
+    /// 1/11 of the input's; 1 without filtering or without a step.
+    #[test]
+    fn variance_ratio_is_alpha_over_two_minus_alpha() {
+        let filter = LowPass::new(0.25);
+        assert_relative_eq!(filter.variance_ratio(0.05), 1.0 / 11.0, epsilon = 1e-15);
+        assert_eq!(LowPass::new(0.0).variance_ratio(0.05), 1.0);
+        assert_eq!(filter.variance_ratio(0.0), 1.0);
+        assert_eq!(filter.variance_ratio(f64::NAN), 1.0);
+    }
 }
