@@ -140,7 +140,7 @@ mod tests {
         let filter = LowPass::new(0.25);
         assert_eq!(filter.time_constant_s(), 0.25);
         for dt_s in [0.0, -0.1, f64::NAN, f64::INFINITY] {
-            let mut filter = filter.clone();
+            let mut filter = filter;
             filter.update(1.0, 0.05);
             assert_eq!(filter.update(5.0, dt_s), 1.0, "dt = {dt_s}");
         }
@@ -155,5 +155,16 @@ mod tests {
         assert_eq!(LowPass::new(0.0).variance_ratio(0.05), 1.0);
         assert_eq!(filter.variance_ratio(0.0), 1.0);
         assert_eq!(filter.variance_ratio(f64::NAN), 1.0);
+    }
+
+    #[test]
+    fn output_and_reset() {
+        let mut filter = LowPass::new(0.25);
+        assert_eq!(filter.output(), None);
+        filter.update(2.0, 0.05);
+        assert_eq!(filter.output(), Some(2.0));
+        filter.reset();
+        assert_eq!(filter.output(), None);
+        assert_eq!(filter.update(-1.0, 0.05), -1.0, "the first sample again");
     }
 }
