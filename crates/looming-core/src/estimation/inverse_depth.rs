@@ -648,6 +648,56 @@ mod tests {
         }
     }
 
+    /// Φ is the linearisation of the predicted state: the covariance it
+    /// propagates (q = 0) matches the finite-difference Jacobian of the
+    /// filter's own prediction, Φ_fd P Φ_fdᵀ, to the midpoint rule's
+    /// second-order difference.
+    #[test]
+    fn the_prediction_propagates_the_covariance_by_its_own_jacobian() {
+        let initial = StateAndCovariance {
+            height_m: 2.0,
+            velocity_mps: -1.0,
+            covariance: Covariance2 {
+                var_height: 0.3,
+                cov_height_velocity: 0.05,
+                var_velocity: 0.1,
+            },
+        };
+        let config = EkfConfig {
+            accel_noise_var: 0.0,
+            ..EkfConfig::default()
+        };
+        let bias = BiasConfig {
+            bias0_mps2: 0.3,
+            var_bias0: 0.02,
+            bias_noise_density: 0.0,
+        };
+        let mut filter = InverseDepthEkf::new(config, Some(bias), initial).unwrap();
+        filter.hold_input(0.8).unwrap();
+        let dt_s = 0.2;
+        let (_, p) = filter.predicted(dt_s);
+        let mut phi = Matrix3::zeros();
+        for j in 0..3 {
+            let step = 1e-6 * filter.x[j].abs().max(1.0);
+            let mut plus = filter.clone();
+            let mut minus = filter.clone();
+            plus.x[j] += step;
+            minus.x[j] -= step;
+            let column = (plus.predicted(dt_s).0 - minus.predicted(dt_s).0) / (2.0 * step);
+            phi.set_column(j, &column);
+        }
+        let expected = phi * filter.p * phi.transpose();
+        for i in 0..3 {
+            for j in 0..3 {
+                let scale = (expected[(i, i)] * expected[(j, j)]).sqrt();
+                assert!(
+                    (p[(i, j)] - expected[(i, j)]).abs() < 0.02 * scale,
+                    "({i}, {j}): {p:?} vs {expected:?}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn a_fast_final_approach_stays_finite() {
         // Down to 5 cm at 0.5 m/s: D reaches −10 1/s, 3 × the 1/MAX_SUBSTEP_S

@@ -261,6 +261,40 @@ mod tests {
         Autopilot::new(estimator, ExternalInput::default(), config).unwrap()
     }
 
+    /// τ ≥ 0 and a first step > 0, both finite; anything else is refused
+    /// with the setting's name.
+    #[test]
+    fn loop_settings_are_checked_at_their_bounds() {
+        let estimator = || {
+            Estimator::new(&EstimatorConfig {
+                height_m: 2.0,
+                ..EstimatorConfig::default()
+            })
+            .unwrap()
+        };
+        let with = |low_pass_time_constant_s, first_step_s| {
+            let config = LoopConfig {
+                low_pass_time_constant_s,
+                first_step_s,
+            };
+            Autopilot::new(estimator(), ExternalInput::default(), config).map(|_| ())
+        };
+        assert!(with(0.0, 1e-3).is_ok());
+        for (tau, first, name) in [
+            (-0.1, 0.05, "low_pass_time_constant_s"),
+            (f64::INFINITY, 0.05, "low_pass_time_constant_s"),
+            (f64::NAN, 0.05, "low_pass_time_constant_s"),
+            (0.1, 0.0, "first_step_s"),
+            (0.1, -0.05, "first_step_s"),
+            (0.1, f64::INFINITY, "first_step_s"),
+        ] {
+            assert!(
+                matches!(with(tau, first), Err(FlightError::InvalidConfig { parameter, .. }) if parameter == name),
+                "τ {tau}, first step {first}"
+            );
+        }
+    }
+
     #[test]
     fn a_non_finite_divergence_is_refused_and_changes_nothing() {
         let mut flight = autopilot();
