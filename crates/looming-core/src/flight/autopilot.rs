@@ -343,4 +343,74 @@ mod tests {
         assert!((state.velocity_mps - 0.4 * 0.5).abs() < 1e-15);
         assert!((state.height_m - (2.0 + 0.5 * 0.4 * 0.25)).abs() < 1e-15);
     }
+
+    /// A measured acceleration replaces the held command for the next
+    /// prediction.
+    #[test]
+    fn a_measured_input_replaces_the_held_command() {
+        let mut flight = autopilot();
+        flight.pilot_mut().set(0.4);
+        flight.on_sample(0.0, None).unwrap();
+        flight.hold_measured_input(-0.2).unwrap();
+        let state = flight.on_sample(0.5, None).unwrap().estimate.state;
+        assert!((state.velocity_mps - (-0.2 * 0.5)).abs() < 1e-15);
+        assert!(flight.hold_measured_input(f64::NAN).is_err());
+    }
+
+    /// With adaptive noise, the estimator gets the low-passed divergence
+    /// and the frame's uncertainty scaled by the filter's variance ratio,
+    /// over the time since the last measurement.
+    #[test]
+    fn the_uncertainty_is_scaled_by_the_low_pass() {
+        let config = EstimatorConfig {
+            height_m: 2.0,
+            adaptive_noise: true,
+            ..EstimatorConfig::default()
+        };
+        let loop_config = LoopConfig {
+            low_pass_time_constant_s: 0.1,
+            first_step_s: 0.05,
+        };
+        let mut flight = Autopilot::new(
+            Estimator::new(&config).unwrap(),
+            ExternalInput::default(),
+            loop_config,
+        )
+        .unwrap();
+        let mut reference = Estimator::new(&config).unwrap();
+        let mut low_pass = LowPass::new(0.1);
+        let u = 0.05;
+        let mut previous_t_s = None;
+        for (t_s, d) in [(1.0, -0.2), (1.05, -0.25), (1.1, -0.22)] {
+            // The first sample's step is the configured first step.
+            let dt_s = previous_t_s.map_or(0.05, |previous: f64| t_s - previous);
+            previous_t_s = Some(t_s);
+            let filtered = low_pass.update(d, dt_s);
+            let scaled = u * low_pass.variance_ratio(dt_s).sqrt();
+            let want = reference
+                .step_with_uncertainty(t_s, Some(filtered), Some(scaled))
+                .unwrap();
+            reference.hold_input(0.0).unwrap();
+            let got = flight.on_measurement(t_s, Some(d), Some(u)).unwrap();
+            assert_eq!(got.estimate, want, "t = {t_s}");
+        }
+    }
+
+    #[test]
+    fn an_external_pilot_always_trusts_vision_and_errors_read_well() {
+        assert!(ExternalInput::default().trusts_vision());
+        let error = FlightError::InvalidConfig {
+            parameter: "first_step_s",
+            value: 0.0,
+        };
+        assert_eq!(error.to_string(), "`first_step_s` = 0 is out of its domain");
+        let error = FlightError::Estimator {
+            t_s: 1.5,
+            source: EkfError::NonFiniteTime { t_s: f64::NAN },
+        };
+        assert!(
+            error.to_string().starts_with("estimator at t = 1.5 s: "),
+            "{error}"
+        );
+    }
 }

@@ -131,3 +131,38 @@ impl Pilot for ExternalInput {
         Ok(PilotCommand::plain(self.accel_mps2, None, "external"))
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::control::PiGains;
+    use crate::estimation::Covariance2;
+    use crate::landing::{LandingConfig, LandingStrategy, TouchdownConfig};
+
+    /// The lander trusts vision until its touchdown phase.
+    #[test]
+    fn the_lander_distrusts_vision_in_touchdown_only() {
+        let mut lander = Lander::new(LandingConfig {
+            strategy: LandingStrategy::ConstantDivergence {
+                setpoint_per_s: -0.3,
+                gains: PiGains { kp: 1.0, ki: 0.0 },
+            },
+            touchdown: Some(TouchdownConfig {
+                height_m: 0.5,
+                ..TouchdownConfig::default()
+            }),
+            accel_limit_mps2: 5.0,
+            dither: None,
+        });
+        let at = |height_m: f64| StateAndCovariance {
+            height_m,
+            velocity_mps: -0.3,
+            covariance: Covariance2::diagonal(0.01, 0.01),
+        };
+        lander.command(0.0, 0.05, Some(-0.3), &at(2.0)).unwrap();
+        assert!(lander.trusts_vision());
+        lander.command(0.05, 0.05, Some(-0.6), &at(0.3)).unwrap();
+        assert!(!lander.trusts_vision());
+    }
+}
