@@ -151,5 +151,14 @@ mod tests {
         let sample = GrayLevelSample::of(&image);
         assert!(sample.distinct_levels <= 2 * SAMPLE_GRID, "{sample:?}");
         assert!(sample.distinct_levels >= SAMPLE_GRID, "{sample:?}");
+        // Rows likewise: at most SAMPLE_GRID of them.
+        let (width, height) = (8, 320);
+        let pixels: Vec<u8> = (0..height)
+            .flat_map(|y| core::iter::repeat_n((y % 256) as u8, width))
+            .collect();
+        let image = GrayImage::new(&pixels, width, height, width).unwrap();
+        let sample = GrayLevelSample::of(&image);
+        assert!(sample.distinct_levels <= SAMPLE_GRID, "{sample:?}");
+        assert!(sample.distinct_levels >= SAMPLE_GRID / 2, "{sample:?}");
     }
 }

@@ -475,9 +475,17 @@ fn a_fixed_threshold_is_always_at_its_minimum() {
 /// read outside it).
 #[test]
 fn pixels_near_the_border_score_zero() {
-    let pixels = random_image(3, 20, 20, 2);
-    let image = GrayImage::new(&pixels, 20, 20, 20).unwrap();
+    // A bright pixel on black: a corner wherever its whole circle fits.
+    let bright_at = |x: usize, y: usize| {
+        let mut pixels = vec![0u8; 20 * 20];
+        pixels[y * 20 + x] = 200;
+        pixels
+    };
+    let inside = bright_at(10, 10);
+    assert!(corner_score(GrayImage::new(&inside, 20, 20, 20).unwrap(), 10, 10) > 0);
     for (x, y) in [(2, 10), (10, 2), (17, 10), (10, 17), (0, 0), (19, 19)] {
+        let pixels = bright_at(x, y);
+        let image = GrayImage::new(&pixels, 20, 20, 20).unwrap();
         assert_eq!(corner_score(image, x, y), 0, "({x}, {y})");
     }
 }
