@@ -286,3 +286,186 @@ impl GainLoop {
         })
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::estimation::Covariance2;
+    use crate::landing::Phase;
+    use crate::oscillation::OscillationConfig;
+
+    const LIMITS: OutputLimits = OutputLimits::symmetric(5.0);
+
+    fn calibration() -> OnsetCalibration {
+        OnsetCalibration {
+            slope_s: 2.0,
+            offset_m: 0.1,
+            relative_std: 0.05,
+        }
+    }
+
+    fn at(height_m: f64) -> StateAndCovariance {
+        StateAndCovariance {
+            height_m,
+            velocity_mps: -0.3,
+            covariance: Covariance2::diagonal(0.1, 0.1),
+        }
+    }
+
+    fn fixed() -> FixedGainConfig {
+        FixedGainConfig {
+            setpoint_per_s: -0.3,
+            gain: 0.8,
+            ki: 0.0,
+            detector: OscillationConfig::default(),
+            calibration: calibration(),
+            arm_after_s: 0.0,
+        }
+    }
+
+    fn adaptive() -> AdaptiveGainConfig {
+        AdaptiveGainConfig {
+            setpoint_per_s: -0.3,
+            initial_gain: 0.6,
+            ki: 0.0,
+            covariance_setpoint: -0.01,
+            adaptation_rate_per_s: 0.5,
+            proportional: 0.5,
+            min_gain: 0.1,
+            max_gain: 5.0,
+            detector: OscillationConfig::default(),
+            calibration: calibration(),
+            observe_every_s: 1.0,
+        }
+    }
+
+    fn exponential() -> ExponentialGainConfig {
+        ExponentialGainConfig {
+            setpoint_per_s: -0.2,
+            initial_gain: 0.3,
+            ramp_rate_per_s: 0.4,
+            reduction: 0.5,
+            hover_s: 1.0,
+            ki: 0.0,
+            detector: OscillationConfig::default(),
+            calibration: calibration(),
+        }
+    }
+
+    #[test]
+    fn each_stage_has_its_setpoint_gain_and_phase() {
+        let close = |(s, g): (f64, f64), (t, h): (f64, f64)| {
+            assert!(
+                (s - t).abs() < 1e-12 && (g - h).abs() < 1e-12,
+                "{s} {g} vs {t} {h}"
+            );
+        };
+        let fixed = GainLoop::fixed(fixed(), LIMITS);
+        close(fixed.setpoint_and_gain(&at(2.0)), (-0.3, 0.8));
+        assert_eq!(fixed.phase(), Phase::ConstantDivergence);
+        // Adaptive, before its window is full: the initial gain.
+        let adaptive = GainLoop::adaptive(adaptive(), LIMITS);
+        close(adaptive.setpoint_and_gain(&at(2.0)), (-0.3, 0.6));
+        let config = exponential();
+        let mut exponential = GainLoop::exponential(config, LIMITS);
+        assert_eq!(exponential.phase(), Phase::GainRamp);
+        exponential.stage = GainStage::Ramp {
+            config,
+            elapsed_s: 2.0,
+        };
+        close(
+            exponential.setpoint_and_gain(&at(2.0)),
+            (0.0, 0.3 * (0.4f64 * 2.0).exp()),
+        );
+        exponential.stage = GainStage::Hover {
+            config,
+            gain: 0.7,
+            elapsed_s: 0.0,
+        };
+        assert_eq!(exponential.phase(), Phase::Hover);
+        close(exponential.setpoint_and_gain(&at(2.0)), (0.0, 0.7));
+        exponential.stage = GainStage::Descent {
+            config,
+            gain: 0.7,
+            elapsed_s: 1.5,
+        };
+        assert_eq!(exponential.phase(), Phase::ConstantDivergence);
+        close(
+            exponential.setpoint_and_gain(&at(2.0)),
+            (-0.2, 0.7 * (-0.2f64 * 1.5).exp()),
+        );
+        let scheduled = GainLoop::scheduled(
+            ScheduledGainConfig {
+                setpoint_per_s: -0.3,
+                gain_per_m: 0.5,
+                ki: 0.0,
+                min_gain: 0.2,
+                max_gain: 1.0,
+            },
+            LIMITS,
+        );
+        close(scheduled.setpoint_and_gain(&at(1.2)), (-0.3, 0.6));
+        close(scheduled.setpoint_and_gain(&at(0.1)), (-0.3, 0.2));
+        close(scheduled.setpoint_and_gain(&at(10.0)), (-0.3, 1.0));
+    }
+
+    /// `μ = K·(D* − D)` with ki = 0; level flight without a measurement.
+    #[test]
+    fn the_command_is_the_gain_times_the_error() {
+        let mut fixed = GainLoop::fixed(fixed(), LIMITS);
+        let out = fixed.update(0.05, Some(-0.1), &at(2.0)).unwrap();
+        assert!(
+            (out.accel_mps2 - 0.8 * (-0.3 + 0.1)).abs() < 1e-12,
+            "{out:?}"
+        );
+        assert_eq!(out.gain, 0.8);
+        assert_eq!(fixed.update(0.05, None, &at(2.0)).unwrap().accel_mps2, 0.0);
+    }
+
+    /// A height only where the calibration gives a positive one.
+    #[test]
+    fn a_height_from_the_gain_only_when_positive() {
+        let observation = HeightObservation::from_gain(&calibration(), 1.0).unwrap();
+        assert!((observation.height_m - 2.1).abs() < 1e-12);
+        assert!((observation.var_m2 - (0.05f64 * 2.1).powi(2)).abs() < 1e-12);
+        assert_eq!(observation.gain, 1.0);
+        assert_eq!(HeightObservation::from_gain(&calibration(), -0.05), None);
+        assert_eq!(HeightObservation::from_gain(&calibration(), f64::NAN), None);
+    }
+
+    /// Once the detector has a covariance c, the adaptive gain is
+    /// `e^(log K)·(1 − p·err)` with `err = clamp((c* − c)/|c*|, −1, 1)`,
+    /// and each sample moves log K by `−rate·err·dt`.
+    #[test]
+    fn the_adaptive_gain_follows_the_covariance_error() {
+        let config = adaptive();
+        let mut adaptive = GainLoop::adaptive(config, LIMITS);
+        let dt_s = 1.0 / 30.0;
+        let mut k = 0;
+        while adaptive.detector.covariance().is_none() {
+            let t_s = f64::from(k) * dt_s;
+            let d = -0.3 + 0.05 * (core::f64::consts::TAU * t_s).sin();
+            adaptive.update(dt_s, Some(d), &at(2.0)).unwrap();
+            k += 1;
+            assert!(k < 1000, "the window never filled");
+        }
+        let c = adaptive.detector.covariance().unwrap();
+        let error =
+            ((config.covariance_setpoint - c) / config.covariance_setpoint.abs()).clamp(-1.0, 1.0);
+        assert!((adaptive.adaptive_error(&config) - error).abs() < 1e-12);
+        let GainStage::Adaptive { log_gain, .. } = adaptive.stage else {
+            unreachable!()
+        };
+        let (_, gain) = adaptive.setpoint_and_gain(&at(2.0));
+        assert!((gain - log_gain.exp() * (1.0 - 0.5 * error)).abs() < 1e-12);
+        adaptive.update(dt_s, Some(-0.3), &at(2.0)).unwrap();
+        let c = adaptive.detector.covariance().unwrap();
+        let error =
+            ((config.covariance_setpoint - c) / config.covariance_setpoint.abs()).clamp(-1.0, 1.0);
+        let GainStage::Adaptive { log_gain: next, .. } = adaptive.stage else {
+            unreachable!()
+        };
+        assert!((next - (log_gain - 0.5 * error * dt_s)).abs() < 1e-12);
+    }
+}
