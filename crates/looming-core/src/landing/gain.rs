@@ -288,7 +288,7 @@ impl GainLoop {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 mod tests {
     use super::*;
     use crate::estimation::Covariance2;
@@ -467,5 +467,113 @@ mod tests {
             unreachable!()
         };
         assert!((next - (log_gain - 0.5 * error * dt_s)).abs() < 1e-12);
+    }
+
+    /// A divergence oscillating at 1.5 Hz around −0.3 1/s, sample `k` at
+    /// 30 Hz: anti-phase with itself 10 samples earlier, so the default
+    /// detector (past divergence, delay 10) reports an oscillation once its
+    /// window is full.
+    fn oscillating(k: u32) -> f64 {
+        -0.3 + 0.05 * (core::f64::consts::TAU * f64::from(k) / 20.0).sin()
+    }
+
+    const DT_S: f64 = 1.0 / 30.0;
+
+    #[test]
+    fn the_fixed_gain_finishes_at_the_first_onset_once_armed() {
+        let config = FixedGainConfig {
+            arm_after_s: 2.0,
+            ..fixed()
+        };
+        let mut fixed = GainLoop::fixed(config, LIMITS);
+        let mut seen_before_arming = false;
+        for k in 0..300 {
+            let out = fixed.update(DT_S, Some(oscillating(k)), &at(2.0)).unwrap();
+            let elapsed_s = f64::from(k + 1) * DT_S;
+            if out.finished {
+                assert!(elapsed_s >= 2.0 - 1e-9, "finished at {elapsed_s} s");
+                assert!(seen_before_arming, "the onset came only after arming");
+                assert_eq!(
+                    out.observation,
+                    HeightObservation::from_gain(&calibration(), 0.8)
+                );
+                return;
+            }
+            seen_before_arming |= fixed.detector.is_oscillating();
+        }
+        panic!("never finished");
+    }
+
+    #[test]
+    fn the_ramp_stops_at_the_onset_hovers_then_descends() {
+        let config = exponential();
+        let mut ramp = GainLoop::exponential(config, LIMITS);
+        let mut k = 0;
+        let onset_gain = loop {
+            let out = ramp.update(DT_S, Some(oscillating(k)), &at(2.0)).unwrap();
+            let expected = 0.3 * (0.4 * f64::from(k) * DT_S).exp();
+            assert!(
+                (out.gain - expected).abs() < 1e-9,
+                "{} vs {expected}",
+                out.gain
+            );
+            k += 1;
+            if ramp.phase() == Phase::Hover {
+                assert_eq!(
+                    out.observation,
+                    HeightObservation::from_gain(&calibration(), out.gain)
+                );
+                break out.gain;
+            }
+            assert_eq!(out.observation, None);
+            assert!(k < 600, "no onset");
+        };
+        let GainStage::Hover { gain, .. } = ramp.stage else {
+            unreachable!()
+        };
+        assert!((gain - 0.5 * onset_gain).abs() < 1e-12);
+        // hover_s = 1 s later: the descent with that gain.
+        for n in 0..30 {
+            assert_eq!(ramp.phase(), Phase::Hover, "sample {n} of the hover");
+            ramp.update(DT_S, Some(-0.3), &at(2.0)).unwrap();
+        }
+        ramp.update(DT_S, Some(-0.3), &at(2.0)).unwrap();
+        let GainStage::Descent { gain: descent, .. } = ramp.stage else {
+            unreachable!("{:?}", ramp.stage)
+        };
+        assert_eq!(descent, gain);
+    }
+
+    #[test]
+    fn the_adaptive_gain_observes_the_height_every_period_once_locked() {
+        let config = AdaptiveGainConfig {
+            covariance_setpoint: -1e-4,
+            ..adaptive()
+        };
+        let mut adaptive = GainLoop::adaptive(config, LIMITS);
+        let (mut locked_at, mut observations) = (None, 0);
+        for k in 0..300 {
+            let out = adaptive
+                .update(DT_S, Some(oscillating(k)), &at(2.0))
+                .unwrap();
+            let GainStage::Adaptive { locked, .. } = adaptive.stage else {
+                unreachable!()
+            };
+            if locked && locked_at.is_none() {
+                locked_at = Some(k);
+            }
+            if out.observation.is_some() {
+                assert!(locked, "an observation before the lock");
+                observations += 1;
+            }
+        }
+        let locked_at = locked_at.expect("never locked");
+        // One per second while locked (the first at the lock, the period
+        // having run since the start).
+        let seconds_locked = f64::from(300 - locked_at) * DT_S;
+        assert!(
+            (f64::from(observations) - seconds_locked).abs() <= 1.0,
+            "{observations} observations in {seconds_locked} s locked"
+        );
     }
 }
