@@ -542,6 +542,16 @@ mod tests {
             unreachable!("{:?}", ramp.stage)
         };
         assert_eq!(descent, gain);
+        // Then K_h·e^(D* t): the gain falls with the descent's time.
+        for n in 0..10 {
+            let out = ramp.update(DT_S, Some(-0.2), &at(2.0)).unwrap();
+            let expected = gain * (-0.2 * f64::from(n) * DT_S).exp();
+            assert!(
+                (out.gain - expected).abs() < 1e-12,
+                "{} vs {expected}",
+                out.gain
+            );
+        }
     }
 
     #[test]
@@ -575,5 +585,209 @@ mod tests {
             (f64::from(observations) - seconds_locked).abs() <= 1.0,
             "{observations} observations in {seconds_locked} s locked"
         );
+    }
+
+    /// Every setting of the four gain configurations is checked against
+    /// its domain, at the bound, and the refusal names it (the fixtures
+    /// above are valid).
+    #[test]
+    fn gain_settings_are_checked_at_their_bounds() {
+        let name = |result: Result<(), crate::oscillation::OscillationError>| match result {
+            Err(crate::oscillation::OscillationError::InvalidConfig { parameter, .. }) => parameter,
+            other => panic!("{other:?}"),
+        };
+        assert!(fixed().validate().is_ok() && adaptive().validate().is_ok());
+        assert!(exponential().validate().is_ok());
+        let fixed_cases: [(FixedGainConfig, &str); 6] = [
+            (
+                FixedGainConfig {
+                    setpoint_per_s: 0.0,
+                    ..fixed()
+                },
+                "setpoint_per_s",
+            ),
+            (
+                FixedGainConfig {
+                    setpoint_per_s: f64::NEG_INFINITY,
+                    ..fixed()
+                },
+                "setpoint_per_s",
+            ),
+            (
+                FixedGainConfig {
+                    ki: -0.01,
+                    ..fixed()
+                },
+                "ki",
+            ),
+            (
+                FixedGainConfig {
+                    gain: 0.0,
+                    ..fixed()
+                },
+                "gain",
+            ),
+            (
+                FixedGainConfig {
+                    arm_after_s: -1.0,
+                    ..fixed()
+                },
+                "arm_after_s",
+            ),
+            (
+                FixedGainConfig {
+                    gain: f64::NAN,
+                    ..fixed()
+                },
+                "gain",
+            ),
+        ];
+        for (config, parameter) in fixed_cases {
+            assert_eq!(name(config.validate()), parameter, "{config:?}");
+        }
+        assert!(
+            FixedGainConfig {
+                ki: 0.0,
+                arm_after_s: 0.0,
+                ..fixed()
+            }
+            .validate()
+            .is_ok()
+        );
+        let adaptive_cases: [(AdaptiveGainConfig, &str); 8] = [
+            (
+                AdaptiveGainConfig {
+                    initial_gain: 0.0,
+                    ..adaptive()
+                },
+                "initial_gain",
+            ),
+            (
+                AdaptiveGainConfig {
+                    covariance_setpoint: 0.0,
+                    ..adaptive()
+                },
+                "covariance_setpoint",
+            ),
+            (
+                AdaptiveGainConfig {
+                    adaptation_rate_per_s: 0.0,
+                    ..adaptive()
+                },
+                "adaptation_rate_per_s",
+            ),
+            (
+                AdaptiveGainConfig {
+                    proportional: 1.0,
+                    ..adaptive()
+                },
+                "proportional",
+            ),
+            (
+                AdaptiveGainConfig {
+                    proportional: -0.1,
+                    ..adaptive()
+                },
+                "proportional",
+            ),
+            (
+                AdaptiveGainConfig {
+                    min_gain: 0.0,
+                    ..adaptive()
+                },
+                "min_gain",
+            ),
+            (
+                AdaptiveGainConfig {
+                    max_gain: 0.05,
+                    ..adaptive()
+                },
+                "max_gain",
+            ),
+            (
+                AdaptiveGainConfig {
+                    observe_every_s: 0.0,
+                    ..adaptive()
+                },
+                "observe_every_s",
+            ),
+        ];
+        for (config, parameter) in adaptive_cases {
+            assert_eq!(name(config.validate()), parameter, "{config:?}");
+        }
+        let exponential_cases: [(ExponentialGainConfig, &str); 5] = [
+            (
+                ExponentialGainConfig {
+                    initial_gain: 0.0,
+                    ..exponential()
+                },
+                "initial_gain",
+            ),
+            (
+                ExponentialGainConfig {
+                    ramp_rate_per_s: 0.0,
+                    ..exponential()
+                },
+                "ramp_rate_per_s",
+            ),
+            (
+                ExponentialGainConfig {
+                    reduction: 0.0,
+                    ..exponential()
+                },
+                "reduction",
+            ),
+            (
+                ExponentialGainConfig {
+                    reduction: 1.0,
+                    ..exponential()
+                },
+                "reduction",
+            ),
+            (
+                ExponentialGainConfig {
+                    hover_s: -0.5,
+                    ..exponential()
+                },
+                "hover_s",
+            ),
+        ];
+        for (config, parameter) in exponential_cases {
+            assert_eq!(name(config.validate()), parameter, "{config:?}");
+        }
+        let scheduled = ScheduledGainConfig {
+            setpoint_per_s: -0.3,
+            gain_per_m: 0.5,
+            ki: 0.0,
+            min_gain: 0.2,
+            max_gain: 0.2,
+        };
+        assert!(scheduled.validate().is_ok());
+        let scheduled_cases: [(ScheduledGainConfig, &str); 3] = [
+            (
+                ScheduledGainConfig {
+                    gain_per_m: 0.0,
+                    ..scheduled
+                },
+                "gain_per_m",
+            ),
+            (
+                ScheduledGainConfig {
+                    min_gain: 0.0,
+                    ..scheduled
+                },
+                "min_gain",
+            ),
+            (
+                ScheduledGainConfig {
+                    max_gain: 0.1,
+                    ..scheduled
+                },
+                "max_gain",
+            ),
+        ];
+        for (config, parameter) in scheduled_cases {
+            assert_eq!(name(config.validate()), parameter, "{config:?}");
+        }
     }
 }
