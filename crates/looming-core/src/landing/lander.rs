@@ -432,3 +432,158 @@ impl Lander {
         })
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::control::PiGains;
+    use crate::estimation::Covariance2;
+
+    const DT_S: f64 = 0.05;
+    const GAINS: HeightGains = HeightGains {
+        kp: 1.0,
+        ki: 0.0,
+        kv: 0.5,
+    };
+
+    fn at(height_m: f64, velocity_mps: f64) -> StateAndCovariance {
+        StateAndCovariance {
+            height_m,
+            velocity_mps,
+            covariance: Covariance2::diagonal(0.01, 0.01),
+        }
+    }
+
+    fn lander(strategy: LandingStrategy, touchdown: Option<TouchdownConfig>) -> Lander {
+        Lander::new(LandingConfig {
+            strategy,
+            touchdown,
+            accel_limit_mps2: 3.0,
+            dither: None,
+        })
+    }
+
+    #[test]
+    fn phases_have_their_trace_names() {
+        let names = [
+            (Phase::Excitation, "excitation"),
+            (Phase::ConstantDivergence, "constant-divergence"),
+            (Phase::TrackProfile, "track-profile"),
+            (Phase::Touchdown, "touchdown"),
+            (Phase::GainRamp, "gain-ramp"),
+            (Phase::Hover, "hover"),
+        ];
+        for (phase, name) in names {
+            assert_eq!(phase.name(), name);
+        }
+    }
+
+    /// A doublet block (+a for half its duration, then −a), then the ramp
+    /// profile from the estimated height at the ramp's velocity.
+    #[test]
+    fn the_excitation_block_then_the_ramp_profile() {
+        let mut lander = lander(
+            LandingStrategy::ExcitationStart {
+                block_accel_mps2: 0.4,
+                block_duration_s: 0.5,
+                doublet: true,
+                ramp_velocity_mps: -0.2,
+                gains: GAINS,
+            },
+            None,
+        );
+        let estimate = at(2.0, 0.0);
+        for k in 0..10 {
+            let t_s = f64::from(k) * DT_S;
+            let command = lander.update(t_s, DT_S, Some(0.0), &estimate).unwrap();
+            assert_eq!(command.phase, Phase::Excitation, "t = {t_s}");
+            let expected = if t_s >= 0.25 - 1e-12 { -0.4 } else { 0.4 };
+            assert_eq!(command.accel_mps2, expected, "t = {t_s}");
+            assert_eq!(command.height_ref_m, None);
+        }
+        let command = lander.update(0.5, DT_S, Some(0.0), &estimate).unwrap();
+        assert_eq!(command.phase, Phase::TrackProfile);
+        // The profile starts at the estimate and advances by v*·dt first.
+        let height_ref_m = command.height_ref_m.unwrap();
+        assert!(
+            (height_ref_m - (2.0 - 0.2 * DT_S)).abs() < 1e-12,
+            "{height_ref_m}"
+        );
+        // kp·(Z* − Z) + kv·(V* − V), within the limit.
+        let expected = 1.0 * (height_ref_m - 2.0) + 0.5 * (-0.2 - 0.0);
+        assert!((command.accel_mps2 - expected).abs() < 1e-12, "{command:?}");
+    }
+
+    /// After `duration_s` of constant divergence, an exponential profile
+    /// with the divergence the estimates show, kept within
+    /// PROFILE_DIVERGENCE_RANGE_PER_S.
+    #[test]
+    fn constant_divergence_then_the_exponential_profile_at_the_estimated_divergence() {
+        for (velocity_mps, expected_per_s) in [(-0.6, -0.3), (0.0, -0.05), (-6.0, -1.0)] {
+            let mut lander = lander(
+                LandingStrategy::DivergenceStart {
+                    setpoint_per_s: -0.3,
+                    divergence_gains: PiGains { kp: 1.0, ki: 0.0 },
+                    duration_s: 0.2,
+                    gains: GAINS,
+                },
+                None,
+            );
+            let estimate = at(2.0, velocity_mps);
+            for k in 0..4 {
+                let t_s = f64::from(k) * DT_S;
+                let command = lander.update(t_s, DT_S, Some(-0.25), &estimate).unwrap();
+                assert_eq!(command.phase, Phase::ConstantDivergence, "t = {t_s}");
+                // kp·(D* − D).
+                assert!((command.accel_mps2 - (-0.05)).abs() < 1e-12, "{command:?}");
+            }
+            let command = lander.update(0.2, DT_S, Some(-0.25), &estimate).unwrap();
+            assert_eq!(command.phase, Phase::TrackProfile);
+            let height_ref_m = command.height_ref_m.unwrap();
+            let expected_m = 2.0 * (expected_per_s * DT_S).exp();
+            assert!(
+                (height_ref_m - expected_m).abs() < 1e-12,
+                "{velocity_mps}: {height_ref_m}"
+            );
+        }
+    }
+
+    /// Below the touchdown height: `kv·(v* − v)` plus a trim offset that
+    /// falls by `rate·dt` per step, from any phase; vision is no longer
+    /// needed.
+    #[test]
+    fn touchdown_damps_towards_its_velocity_and_lowers_the_trim() {
+        let touchdown = TouchdownConfig {
+            height_m: 0.3,
+            velocity_mps: -0.2,
+            velocity_gain_per_s: 2.0,
+            trim_decrease_rate_mps3: 1.0,
+        };
+        let mut lander = lander(
+            LandingStrategy::ConstantDivergence {
+                setpoint_per_s: -0.3,
+                gains: PiGains { kp: 1.0, ki: 0.0 },
+            },
+            Some(touchdown),
+        );
+        let command = lander
+            .update(0.0, DT_S, Some(-0.3), &at(0.31, -0.1))
+            .unwrap();
+        assert_eq!(command.phase, Phase::ConstantDivergence);
+        for k in 1..=3 {
+            let command = lander
+                .update(f64::from(k) * DT_S, DT_S, None, &at(0.29, -0.1))
+                .unwrap();
+            assert_eq!(command.phase, Phase::Touchdown);
+            let expected = 2.0 * (-0.2 + 0.1) - 1.0 * DT_S * f64::from(k);
+            assert!(
+                (command.accel_mps2 - expected).abs() < 1e-12,
+                "step {k}: {command:?}"
+            );
+        }
+        // Clamped to the limit.
+        let command = lander.update(0.2, DT_S, None, &at(0.29, 5.0)).unwrap();
+        assert_eq!(command.accel_mps2, -3.0);
+    }
+}
