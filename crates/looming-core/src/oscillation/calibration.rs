@@ -204,4 +204,63 @@ mod tests {
         ];
         assert!(OnsetCalibration::fit(&bad).is_err());
     }
+
+    /// The fit is the weighted least-squares line (weights 1/Z²) from the
+    /// normal equations, and its spread the RMS relative residual over
+    /// n − 2 degrees of freedom.
+    #[test]
+    fn the_fit_is_the_weighted_least_squares_line() {
+        let points = [
+            (5.0, 0.6),
+            (9.0, 0.95),
+            (14.0, 1.5),
+            (20.0, 1.9),
+            (31.0, 3.2),
+        ]
+        .map(|(gain, height_m)| CalibrationPoint { gain, height_m });
+        let fit = OnsetCalibration::fit(&points).unwrap();
+        let (mut s_kk, mut s_k, mut s_1, mut s_kz, mut s_z) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for p in &points {
+            let w = 1.0 / (p.height_m * p.height_m);
+            s_kk += w * p.gain * p.gain;
+            s_k += w * p.gain;
+            s_1 += w;
+            s_kz += w * p.gain * p.height_m;
+            s_z += w * p.height_m;
+        }
+        let determinant = s_kk * s_1 - s_k * s_k;
+        let slope_s = (s_kz * s_1 - s_k * s_z) / determinant;
+        let offset_m = (s_kk * s_z - s_k * s_kz) / determinant;
+        assert!(
+            (fit.slope_s - slope_s).abs() < 1e-12,
+            "{fit:?} vs {slope_s}"
+        );
+        assert!(
+            (fit.offset_m - offset_m).abs() < 1e-12,
+            "{fit:?} vs {offset_m}"
+        );
+        let sum_sq: f64 = points
+            .iter()
+            .map(|p| ((slope_s * p.gain + offset_m - p.height_m) / p.height_m).powi(2))
+            .sum();
+        let spread = (sum_sq / 3.0).sqrt();
+        assert!(spread > MIN_RELATIVE_STD);
+        assert!(
+            (fit.relative_std - spread).abs() < 1e-12,
+            "{fit:?} vs {spread}"
+        );
+        // Each kind of bad point is named.
+        for (gain, height_m, input) in [
+            (-1.0, 1.0, "calibration gain"),
+            (0.0, 1.0, "calibration gain"),
+            (10.0, 0.0, "calibration height"),
+            (10.0, f64::INFINITY, "calibration height"),
+        ] {
+            let bad = [points[0], CalibrationPoint { gain, height_m }];
+            assert!(
+                matches!(OnsetCalibration::fit(&bad), Err(OscillationError::NonFiniteSample { input: named, .. }) if named == input),
+                "{gain} {height_m}"
+            );
+        }
+    }
 }
