@@ -249,6 +249,22 @@ mod tests {
             (fit.relative_std - spread).abs() < 1e-12,
             "{fit:?} vs {spread}"
         );
+        assert!((fit.height_m(10.0) - (10.0 * slope_s + offset_m)).abs() < 1e-12);
+        // The fields' domains.
+        for (slope_s, offset_m, relative_std) in [
+            (0.0, 0.0, 0.05),
+            (f64::NAN, 0.0, 0.05),
+            (0.1, f64::INFINITY, 0.05),
+            (0.1, 0.0, 0.0),
+            (0.1, 0.0, f64::INFINITY),
+        ] {
+            let calibration = OnsetCalibration {
+                slope_s,
+                offset_m,
+                relative_std,
+            };
+            assert!(calibration.validate().is_err(), "{calibration:?}");
+        }
         // Each kind of bad point is named.
         for (gain, height_m, input) in [
             (-1.0, 1.0, "calibration gain"),

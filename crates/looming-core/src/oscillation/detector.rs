@@ -385,4 +385,66 @@ mod tests {
         // Delay 10 (even): D and D 10 samples ago are equal: cov = +0.01.
         assert!((detector.covariance().unwrap() - 0.01).abs() < 1e-12);
     }
+
+    /// Every covariance the detector reports equals the direct formula on
+    /// the last `W` samples, `mean((a − ā)(b − b̄))`, for both methods, from
+    /// the first full window on; nothing before.
+    #[test]
+    fn the_covariance_is_the_windowed_sample_covariance() {
+        let mut noise = SplitMix64::new(3);
+        let samples: std::vec::Vec<(f64, f64)> = (0..200)
+            .map(|_| (noise.next_gaussian(), 2.0 * noise.next_gaussian()))
+            .collect();
+        for (method, window, delay) in [
+            (CovarianceMethod::PastDivergence, 30, 10),
+            (CovarianceMethod::PastDivergence, 7, 1),
+            (CovarianceMethod::Thrust, 12, 5),
+        ] {
+            let config = OscillationConfig {
+                method,
+                window_samples: window,
+                delay_samples: delay,
+                threshold: 1e-3,
+            };
+            let mut detector = OscillationDetector::new(config).unwrap();
+            assert_eq!(detector.config(), &config);
+            for (n, &(d, mu)) in samples.iter().enumerate() {
+                let got = detector.push(d, mu).unwrap();
+                let count = n + 1;
+                if count < detector.samples_needed() {
+                    assert_eq!(got, None, "{method:?} after {count}");
+                    continue;
+                }
+                let pair = |i: usize| match method {
+                    CovarianceMethod::Thrust => (samples[n - i].0, samples[n - i].1),
+                    CovarianceMethod::PastDivergence => {
+                        (samples[n - i].0, samples[n - i - delay].0)
+                    }
+                };
+                let w = window as f64;
+                let mean_a = (0..window).map(|i| pair(i).0).sum::<f64>() / w;
+                let mean_b = (0..window).map(|i| pair(i).1).sum::<f64>() / w;
+                let expected = (0..window)
+                    .map(|i| (pair(i).0 - mean_a) * (pair(i).1 - mean_b))
+                    .sum::<f64>()
+                    / w;
+                let got = got.unwrap();
+                assert!(
+                    (got - expected).abs() < 1e-12,
+                    "{method:?} at {count}: {got} vs {expected}"
+                );
+            }
+            detector.reset();
+            assert_eq!(detector.covariance(), None);
+            assert_eq!(detector.push(0.1, 0.2).unwrap(), None);
+        }
+        // Clamped into the detector's bounds.
+        let clamped = OscillationDetector::clamped(OscillationConfig {
+            window_samples: 1000,
+            delay_samples: 0,
+            ..OscillationConfig::default()
+        });
+        assert_eq!(clamped.config().window_samples, MAX_WINDOW_SAMPLES);
+        assert_eq!(clamped.config().delay_samples, 1);
+    }
 }
