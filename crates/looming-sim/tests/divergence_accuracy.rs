@@ -22,8 +22,8 @@ use looming_sim::camera::{
     CameraPose, MovingPatch, PinholeCamera, RenderOptions, Renderer, Texture, TextureKind,
 };
 use looming_vision::{
-    ConsistencyConfig, DivergenceMethod, GrayImage, Pipeline, PipelineConfig, Presmoothing,
-    RatioForm, RobustConfig,
+    ConsistencyConfig, DivergenceMethod, GrayImage, LkConfig, Pipeline, PipelineConfig,
+    Presmoothing, RatioForm, RobustConfig,
 };
 
 const FRAMES: usize = 11;
@@ -127,8 +127,14 @@ fn evaluate(frames: &[Vec<u8>], fps: f64, truth_per_s: f64, config: PipelineConf
 /// (contrast-gated) `[1 2 1]` pre-smoothing.
 fn variants() -> Vec<(&'static str, PipelineConfig)> {
     let after = PipelineConfig::default();
+    let mut uncorrected = after;
+    uncorrected.lk.interpolation_correction = false;
     vec![
         ("before (unfiltered)", PipelineConfig::unfiltered()),
+        (
+            "previous default (no interpolation correction)",
+            uncorrected,
+        ),
         ("after (default)", after),
         (
             "after, pre-smoothing [1 2 1]",
@@ -198,18 +204,19 @@ fn accuracy_table() {
     let cases = table_cases();
     let mut results: Vec<Vec<Stats>> = Vec::new();
     println!(
-        "| texture | blur | fps | Z0 (m) | D (1/s) | before RMS | after RMS | after bias | after σ̂ | measured before / after |"
+        "| texture | blur | fps | Z0 (m) | D (1/s) | before RMS | previous default RMS | after RMS | after, pre-smoothed | after, log ratio | after bias | after σ̂ | measured before / after |"
     );
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     for case in &cases {
         let frames = render(textures.get(case.texture, 1), case, None, FRAMES);
         let row: Vec<Stats> = variants
             .iter()
             .map(|(_, config)| evaluate(&frames, case.fps, case.divergence_per_s, *config))
             .collect();
-        let (before, after, smoothed, log) = (&row[0], &row[1], &row[2], &row[3]);
+        let (before, previous, after, smoothed, log) =
+            (&row[0], &row[1], &row[2], &row[3], &row[4]);
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:+.4} | {:.4} | {:.0} % / {:.0} % |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:+.4} | {:.4} | {:.0} % / {:.0} % |",
             case.texture.name(),
             if case.blur_px > 0.0 {
                 "σ 1 px"
@@ -220,6 +227,7 @@ fn accuracy_table() {
             case.height0_m,
             case.divergence_per_s,
             format_rms(before),
+            format_rms(previous),
             format_rms(after),
             format_rms(smoothed),
             format_rms(log),
@@ -255,9 +263,28 @@ fn accuracy_table() {
             100.0 * pairs
         );
     }
+    // Per case, the new default against the previous one and against
+    // before (to 0.0001 1/s; cases neither measures are left out).
+    for (index, name) in [(0, "before"), (1, "the previous default")] {
+        let (mut better, mut equal, mut worse) = (0, 0, 0);
+        for row in &results {
+            let (old, new) = (row[index].rms_per_s, row[2].rms_per_s);
+            match (old.is_finite(), new.is_finite()) {
+                (false, false) => continue,
+                (true, false) => worse += 1,
+                (false, true) => better += 1,
+                _ if new < old - 1e-4 => better += 1,
+                _ if new > old + 1e-4 => worse += 1,
+                _ => equal += 1,
+            }
+        }
+        println!("after against {name}: {better} better, {equal} equal, {worse} worse");
+    }
     println!();
-    println!("| texture | before: median RMS | after: median RMS | after: median σ̂ |");
-    println!("| --- | --- | --- | --- |");
+    println!(
+        "| texture | before: median RMS | previous default: median RMS | after: median RMS | after: median σ̂ |"
+    );
+    println!("| --- | --- | --- | --- | --- |");
     for texture in TextureKind::ALL {
         let median = |index: usize, f: fn(&Stats) -> f64| {
             let mut values: Vec<f64> = cases
@@ -270,13 +297,14 @@ fn accuracy_table() {
             values.sort_by(f64::total_cmp);
             values.get(values.len() / 2).copied().unwrap_or(f64::NAN)
         };
-        let last = 1;
+        let after = 2;
         println!(
-            "| {} | {:.4} | {:.4} | {:.4} |",
+            "| {} | {:.4} | {:.4} | {:.4} | {:.4} |",
             texture.name(),
             median(0, |s| s.rms_per_s),
-            median(last, |s| s.rms_per_s),
-            median(last, |s| s.uncertainty_per_s),
+            median(1, |s| s.rms_per_s),
+            median(after, |s| s.rms_per_s),
+            median(after, |s| s.uncertainty_per_s),
         );
     }
 }
@@ -370,6 +398,16 @@ fn attribution_table() {
             "consistency only",
             PipelineConfig {
                 consistency: Some(ConsistencyConfig::default()),
+                ..before
+            },
+        ),
+        (
+            "interpolation correction only",
+            PipelineConfig {
+                lk: LkConfig {
+                    interpolation_correction: true,
+                    ..before.lk
+                },
                 ..before
             },
         ),

@@ -14,7 +14,13 @@
 //! heights, and the vision's errors follow the frames. fig9 (gusts) once
 //! more when a gusty control period became one exact step plus the
 //! response to its 20 gust values: rounding only, its summary's figures
-//! equal to 13 digits.
+//! equal to 13 digits. fig5–fig9 when the estimator began to take the raw
+//! divergence (the low-pass only feeds the pilot) and the tracker gained
+//! its interpolation correction: fig5 (ideal sensor, τ = 0) in the last
+//! bit of its innovations only; fig6 8.82 s, 0.208 m/s, 2.65 % (the
+//! actuator lag the EKF does not know, which the tracker's old bias had
+//! offset); fig7 1.56–2.66 % (was 0.98–5.61 %), 0.208–0.215 m/s; fig8
+//! 13.55 s, 0.178 m/s, 1.31 %; fig9 17.03 s, 0.245 m/s, 14.78 %.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use looming_sim::run::simulate;
@@ -64,11 +70,11 @@ fn digest(runs: &[RunTrace]) -> u64 {
 fn level_vehicle_traces_are_unchanged() {
     let expected: [(&str, u64); 6] = [
         ("fig3", 0x24d7_6687_e01e_0aea),
-        ("fig5", 0x0c2d_5f78_7e0c_db50),
-        ("fig6", 0xa74b_5ba3_7521_b687),
-        ("fig7", 0xb1b6_7471_c0b0_5efd),
-        ("fig8", 0xb484_3192_3043_a517),
-        ("fig9", 0x94db_d790_ce07_92c1),
+        ("fig5", 0x28ad_ba7c_9fc8_3ddd),
+        ("fig6", 0xd670_aac9_b325_5f55),
+        ("fig7", 0x4b13_8ff6_1144_45b6),
+        ("fig8", 0xf5eb_0157_de36_746a),
+        ("fig9", 0xd7b4_473a_551b_8ce6),
     ];
     let mut got = Vec::new();
     for (name, _) in expected {

@@ -48,11 +48,18 @@ fn the_onset_gives_the_height_within_10_percent_from_1_to_8_m() {
         .into_iter()
         .map(|(_, gain, height_m, _)| CalibrationPoint { gain, height_m })
         .collect();
-    let calibration = OnsetCalibration::fit(&points).unwrap();
+    // The loop model's form, `Z = slope · K`: the onset reads high by a
+    // factor, not by a height. A line with a free offset through five
+    // noisy tests (spread 2.6 %) extrapolates to 1 m 15 % low: its offset,
+    // −0.13 m, is noise, and weighs most at the lowest height.
+    let calibration = OnsetCalibration::fit_through_origin(&points).unwrap();
+    let with_offset = OnsetCalibration::fit(&points).unwrap();
     // The detector fires after the critical gain: the fitted slope is
     // below the loop model's 1/g_c, by less than the detection lag allows.
     let model_slope_s = 1.0 / hover().loop_model().unwrap().critical_gain_per_m().unwrap();
-    eprintln!("calibration {calibration:?}, loop model slope {model_slope_s}");
+    eprintln!(
+        "calibration {calibration:?} (with an offset: {with_offset:?}), loop model slope {model_slope_s}"
+    );
     assert!(
         calibration.slope_s < model_slope_s && calibration.slope_s > 0.6 * model_slope_s,
         "{calibration:?} vs {model_slope_s}"
@@ -61,9 +68,11 @@ fn the_onset_gives_the_height_within_10_percent_from_1_to_8_m() {
     for (name, gain, height_m, _) in onsets(&hover()) {
         let from_onset_m = calibration.height_m(gain);
         let error = (from_onset_m - height_m) / height_m;
+        let line_m = with_offset.height_m(gain);
         eprintln!(
-            "{name}: onset gain {gain:.2}, true {height_m:.3} m, from onset {from_onset_m:.3} m ({:+.1} %)",
-            100.0 * error
+            "{name}: onset gain {gain:.2}, true {height_m:.3} m, from onset {from_onset_m:.3} m ({:+.1} %; with an offset {line_m:.3} m, {:+.1} %)",
+            100.0 * error,
+            100.0 * (line_m - height_m) / height_m
         );
         assert!(error.abs() < 0.10, "{name}: {error}");
     }

@@ -119,11 +119,16 @@ fn benches(c: &mut Criterion) {
             distortion: [-0.12, 0.02],
             ..camera
         };
-        // `pipeline_unfiltered`: the default chain without pre-smoothing
-        // and consistency checks (`PipelineConfig::unfiltered`), their cost
+        // `pipeline_unfiltered`: the default chain without the
+        // interpolation correction, pre-smoothing and consistency checks
+        // (`PipelineConfig::unfiltered`); `pipeline_uncorrected`: the
+        // default without the interpolation correction alone; their cost
         // measured in the same run.
+        let mut uncorrected = PipelineConfig::default();
+        uncorrected.lk.interpolation_correction = false;
         let variants = [
             ("pipeline", None, PipelineConfig::default()),
+            ("pipeline_uncorrected", None, uncorrected),
             ("pipeline_unfiltered", None, PipelineConfig::unfiltered()),
             ("pipeline_rotated", Some(camera), PipelineConfig::default()),
             (

@@ -12,9 +12,11 @@
 //! An optional fourth argument runs `Pipeline::process_rotated` instead,
 //! with an attitude and a gyro rotation every frame: `pinhole` (a 60°
 //! camera without distortion) or `distorted` (k1 = −0.12, k2 = 0.02, whose
-//! undistortion iterates); `none` (the default) runs `Pipeline::process`.
+//! undistortion iterates); `none` (the default) runs `Pipeline::process`,
+//! `uncorrected` the same without the tracker's interpolation correction
+//! (`LkConfig::interpolation_correction`), for its cost.
 //!
-//! `cargo run --release -p looming-vision --example pipeline_timing -- [WIDTH HEIGHT [PASSES [none|pinhole|distorted]]]`
+//! `cargo run --release -p looming-vision --example pipeline_timing -- [WIDTH HEIGHT [PASSES [none|uncorrected|pinhole|distorted]]]`
 
 use std::error::Error;
 use std::time::Instant;
@@ -38,19 +40,26 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mode = args.next().unwrap_or_else(|| "none".to_owned());
     let pinhole = CameraModel::from_hfov(width, height, 60f64.to_radians())?;
     let camera = match mode.as_str() {
-        "none" => None,
+        "none" | "uncorrected" => None,
         "pinhole" => Some(pinhole),
         "distorted" => Some(CameraModel {
             distortion: [-0.12, 0.02],
             ..pinhole
         }),
-        other => return Err(format!("unknown mode {other:?} (none, pinhole, distorted)").into()),
+        other => {
+            return Err(
+                format!("unknown mode {other:?} (none, uncorrected, pinhole, distorted)").into(),
+            );
+        }
     };
+    let mut lk = PipelineConfig::default().lk;
+    lk.interpolation_correction = mode != "uncorrected";
     let count = 30;
     let frames = approach_sequence(&Texture::new(1), width, height, count);
     let ping_pong: Vec<usize> = (0..count).chain((1..count - 1).rev()).collect();
     let mut pipeline = Pipeline::new(PipelineConfig {
         camera,
+        lk,
         ..PipelineConfig::default()
     })?;
     let mut times_us = Vec::new();

@@ -106,13 +106,20 @@ impl Default for PipelineConfig {
 }
 
 impl PipelineConfig {
-    /// The chain as it was before pre-smoothing and the consistency checks
-    /// (the default FAST, LK and estimator, nothing else): for comparisons.
+    /// The chain as it was before the interpolation correction,
+    /// pre-smoothing and the consistency checks (the default FAST and
+    /// estimator, LK without [`LkConfig::interpolation_correction`],
+    /// nothing else): for comparisons.
     pub fn unfiltered() -> Self {
+        let default = Self::default();
         Self {
+            lk: LkConfig {
+                interpolation_correction: false,
+                ..default.lk
+            },
             presmoothing: Presmoothing::None,
             consistency: None,
-            ..Self::default()
+            ..default
         }
     }
 }
@@ -712,7 +719,13 @@ mod tests {
         assert_eq!(unfiltered.presmoothing, Presmoothing::None);
         assert!(unfiltered.consistency.is_none());
         assert!(PipelineConfig::default().consistency.is_some());
-        assert_eq!(unfiltered.lk, PipelineConfig::default().lk);
+        assert!(!unfiltered.lk.interpolation_correction);
+        assert!(PipelineConfig::default().lk.interpolation_correction);
+        let corrected = LkConfig {
+            interpolation_correction: true,
+            ..unfiltered.lk
+        };
+        assert_eq!(corrected, PipelineConfig::default().lk);
     }
 
     #[test]
@@ -990,6 +1003,7 @@ mod tests {
                 forward_backward_threshold_px: Some(0.0),
                 backward_from_start: false,
                 min_correlation: Some(-1.0),
+                interpolation_correction: true,
             },
             min_corners: 1,
             min_tracks: 1,

@@ -342,7 +342,16 @@ fn estimators_on_rendered_approaches() {
     for row in &table[..5] {
         assert!(row.iter().all(|&rms| rms < 0.005), "{row:?}");
     }
-    // A moving object: the median at least halves the plain mean's error.
+    // A moving object: the median does at least as well as the plain mean
+    // (which the object's few surviving tracks used to break: 0.0052 1/s
+    // RMS against the median's 0.0007, before the forward–backward check
+    // ran half a pixel off and rejected them), and stays within 2× of the
+    // same descent without the object.
     let moving = &table[6];
-    assert!(moving[DEFAULT] * 2.0 < moving[0], "{moving:?}");
+    assert!(moving[DEFAULT] <= moving[0], "{moving:?}");
+    assert!(
+        moving[DEFAULT] <= 2.0 * table[0][DEFAULT],
+        "{moving:?} vs {:?}",
+        table[0]
+    );
 }

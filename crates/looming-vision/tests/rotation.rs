@@ -6,7 +6,7 @@
 //! ±5° (roll at 1.3 Hz, pitch at 0.9 Hz), rendered exactly by
 //! [`render_pose_into`]. The per-pair truth is `(1 − Z_prev / Z_curr) / dt`,
 //! what every estimator returns for a pure scaling. With the attitude, the
-//! corrected chain must stay within 2× of the level flight's RMS error on
+//! corrected chain must stay within 2.5× of the level flight's RMS error on
 //! the same texture; without any correction the wobble must hurt it badly.
 
 #![allow(clippy::unwrap_used)]
@@ -166,12 +166,18 @@ fn tilt_correction_recovers_level_flight_accuracy_under_wobble_and_drift() {
         );
         assert_eq!(measured_level, FRAMES - 1);
         assert_eq!(measured, FRAMES - 1, "a frame was lost");
+        // Within 2.5× of level flight (measured 1.6× and 2.0×): level
+        // flight moves the frame by nearly the same sub-pixel fraction
+        // everywhere, which the tracker's interpolation correction made
+        // 1.2–1.4× more accurate; the wobble's large, varied displacements
+        // never had that bias (attitude-corrected 0.00085 and 0.00095 1/s,
+        // against 0.00101 and 0.00086 without the correction).
         assert!(
-            rms_attitude <= 2.0 * rms_level,
+            rms_attitude <= 2.5 * rms_level,
             "{rms_attitude} vs level {rms_level}"
         );
         assert!(
-            rms_both <= 2.0 * rms_level,
+            rms_both <= 2.5 * rms_level,
             "{rms_both} vs level {rms_level}"
         );
         assert!(

@@ -13,11 +13,11 @@ use super::{FlightError, Pilot, PilotCommand};
     serde(deny_unknown_fields)
 )]
 pub struct LoopConfig {
-    /// Time constant of the low-pass filter on the divergence before the
-    /// estimator and the pilot (s, ≥ 0; 0 = the raw divergence). Keep it
-    /// short: the EKF is the main filter and its model does not know this
-    /// lag. A camera's raw divergence: [`crate::filter::DIVERGENCE_LOW_PASS_S`],
-    /// the project's default; an already filtered or logged one: 0.
+    /// Time constant of the low-pass filter on the divergence the pilot
+    /// flies on (s, ≥ 0; 0 = the raw divergence); the estimator always
+    /// takes the raw one. A camera's raw divergence:
+    /// [`crate::filter::DIVERGENCE_LOW_PASS_S`], the project's default; an
+    /// already filtered or logged one: 0.
     pub low_pass_time_constant_s: f64,
     /// The control step of the first sample (s, > 0), which has no
     /// previous sample to measure it from: the nominal sample period.
@@ -201,12 +201,11 @@ impl<P: Pilot> Autopilot<P> {
             let filtered = low_pass.update(raw, since_s);
             filtered.is_finite().then_some(filtered)
         });
-        // The estimator sees the low-passed divergence, whose noise is the
-        // raw frame's times the filter's steady-state variance ratio.
-        let uncertainty_per_s =
-            uncertainty_per_s.map(|u| u * libm::sqrt(low_pass.variance_ratio(since_s)));
+        // The estimator takes the raw divergence: it is the filter, and its
+        // measurement model (the divergence now) does not know the
+        // low-pass's lag, which would bias its height (module docs).
         let divergence_used = self.pilot.trusts_vision();
-        let used = divergence_per_s.filter(|_| divergence_used);
+        let used = raw_divergence_per_s.filter(|_| divergence_used);
         let estimate = self
             .estimator
             .step_with_uncertainty(t_s, used, uncertainty_per_s)
@@ -357,11 +356,11 @@ mod tests {
         assert!(flight.hold_measured_input(f64::NAN).is_err());
     }
 
-    /// With adaptive noise, the estimator gets the low-passed divergence
-    /// and the frame's uncertainty scaled by the filter's variance ratio,
-    /// over the time since the last measurement.
+    /// The estimator gets the raw divergence and, with adaptive noise, the
+    /// frame's own uncertainty; the pilot (and the step's report) gets the
+    /// low-passed divergence.
     #[test]
-    fn the_uncertainty_is_scaled_by_the_low_pass() {
+    fn the_estimator_sees_the_raw_divergence_and_the_pilot_the_filtered() {
         let config = EstimatorConfig {
             height_m: 2.0,
             adaptive_noise: true,
@@ -386,13 +385,16 @@ mod tests {
             let dt_s = previous_t_s.map_or(0.05, |previous: f64| t_s - previous);
             previous_t_s = Some(t_s);
             let filtered = low_pass.update(d, dt_s);
-            let scaled = u * low_pass.variance_ratio(dt_s).sqrt();
             let want = reference
-                .step_with_uncertainty(t_s, Some(filtered), Some(scaled))
+                .step_with_uncertainty(t_s, Some(d), Some(u))
                 .unwrap();
             reference.hold_input(0.0).unwrap();
             let got = flight.on_measurement(t_s, Some(d), Some(u)).unwrap();
             assert_eq!(got.estimate, want, "t = {t_s}");
+            assert_eq!(got.divergence_per_s, Some(filtered), "t = {t_s}");
+            if t_s > 1.0 {
+                assert_ne!(filtered, d);
+            }
         }
     }
 

@@ -12,9 +12,14 @@
 //!    0 passes it through), whose gain comes from the time since the last
 //!    measurement;
 //! 2. the estimator predicts from `t_(k−1)` with the command held since
-//!    then, and updates with the filtered divergence — unless the pilot
+//!    then, and updates with the **raw** divergence — unless the pilot
 //!    distrusts vision (the touchdown phase: the paper's Section 5.1), when
-//!    it predicts on the efference copy alone;
+//!    it predicts on the efference copy alone. The EKF is the filter: its
+//!    model compares the measurement with `Vz/Z` now, and a low-passed
+//!    divergence is `Vz/Z` of about τ ago, which biases the height in
+//!    every descent whose divergence changes (the fig8 ramp: 3.2 % height
+//!    error on the low-passed divergence, 1.1 % on the raw one,
+//!    `docs/benchmarks.md`);
 //! 3. the pilot computes the command μ_k (m/s², > 0 up, gravity
 //!    compensated) from the filtered divergence and the posterior, over a
 //!    control step `dt = t_k − t_(k−1)` (the first step uses

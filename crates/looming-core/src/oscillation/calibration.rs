@@ -57,20 +57,7 @@ impl OnsetCalibration {
     /// residual as its spread (over `n − 2` degrees of freedom, at least
     /// 1 %; with two points the spread is that floor).
     pub fn fit(points: &[CalibrationPoint]) -> Result<Self, OscillationError> {
-        for point in points {
-            if !(point.gain.is_finite() && point.gain > 0.0) {
-                return Err(OscillationError::NonFiniteSample {
-                    input: "calibration gain",
-                    value: point.gain,
-                });
-            }
-            if !(point.height_m.is_finite() && point.height_m > 0.0) {
-                return Err(OscillationError::NonFiniteSample {
-                    input: "calibration height",
-                    value: point.height_m,
-                });
-            }
-        }
+        check_points(points)?;
         let n = points.len() as f64;
         let too_few = OscillationError::TooFewCalibrationPoints {
             count: points.len(),
@@ -117,6 +104,44 @@ impl OnsetCalibration {
         Ok(calibration)
     }
 
+    /// The line through the origin, `Z = slope · K`, fitted to `points`
+    /// (at least one) in relative terms: the loop model's form, whose onset
+    /// gain reads high by a factor that depends on the gain's growth, not
+    /// on the height (docs/oscillation.md). One parameter instead of two:
+    /// with a handful of hover tests a free offset mostly fits their noise,
+    /// and that offset weighs most at the lowest heights. The spread is
+    /// the RMS relative residual over `n − 1` degrees of freedom (at least
+    /// 1 %; with one point the floor).
+    ///
+    /// Minimises `Σ ((slope · K − Z) / Z)²`: `slope = Σ r / Σ r²`, with
+    /// `r = K / Z`.
+    pub fn fit_through_origin(points: &[CalibrationPoint]) -> Result<Self, OscillationError> {
+        check_points(points)?;
+        if points.is_empty() {
+            return Err(OscillationError::TooFewCalibrationPoints { count: 0 });
+        }
+        let ratio = |p: &CalibrationPoint| p.gain / p.height_m;
+        let sum: f64 = points.iter().map(ratio).sum();
+        let sum_sq: f64 = points.iter().map(|p| ratio(p) * ratio(p)).sum();
+        let slope_s = sum / sum_sq;
+        let relative_sq: f64 = points
+            .iter()
+            .map(|p| (slope_s * ratio(p) - 1.0) * (slope_s * ratio(p) - 1.0))
+            .sum();
+        let relative_std = if points.len() > 1 {
+            libm::sqrt(relative_sq / (points.len() as f64 - 1.0)).max(MIN_RELATIVE_STD)
+        } else {
+            MIN_RELATIVE_STD
+        };
+        let calibration = Self {
+            slope_s,
+            offset_m: 0.0,
+            relative_std,
+        };
+        calibration.validate()?;
+        Ok(calibration)
+    }
+
     /// Checks the fields: a positive finite slope and spread, a finite
     /// offset.
     pub fn validate(&self) -> Result<(), OscillationError> {
@@ -148,6 +173,25 @@ impl OnsetCalibration {
 /// The smallest relative spread a fit reports (1 %): a few hover tests
 /// never prove better.
 const MIN_RELATIVE_STD: f64 = 0.01;
+
+/// Every point's gain and height finite and positive.
+fn check_points(points: &[CalibrationPoint]) -> Result<(), OscillationError> {
+    for point in points {
+        if !(point.gain.is_finite() && point.gain > 0.0) {
+            return Err(OscillationError::NonFiniteSample {
+                input: "calibration gain",
+                value: point.gain,
+            });
+        }
+        if !(point.height_m.is_finite() && point.height_m > 0.0) {
+            return Err(OscillationError::NonFiniteSample {
+                input: "calibration height",
+                value: point.height_m,
+            });
+        }
+    }
+    Ok(())
+}
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
@@ -184,6 +228,47 @@ mod tests {
         let fit = OnsetCalibration::fit(&exact).unwrap();
         assert!((fit.height_m(50.0) - 5.0).abs() < 1e-9);
         assert!((fit.variance_m2(5.0) - 0.0025).abs() < 1e-12);
+    }
+
+    /// Through the origin: the slope minimises the relative residuals
+    /// (checked against the closed form of a brute-force scan), the
+    /// offset is 0, the spread counts n − 1 degrees of freedom, and bad
+    /// points are refused as by `fit`.
+    #[test]
+    fn fits_a_line_through_the_origin() {
+        let points = [(20.0, 1.0), (41.0, 2.0), (58.0, 3.0), (82.0, 4.0)]
+            .map(|(gain, height_m)| CalibrationPoint { gain, height_m });
+        let fit = OnsetCalibration::fit_through_origin(&points).unwrap();
+        assert_eq!(fit.offset_m, 0.0);
+        let cost = |slope: f64| {
+            points
+                .iter()
+                .map(|p| ((slope * p.gain - p.height_m) / p.height_m).powi(2))
+                .sum::<f64>()
+        };
+        for nearby in [0.999, 1.001] {
+            assert!(cost(fit.slope_s) < cost(fit.slope_s * nearby));
+        }
+        let spread = (cost(fit.slope_s) / 3.0).sqrt();
+        assert!((fit.relative_std - spread).abs() < 1e-15, "{fit:?}");
+        assert!((fit.height_m(41.0) - 41.0 * fit.slope_s).abs() < 1e-15);
+        // Exact points: the slope exactly, the spread at its floor.
+        let exact =
+            [(10.0, 0.5), (40.0, 2.0)].map(|(gain, height_m)| CalibrationPoint { gain, height_m });
+        let fit = OnsetCalibration::fit_through_origin(&exact).unwrap();
+        assert!((fit.slope_s - 0.05).abs() < 1e-15);
+        assert_eq!(fit.relative_std, MIN_RELATIVE_STD);
+        let one = OnsetCalibration::fit_through_origin(&exact[..1]).unwrap();
+        assert_eq!(one.relative_std, MIN_RELATIVE_STD);
+        assert!(matches!(
+            OnsetCalibration::fit_through_origin(&[]),
+            Err(OscillationError::TooFewCalibrationPoints { count: 0 })
+        ));
+        let bad = [CalibrationPoint {
+            gain: f64::NAN,
+            height_m: 1.0,
+        }];
+        assert!(OnsetCalibration::fit_through_origin(&bad).is_err());
     }
 
     #[test]

@@ -168,11 +168,13 @@ pub struct CameraSensorConfig {
     /// Seed of the pixel noise.
     #[serde(default)]
     pub seed: u64,
-    /// Time constant of the low-pass filter on the divergence, in the
-    /// flight loop (s, ≥ 0).
+    /// Time constant of the low-pass filter on the divergence the pilot
+    /// flies on, in the flight loop (s, ≥ 0); the estimator takes the raw
+    /// divergence.
     #[serde(default = "default_low_pass_s")]
     pub low_pass_time_constant_s: f64,
-    /// Fly on the low-passed divergence (the paper) rather than the raw.
+    /// The pilot flies on the low-passed divergence (the paper) rather
+    /// than the raw.
     #[serde(default = "default_true")]
     pub use_filtered: bool,
     /// Fewer tracked corners than this: no measurement for the frame.

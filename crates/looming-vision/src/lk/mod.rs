@@ -55,6 +55,25 @@
 //! `min_correlation` is rejected (`Uncorrelated`): on flat ground with pixel
 //! noise, where FAST at a low threshold fires on the noise, a noise-on-noise
 //! match can return near its start and pass the level-0 backward track.
+//!
+//! **Interpolation bias.** A window interpolated at fraction `f` of a pixel
+//! lags: bilinear weights `(1 − f, f)` reproduce a frequency `ω` with the
+//! phase `arg(1 − f + f·e^(iω)) < ω f` for `f < ½`, so the window stands
+//! for the image at `n + f − λ(f)`, with `λ ≈ k·sin 2πf` (odd, period 1,
+//! `λ(f + ½) ≈ −λ(f)`; k ≈ 0.005–0.025 px on rendered ground, the sharper
+//! the frame the larger). Plain LK thus overshoots every sub-pixel
+//! displacement δ towards the half pixel by `λ(frac δ)`. When the whole
+//! frame moves by about the same fraction (a slow drift, a high frame
+//! rate), the differences between displacements, which carry the
+//! divergence, come out scaled by `1 + 2πk·cos 2πδ`: up to +10 % at 60 fps.
+//! Keys' bicubic interpolation lags as much; pre-smoothing the frames
+//! lowers k but costs a pass over the image. With
+//! [`LkConfig::interpolation_correction`] (the default) the backward track
+//! runs from `to + (½, ½)` to `from + (½, ½)`: its template, interpolated
+//! at `frac δ + ½`, lags by `−λ`, so it lands `2λ` off its start, and half
+//! of that is taken from `to`. What remains is second order (about
+//! `2πk·λ`, a tenth of the bias), the check still rejects wrong matches,
+//! and nothing more is computed.
 
 mod narrow;
 mod sampling;
@@ -137,6 +156,12 @@ pub struct LkConfig {
     /// `None` disables the check. Rejects matches of noise to noise, which
     /// the level-0 backward track alone can let through.
     pub min_correlation: Option<f32>,
+    /// Remove the interpolation bias with the backward track (see
+    /// "Interpolation bias" in the module docs): the backward track runs
+    /// half a pixel off, from `to + (½, ½)` to `from + (½, ½)`, and half of
+    /// where it lands off that point is taken from `to`. No extra work;
+    /// needs the forward–backward check (`forward_backward_threshold_px`).
+    pub interpolation_correction: bool,
 }
 
 impl LkConfig {
@@ -225,6 +250,7 @@ impl Default for LkConfig {
             forward_backward_threshold_px: Some(0.5),
             backward_from_start: true,
             min_correlation: Some(0.5),
+            interpolation_correction: true,
         }
     }
 }
@@ -337,6 +363,11 @@ pub struct LkTracker {
     source: Vec<u8>,
 }
 
+/// Offset of the backward track's template and start with
+/// [`LkConfig::interpolation_correction`] (level-0 pixels, both axes): half
+/// a pixel, where the bilinear lag changes sign.
+const BACKWARD_OFFSET_PX: f32 = 0.5;
+
 /// Result of one directional tracking run.
 #[derive(Debug, Clone, Copy)]
 struct Solution {
@@ -437,14 +468,30 @@ impl LkTracker {
                 track.status.is_tracked(),
                 self.config.forward_backward_threshold_px,
             ) {
-                let start = self.config.backward_from_start.then_some(from);
-                let backward = self.solve::<STRIDE>(current, previous, forward.to, start);
-                let dx = backward.to[0] - from[0];
-                let dy = backward.to[1] - from[1];
+                // Half a pixel off with the correction: the backward
+                // windows' interpolation lag is then the forward one's
+                // negated, and what the backward track finds is twice the
+                // forward track's bias.
+                let offset = if self.config.interpolation_correction {
+                    BACKWARD_OFFSET_PX
+                } else {
+                    0.0
+                };
+                let home = [from[0] + offset, from[1] + offset];
+                let template_at = [forward.to[0] + offset, forward.to[1] + offset];
+                let start = self.config.backward_from_start.then_some(home);
+                let backward = self.solve::<STRIDE>(current, previous, template_at, start);
+                let dx = backward.to[0] - home[0];
+                let dy = backward.to[1] - home[1];
                 let error = libm::sqrtf(dx * dx + dy * dy);
                 let within = error <= threshold; // false for NaN
                 if !backward.status.is_tracked() || !within {
                     track.status = TrackStatus::ForwardBackwardFailed;
+                } else if self.config.interpolation_correction {
+                    track.to = [forward.to[0] - 0.5 * dx, forward.to[1] - 0.5 * dy];
+                    if !inside(current, track.to) {
+                        track.status = TrackStatus::OutOfImage;
+                    }
                 }
             }
             tracks.push(track);
@@ -642,16 +689,21 @@ impl LkTracker {
             }
         }
         solution.to = [from[0] + guess[0], from[1] + guess[1]];
-        let (width, height) = (base_curr.width() as f32, base_curr.height() as f32);
-        if !(solution.to[0] >= 0.0
-            && solution.to[1] >= 0.0
-            && solution.to[0] <= width - 1.0
-            && solution.to[1] <= height - 1.0)
-        {
+        if !inside(current, solution.to) {
             solution.status = TrackStatus::OutOfImage;
         }
         solution
     }
+}
+
+/// True when `point` lies on the full-resolution image of `pyramid` (pixel
+/// centres `0..=size − 1`; false for NaN).
+fn inside(pyramid: &Pyramid, point: [f32; 2]) -> bool {
+    let Some(base) = pyramid.level(0) else {
+        return false;
+    };
+    let (width, height) = (base.width() as f32, base.height() as f32);
+    point[0] >= 0.0 && point[1] >= 0.0 && point[0] <= width - 1.0 && point[1] <= height - 1.0
 }
 
 #[cfg(test)]

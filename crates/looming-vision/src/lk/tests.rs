@@ -285,8 +285,11 @@ fn track_digest(offset: [f32; 2], extra: &[[f32; 2]]) -> (usize, u64) {
     let (mut digest, mut count) = (0xcbf2_9ce4_8422_2325_u64, 0usize);
     for window_size in [7, 11, 25, 31, 63] {
         let mut detector = FastDetector::new(FastConfig::default()).unwrap();
+        // The kernels' arithmetic: the interpolation correction, which
+        // moves the positions on purpose, is tested on its own.
         let mut tracker = LkTracker::new(LkConfig {
             window_size,
+            interpolation_correction: false,
             ..LkConfig::default()
         })
         .unwrap();
@@ -949,4 +952,110 @@ fn the_window_may_hang_over_the_edge_by_half_its_side() {
         &mut tracks,
     );
     assert_eq!(tracks[0].status, TrackStatus::OutOfImage, "{:?}", tracks[0]);
+}
+
+/// Mean error along x (pixels) of the tracks of the FAST corners of a
+/// frame into the same frame shifted right by `shift_px`, with `config`.
+fn mean_shift_error(config: LkConfig, shift_px: f64) -> f64 {
+    let texture = Texture::new(3);
+    let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+    let b = render(&texture, W, H, 1.0, [shift_px, 0.0]);
+    let (pa, pb) = pyramids(a.view(), b.view());
+    let points = corners(a.view(), FastConfig::default());
+    let mut tracker = LkTracker::new(config).unwrap();
+    let mut tracks = Vec::new();
+    tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
+    let errors: Vec<f64> = tracks
+        .iter()
+        .filter(|t| t.is_tracked())
+        .map(|t| f64::from(t.to[0] - t.from[0]) - shift_px)
+        .collect();
+    assert!(errors.len() >= 20, "{} tracked", errors.len());
+    errors.iter().sum::<f64>() / errors.len() as f64
+}
+
+/// Bilinear interpolation lags at a fractional position, so plain LK
+/// over-shoots sub-pixel shifts towards the half pixel (about
+/// `+k·sin 2πδ`, k ≈ 0.01 px on this texture): the correction removes
+/// most of it, at every fraction.
+#[test]
+fn interpolation_correction_removes_the_bilinear_lag() {
+    let plain = LkConfig {
+        interpolation_correction: false,
+        ..LkConfig::default()
+    };
+    let (mut worst_plain, mut worst_corrected) = (0.0f64, 0.0f64);
+    for shift_px in [0.1, 0.2, 0.3, 0.7, 0.8, 0.9, 1.2, 2.8] {
+        let before = mean_shift_error(plain, shift_px);
+        let after = mean_shift_error(LkConfig::default(), shift_px);
+        // The lag's sign: too far towards the half pixel.
+        let towards_half = if shift_px.fract() < 0.5 { 1.0 } else { -1.0 };
+        assert!(before * towards_half > 0.003, "{shift_px}: {before}");
+        assert!(
+            after.abs() < 0.4 * before.abs(),
+            "{shift_px}: {after} vs {before}"
+        );
+        worst_plain = worst_plain.max(before.abs());
+        worst_corrected = worst_corrected.max(after.abs());
+    }
+    assert!(
+        worst_corrected < 0.003,
+        "{worst_corrected} (plain {worst_plain})"
+    );
+}
+
+/// What a small expansion with a slow drift (a slow descent seen at a high
+/// frame rate) looks like: the tracks' scale, fitted against the truth, is
+/// over-estimated by about 6 % without the correction, within 2 % (1.2 %)
+/// with it.
+#[test]
+fn interpolation_correction_keeps_small_expansions_to_scale() {
+    let texture = Texture::new(5);
+    let (scale, drift) = (1.002, [0.12, 0.05]);
+    let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+    let b = render(&texture, W, H, scale, drift);
+    let (pa, pb) = pyramids(a.view(), b.view());
+    let points = corners(a.view(), FastConfig::default());
+    let centre = [(W as f64 - 1.0) / 2.0, (H as f64 - 1.0) / 2.0];
+    let fitted_scale = |config: LkConfig| {
+        let mut tracker = LkTracker::new(config).unwrap();
+        let mut tracks = Vec::new();
+        tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
+        // Least squares of (to − truth's translation) = s · (from − c).
+        let (mut num, mut den) = (0.0, 0.0);
+        for t in tracks.iter().filter(|t| t.is_tracked()) {
+            for axis in 0..2 {
+                let r = f64::from(t.from[axis]) - centre[axis];
+                num += r * (f64::from(t.to[axis]) - centre[axis] - drift[axis]);
+                den += r * r;
+            }
+        }
+        num / den
+    };
+    let relative_error = |s: f64| ((s - 1.0) - (scale - 1.0)) / (scale - 1.0);
+    let plain = relative_error(fitted_scale(LkConfig {
+        interpolation_correction: false,
+        ..LkConfig::default()
+    }));
+    let corrected = relative_error(fitted_scale(LkConfig::default()));
+    assert!(plain > 0.03, "{plain}");
+    assert!(corrected.abs() < 0.02, "{corrected} (plain {plain})");
+}
+
+/// Without motion the corrected track stays on its start, bit for bit:
+/// the backward track half a pixel off lands back on its own start.
+#[test]
+fn interpolation_correction_leaves_still_points_in_place() {
+    let texture = Texture::new(6);
+    let a = render(&texture, W, H, 1.0, [0.0, 0.0]);
+    let (pa, pb) = pyramids(a.view(), a.view());
+    let points = corners(a.view(), FastConfig::default());
+    let mut tracker = LkTracker::new(LkConfig::default()).unwrap();
+    let mut tracks = Vec::new();
+    tracker.track(&pa, &pb, points.iter().copied(), &mut tracks);
+    for t in tracks.iter().filter(|t| t.is_tracked()) {
+        assert!((t.to[0] - t.from[0]).abs() < 1e-3, "{t:?}");
+        assert!((t.to[1] - t.from[1]).abs() < 1e-3, "{t:?}");
+    }
+    assert!(tracks.iter().filter(|t| t.is_tracked()).count() >= 20);
 }

@@ -15,6 +15,9 @@
 //! The fit is printed with every test's residual, and beside the loop
 //! model's `Z = K/g_c` for the scenarios; `-o` writes the
 //! `[strategy.calibration]` table to paste into a scenario.
+//! `--through-origin` fits `Z = slope_s · K` alone (`offset_m = 0`), the
+//! loop model's form: with few tests the free offset mostly fits their
+//! noise ([`OnsetCalibration::fit_through_origin`]).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -38,6 +41,10 @@ pub struct CalibrateOscillationArgs {
     /// Write the `[strategy.calibration]` table to this TOML file.
     #[arg(short = 'o', long = "output")]
     output: Option<PathBuf>,
+    /// Fit `Z = slope_s · K` through the origin (the loop model's form;
+    /// `offset_m = 0`) instead of a line with an offset.
+    #[arg(long)]
+    through_origin: bool,
 }
 
 /// One hover test and where it came from.
@@ -141,7 +148,12 @@ pub fn run(args: &CalibrateOscillationArgs) -> Result<()> {
         }
     }
     let points: Vec<CalibrationPoint> = tests.iter().map(|test| test.point).collect();
-    let fit = OnsetCalibration::fit(&points).context("cannot fit the onset calibration")?;
+    let fit = if args.through_origin {
+        OnsetCalibration::fit_through_origin(&points)
+    } else {
+        OnsetCalibration::fit(&points)
+    }
+    .context("cannot fit the onset calibration")?;
     for test in &tests {
         let CalibrationPoint { gain, height_m } = test.point;
         let fitted_m = fit.height_m(gain);
@@ -170,9 +182,10 @@ pub fn run(args: &CalibrateOscillationArgs) -> Result<()> {
             tests.len()
         );
         let _ = writeln!(text, "[strategy.calibration]");
-        let _ = writeln!(text, "slope_s = {}", fit.slope_s);
-        let _ = writeln!(text, "offset_m = {}", fit.offset_m);
-        let _ = writeln!(text, "relative_std = {}", fit.relative_std);
+        // `{:?}` keeps a decimal point (`0.0`, not `0`): TOML floats.
+        let _ = writeln!(text, "slope_s = {:?}", fit.slope_s);
+        let _ = writeln!(text, "offset_m = {:?}", fit.offset_m);
+        let _ = writeln!(text, "relative_std = {:?}", fit.relative_std);
         write_atomically(output, text.as_bytes())?;
         println!("wrote {}", output.display());
     }
