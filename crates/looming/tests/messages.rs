@@ -112,6 +112,25 @@ fn a_folder_is_not_a_scenario() {
     assert_fails(&result, &["is a folder, not a scenario file"]);
 }
 
+/// A folder named like a built-in (the `-o fig3` of an earlier run) does
+/// not hide the built-in.
+#[test]
+fn a_folder_named_like_a_built_in_does_not_hide_it() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("fig3")).unwrap();
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_looming"))
+        .args(["simulate", "fig3", "-o", "fig3"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(dir.path().join("fig3").join("summary.json").is_file());
+}
+
 #[test]
 fn a_mid_run_simulation_error_is_said_once() {
     let dir = tempfile::tempdir().unwrap();

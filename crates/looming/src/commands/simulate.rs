@@ -47,8 +47,11 @@ pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 pub fn load_scenario(name_or_path: &str) -> Result<Scenario> {
     let path = Path::new(name_or_path);
     let name = path.display();
+    // A built-in name is the built-in unless a file has that name: a
+    // folder of the same name (`-o fig8` of an earlier run) is not a
+    // scenario.
     if let Some(text) = builtin(name_or_path)
-        && !path.exists()
+        && !path.is_file()
     {
         return parse_scenario(text, &format!("built-in scenario {name_or_path}"));
     }
