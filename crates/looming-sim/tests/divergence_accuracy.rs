@@ -529,3 +529,108 @@ fn bounds_on_held_out_ground() {
     assert!(spearman > 0.5, "{spearman}");
     assert!(within as f64 >= 0.7 * n, "{within}");
 }
+
+/// Mean tracking error (px) along x of the default FAST corners of a level
+/// frame over `texture` from `height_m`, into the same view shifted by
+/// `shift_px` to the right, with `config`.
+fn shift_error(
+    texture: &Texture,
+    height_m: f64,
+    blur_px: f64,
+    shift_px: f64,
+    config: LkConfig,
+) -> f64 {
+    use looming_vision::{FastConfig, FastDetector, LkTracker, Pyramid};
+    let camera = PinholeCamera::default();
+    let options = RenderOptions {
+        blur_sigma_px: blur_px,
+        ..RenderOptions::default()
+    };
+    let mut renderer = Renderer::new(camera, options).unwrap();
+    let pose = CameraPose {
+        y_m: 0.3,
+        ..CameraPose::at_height(height_m)
+    };
+    // The camera moving left by `shift_px` pixels' footprint: the image
+    // moves right.
+    let shifted = CameraPose {
+        x_m: -shift_px * camera.pixel_footprint_m(height_m),
+        ..pose
+    };
+    let mut frames = [
+        vec![0u8; camera.pixel_count()],
+        vec![0u8; camera.pixel_count()],
+    ];
+    for (k, (frame, pose)) in frames.iter_mut().zip([pose, shifted]).enumerate() {
+        renderer
+            .render(texture, pose, 0.0, k as u64, frame)
+            .unwrap();
+    }
+    let images = frames
+        .each_ref()
+        .map(|f| GrayImage::from_slice(f, camera.width_px, camera.height_px).unwrap());
+    let mut pyramids = [Pyramid::new(), Pyramid::new()];
+    for (pyramid, image) in pyramids.iter_mut().zip(images) {
+        pyramid.build(image, config.levels);
+    }
+    let mut detector = FastDetector::new(FastConfig {
+        max_corners: 200,
+        ..FastConfig::default()
+    })
+    .unwrap();
+    let points: Vec<[f32; 2]> = detector
+        .detect(images[0])
+        .iter()
+        .map(|c| [c.x as f32, c.y as f32])
+        .collect();
+    let mut tracks = Vec::new();
+    LkTracker::new(config)
+        .unwrap()
+        .track(&pyramids[0], &pyramids[1], points, &mut tracks);
+    let errors: Vec<f64> = tracks
+        .iter()
+        .filter(|t| t.is_tracked())
+        .map(|t| f64::from(t.to[0] - t.from[0]) - shift_px)
+        .collect();
+    errors.iter().sum::<f64>() / errors.len() as f64
+}
+
+/// The tracker's error on a sub-pixel shift, per fraction of a pixel, with
+/// and without the interpolation correction (`docs/accuracy.md`).
+#[test]
+#[ignore = "slow: run with -- --ignored --nocapture"]
+fn interpolation_bias_table() {
+    let mut textures = Textures(HashMap::new());
+    let plain = LkConfig {
+        interpolation_correction: false,
+        ..LkConfig::default()
+    };
+    let shifts = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
+    let header: Vec<String> = shifts.iter().map(|s| format!("{s} px")).collect();
+    println!(
+        "| texture | Z (m) | blur | tracker | {} |",
+        header.join(" | ")
+    );
+    println!("| --- | --- | --- | --- |{}", " --- |".repeat(shifts.len()));
+    for texture in [TextureKind::Fine, TextureKind::Sand, TextureKind::Grass] {
+        for height_m in [0.3, 1.0, 5.0] {
+            for blur_px in [0.0, 1.0] {
+                for (name, config) in [("plain", plain), ("corrected", LkConfig::default())] {
+                    let ground = textures.get(texture, 1);
+                    let cells: Vec<String> = shifts
+                        .iter()
+                        .map(|&s| {
+                            format!("{:+.4}", shift_error(ground, height_m, blur_px, s, config))
+                        })
+                        .collect();
+                    println!(
+                        "| {} | {height_m} | {} | {name} | {} |",
+                        texture.name(),
+                        if blur_px > 0.0 { "σ 1 px" } else { "sharp" },
+                        cells.join(" | ")
+                    );
+                }
+            }
+        }
+    }
+}
