@@ -43,13 +43,13 @@ fn fig7_bias_lands_all_six_within_5_percent() {
     let scenario = fig7_bias();
     assert_eq!(scenario.vehicle.trim_bias_mps2, -0.05);
     assert_eq!(scenario.vehicle.drag_per_s, 0.1);
-    // Measured 1.2–3.0 % (docs/oscillation.md).
+    // Measured 0.7–3.0 % (docs/oscillation.md).
     assert_all_within("fig7-bias", &landings(&scenario));
 }
 
 #[test]
 fn other_biases_and_drags_of_the_same_size_also_pass() {
-    // Measured 1.1–3.5 % over these four (docs/oscillation.md).
+    // Measured 0.7–3.7 % over these four (docs/oscillation.md).
     let variants = [(0.05, 0.05), (0.05, 0.15), (-0.05, 0.05), (-0.05, 0.15)];
     std::thread::scope(|scope| {
         let handles: Vec<_> = variants
@@ -73,8 +73,8 @@ fn other_biases_and_drags_of_the_same_size_also_pass() {
 
 #[test]
 fn without_the_excitation_the_bias_filter_is_fooled() {
-    // The same filter on the same vehicle, no dither: 3.0–10.5 % (6.8,
-    // 5.0, 3.0, 10.5, 9.0, 7.7), four of the six above 6 %, twice the
+    // The same filter on the same vehicle, no dither: 4.8–10.7 % (6.7,
+    // 5.8, 4.8, 10.7, 10.1, 9.6), four of the six above 6 %, twice the
     // worst dithered landing (3.0 %). (Before the tracker's interpolation
     // correction the vision's own bias added to it: 1.1–17.2 %.)
     let mut scenario = fig7_bias();
