@@ -169,7 +169,8 @@ typedef struct {
   double touchdown_trim_decrease_rate_mps3;
   // Command limit |μ| (m/s², > 0).
   double accel_limit_mps2;
-  // Low-pass time constant on the divergence (s, ≥ 0; 0 = raw).
+  // Low-pass time constant on the divergence the pilot flies on (s,
+  // ≥ 0; 0 = raw); the EKF always takes the raw divergence.
   double low_pass_time_constant_s;
   // Control step of the first sample (s, > 0): the nominal frame period.
   double first_step_s;

@@ -92,7 +92,8 @@ pub struct LoomingAutopilotConfig {
     pub touchdown_trim_decrease_rate_mps3: f64,
     /// Command limit |μ| (m/s², > 0).
     pub accel_limit_mps2: f64,
-    /// Low-pass time constant on the divergence (s, ≥ 0; 0 = raw).
+    /// Low-pass time constant on the divergence the pilot flies on (s,
+    /// ≥ 0; 0 = raw); the EKF always takes the raw divergence.
     pub low_pass_time_constant_s: f64,
     /// Control step of the first sample (s, > 0): the nominal frame period.
     pub first_step_s: f64,

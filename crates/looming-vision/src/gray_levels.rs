@@ -18,8 +18,10 @@
 //! at least [`MIN_DITHER_CHANGE_FRACTION`] of the neighbouring pairs
 //! differ. Both are needed: a clean two-level checkerboard has few levels
 //! but large uniform squares, and measures well; a dithered frame changes
-//! from pixel to pixel. The cost is a few thousand byte reads per frame,
-//! independent of the frame size and outside the per-pixel loops.
+//! from pixel to pixel. The pipeline's check ([`is_dithered`]) stops as
+//! soon as the sample has more than [`MAX_DITHER_LEVELS`] levels, a dozen
+//! reads on textured ground; a few-level frame costs the whole grid, a few
+//! thousand byte reads, independent of the frame size.
 
 use crate::GrayImage;
 
@@ -81,6 +83,38 @@ impl GrayLevelSample {
     }
 }
 
+/// `GrayLevelSample::of(image).is_dithered()`, stopping at the first
+/// sampled pixel that brings the distinct levels above
+/// [`MAX_DITHER_LEVELS`]: on textured ground a dozen reads instead of the
+/// whole grid (which cost about 8 % of a 320×240 frame's vision).
+pub fn is_dithered(image: &GrayImage<'_>) -> bool {
+    let (width, height) = (image.width(), image.height());
+    let step_x = (width / SAMPLE_GRID).max(1);
+    let step_y = (height / SAMPLE_GRID).max(1);
+    let mut seen = [0u64; 4];
+    let mut distinct = 0usize;
+    let (mut pairs, mut changes) = (0usize, 0usize);
+    for y in (0..height).step_by(step_y) {
+        let row = image.row(y);
+        for x in (0..width.saturating_sub(1)).step_by(step_x) {
+            let (value, right) = (row[x], row[x + 1]);
+            for level in [value, right] {
+                let (word, bit) = (usize::from(level >> 6), 1u64 << (level & 63));
+                if seen[word] & bit == 0 {
+                    seen[word] |= bit;
+                    distinct += 1;
+                    if distinct > MAX_DITHER_LEVELS {
+                        return false;
+                    }
+                }
+            }
+            pairs += 1;
+            changes += usize::from(value != right);
+        }
+    }
+    pairs > 0 && changes as f64 / pairs as f64 >= MIN_DITHER_CHANGE_FRACTION
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -125,6 +159,30 @@ mod tests {
         let sample = GrayLevelSample::of(&view);
         assert_eq!(sample.distinct_levels, 2);
         assert!(!sample.is_dithered(), "{sample:?}");
+    }
+
+    proptest::proptest! {
+        /// The early-exit check agrees with the full sample, on frames of
+        /// a few levels (where it must read everything) and of many.
+        #[test]
+        fn the_early_exit_agrees_with_the_full_sample(
+            width in 1usize..200,
+            height in 1usize..90,
+            levels in proptest::sample::select(alloc::vec![1u8, 2, 3, 4, 5, 6, 255]),
+            seed in 0u64..1000,
+        ) {
+            let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+            let pixels: Vec<u8> = (0..width * height)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    (state % u64::from(levels)) as u8 * (255 / levels.max(1))
+                })
+                .collect();
+            let view = GrayImage::from_slice(&pixels, width, height).unwrap();
+            proptest::prop_assert_eq!(is_dithered(&view), GrayLevelSample::of(&view).is_dithered());
+        }
     }
 
     #[test]

@@ -37,7 +37,6 @@ use crate::consistency::{Consistency, ConsistencyConfig, Verdict};
 use crate::derotation::{PairRotation, correct_tracks};
 use crate::divergence::RatioForm;
 use crate::error::require;
-use crate::gray_levels::GrayLevelSample;
 use crate::{
     CameraModel, Corner, DivergenceEstimate, DivergenceEstimator, DivergenceMethod, FastConfig,
     FastDetector, FrameRotation, GrayImage, LkConfig, LkTracker, Presmoothing, Pyramid, Rotation3,
@@ -380,7 +379,7 @@ impl Pipeline {
                 got: size,
             });
         }
-        let dithered = GrayLevelSample::of(&frame).is_dithered();
+        let dithered = crate::gray_levels::is_dithered(&frame);
         let smooth = self.config.presmoothing != Presmoothing::None && {
             let min = self.config.presmoothing_min_gradient;
             let threshold = if self.smoothing {

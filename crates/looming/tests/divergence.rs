@@ -136,12 +136,12 @@ fn accurate_on_low_contrast_ground() {
     check_accuracy_at("low-contrast", &[1.0, 5.0], &["--blur", "1"]);
 }
 
-/// Known limitation of the vision chain (not of the renderer: an independent
-/// global scale fit on the same frames shows the same bias, and it fades
-/// with pre-smoothing): on unblurred frames the raw divergence at
-/// D = −0.05 1/s is biased by about −0.005 to −0.009 1/s.
+/// Perfectly sharp frames: until the tracker's interpolation correction
+/// (`LkConfig::interpolation_correction`) the raw divergence at
+/// D = −0.05 1/s was biased by about −0.005 to −0.009 1/s here (bilinear
+/// interpolation lags at a fraction of a pixel, and these frames drift by
+/// nearly the same fraction everywhere); now 0.0004–0.0019 1/s RMS.
 #[test]
-#[ignore = "known vision bias on perfectly sharp frames at small |D|; run with --ignored"]
 fn sharp_frames_small_divergence() {
     for texture in ["fine", "coarse", "grass"] {
         check_accuracy(texture, &[]);
