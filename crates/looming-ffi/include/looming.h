@@ -185,7 +185,7 @@ typedef struct {
   double height_ref_m;
   // One of `LOOMING_PHASE_*`.
   uint32_t phase;
-  // Non-zero when the EKF used the divergence at this sample.
+  // Non-zero when the EKF used the sample's raw divergence.
   uint8_t divergence_used;
   // The divergence after the loop's low-pass (1/s); NaN when none.
   double divergence_per_s;

@@ -209,7 +209,7 @@ pub struct LoomingCommand {
     pub height_ref_m: f64,
     /// One of `LOOMING_PHASE_*`.
     pub phase: u32,
-    /// Non-zero when the EKF used the divergence at this sample.
+    /// Non-zero when the EKF used the sample's raw divergence.
     pub divergence_used: u8,
     /// The divergence after the loop's low-pass (1/s); NaN when none.
     pub divergence_per_s: f64,

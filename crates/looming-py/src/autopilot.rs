@@ -28,9 +28,11 @@ pub struct Command {
     pub height_ref: Option<f64>,
     /// Phase of the landing (`constant-divergence`, `touchdown`, …).
     pub phase: String,
-    /// The divergence after the loop's low-pass (1/s), or None.
+    /// The divergence after the loop's low-pass (1/s), or None: what the
+    /// strategy flew on.
     pub divergence: Option<f64>,
-    /// Whether the estimator used it (not in the touchdown phase).
+    /// Whether the estimator used the sample's raw divergence (not in the
+    /// touchdown phase).
     pub divergence_used: bool,
     /// Height estimate (m).
     pub height: f64,

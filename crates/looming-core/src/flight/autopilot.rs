@@ -58,9 +58,11 @@ impl LoopConfig {
 /// What one sample produced.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightStep {
-    /// The divergence after the loop's filter (1/s), if measured.
+    /// The divergence after the loop's filter (1/s), if measured: what the
+    /// pilot flew on.
     pub divergence_per_s: Option<f64>,
-    /// Whether the estimator used it (not in the touchdown phase).
+    /// Whether the estimator used the sample's raw divergence (not in the
+    /// touchdown phase).
     pub divergence_used: bool,
     /// The estimator's posterior at this sample.
     pub estimate: StepOutput,
