@@ -232,12 +232,7 @@ impl BiasEkf {
             innovation_var = Some(s);
         }
         p = 0.5 * (p + p.transpose());
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(EkfError::StateNotFinite {
-                height_m: x[0],
-                velocity_mps: x[1],
-            });
-        }
+        EkfError::check_finite_state(x.iter().all(|v| v.is_finite()), x[0], x[1])?;
         if !p.iter().all(|v| v.is_finite()) || p.cholesky().is_none() {
             return Err(EkfError::CovarianceNotPositiveDefinite {
                 var_height: p[(0, 0)],

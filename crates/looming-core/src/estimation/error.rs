@@ -63,6 +63,26 @@ pub enum EkfError {
     },
 }
 
+impl EkfError {
+    /// `Ok` when the updated state is `finite`, else
+    /// [`EkfError::StateNotFinite`] with the height and velocity it gave:
+    /// the one overflow check of every filter's update.
+    pub(crate) fn check_finite_state(
+        finite: bool,
+        height_m: f64,
+        velocity_mps: f64,
+    ) -> Result<(), Self> {
+        if finite {
+            Ok(())
+        } else {
+            Err(Self::StateNotFinite {
+                height_m,
+                velocity_mps,
+            })
+        }
+    }
+}
+
 impl fmt::Display for EkfError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {

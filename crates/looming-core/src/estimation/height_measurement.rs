@@ -66,12 +66,11 @@ pub(super) fn updated_two_state(
     .checked()?;
     let velocity_mps = state.velocity_mps + k[1] * innovation_m;
     let updated_height_m = state.height_m + k[0] * innovation_m;
-    if !(velocity_mps.is_finite() && updated_height_m.is_finite()) {
-        return Err(EkfError::StateNotFinite {
-            height_m: updated_height_m,
-            velocity_mps,
-        });
-    }
+    EkfError::check_finite_state(
+        velocity_mps.is_finite() && updated_height_m.is_finite(),
+        updated_height_m,
+        velocity_mps,
+    )?;
     Ok(StateAndCovariance {
         height_m: super::ekf::guarded_height(floor_m, updated_height_m)?,
         velocity_mps,
@@ -96,12 +95,7 @@ pub(super) fn updated_three_state(
     let a = Matrix3::identity() - gain * h;
     let mut p = a * p * a.transpose() + gain * var_m2 * gain.transpose();
     p = 0.5 * (p + p.transpose());
-    if !x.iter().all(|v| v.is_finite()) {
-        return Err(EkfError::StateNotFinite {
-            height_m: x[0],
-            velocity_mps: x[1],
-        });
-    }
+    EkfError::check_finite_state(x.iter().all(|v| v.is_finite()), x[0], x[1])?;
     if !p.iter().all(|v| v.is_finite()) || p.cholesky().is_none() {
         return Err(EkfError::CovarianceNotPositiveDefinite {
             var_height: p[(0, 0)],

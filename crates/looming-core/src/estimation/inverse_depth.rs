@@ -229,12 +229,7 @@ impl InverseDepthEkf {
         }
         p = 0.5 * (p + p.transpose());
         let block_positive = p.fixed_view::<2, 2>(0, 0).into_owned().cholesky().is_some();
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(EkfError::StateNotFinite {
-                height_m: 1.0 / x[1],
-                velocity_mps: x[0] / x[1],
-            });
-        }
+        EkfError::check_finite_state(x.iter().all(|v| v.is_finite()), 1.0 / x[1], x[0] / x[1])?;
         if !(p.iter().all(|v| v.is_finite()) && block_positive && p[(2, 2)] >= 0.0) {
             let state = Self {
                 x,
@@ -309,12 +304,7 @@ impl InverseDepthEkf {
         let mut p = a * p * a.transpose() + gain * var_rho * gain.transpose();
         p = 0.5 * (p + p.transpose());
         x[1] = self.guarded_inverse_depth(x[1])?;
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(EkfError::StateNotFinite {
-                height_m: 1.0 / x[1],
-                velocity_mps: x[0] / x[1],
-            });
-        }
+        EkfError::check_finite_state(x.iter().all(|v| v.is_finite()), 1.0 / x[1], x[0] / x[1])?;
         if p.fixed_view::<2, 2>(0, 0).into_owned().cholesky().is_none() {
             return Err(EkfError::CovarianceNotPositiveDefinite {
                 var_height: p[(1, 1)] / (x[1] * x[1] * x[1] * x[1]),

@@ -399,12 +399,11 @@ impl DivergenceEkf {
             var_velocity: joseph(1, 1),
         }
         .checked()?;
-        if !(height_m.is_finite() && velocity_mps.is_finite()) {
-            return Err(EkfError::StateNotFinite {
-                height_m,
-                velocity_mps,
-            });
-        }
+        EkfError::check_finite_state(
+            height_m.is_finite() && velocity_mps.is_finite(),
+            height_m,
+            velocity_mps,
+        )?;
         Ok(StepOutput {
             state: StateAndCovariance {
                 height_m: guarded_height(self.config.height_floor_m, height_m)?,
