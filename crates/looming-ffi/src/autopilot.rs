@@ -3,8 +3,9 @@
 //!
 //! Call `looming_autopilot_on_sample` once per camera frame with the frame's
 //! time and the raw divergence `looming_pipeline_process` measured (NaN =
-//! none): the loop low-passes it, steps the EKF (not in the touchdown phase,
-//! where vision is distrusted), runs the landing strategy and returns the
+//! none): the loop steps the EKF with it (not in the touchdown phase,
+//! where vision is distrusted), low-passes it for the landing strategy,
+//! runs the strategy and returns the
 //! vertical acceleration command μ (m/s², > 0 up, gravity compensated) to
 //! fly until the next frame, which it also holds as the EKF's input. Units
 //! and signs: height m (> 0), velocity m/s (< 0 descending), divergence 1/s

@@ -12,8 +12,9 @@ pub struct Sample {
     pub velocity_mps: f64,
     /// True divergence Vz/Z (1/s).
     pub divergence_per_s: f64,
-    /// Divergence the sensor delivered (1/s), `None` if it could not
-    /// measure.
+    /// Divergence the pilot flew on (1/s): the sensor's, through the
+    /// loop's low-pass; `None` if it could not measure. The estimator
+    /// takes the raw one (its `innovation_per_s` is against that).
     pub divergence_measured_per_s: Option<f64>,
     /// EKF height estimate after this sample (m).
     pub height_est_m: f64,

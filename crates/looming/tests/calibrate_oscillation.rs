@@ -44,7 +44,19 @@ fn fits_a_log_with_and_without_the_offset() {
     assert_success(&output);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(stdout.contains("fit over 5 tests"), "{stdout}");
-    let (slope, offset) = slope_and_offset(&std::fs::read_to_string(&origin).unwrap());
+    let origin_text = std::fs::read_to_string(&origin).unwrap();
+    assert!(
+        origin_text.starts_with("# looming calibrate-oscillation "),
+        "{origin_text}"
+    );
+    assert!(
+        origin_text
+            .lines()
+            .next()
+            .unwrap()
+            .contains("--through-origin")
+    );
+    let (slope, offset) = slope_and_offset(&origin_text);
     assert_eq!(offset, 0.0);
     assert!((slope - 0.05).abs() < 0.001, "{slope}");
     let (line_slope, line_offset) = slope_and_offset(&std::fs::read_to_string(&line).unwrap());

@@ -8,18 +8,16 @@
 //! `τ = 0` passes the input through unchanged.
 
 /// The project's one default time constant for the low-pass on the
-/// divergence in front of the EKF (s): `looming divergence`'s
+/// divergence a pilot flies on (s): `looming divergence`'s
 /// `divergence_filtered` column, the simulator's camera
 /// (`low_pass_time_constant_s`) and the C API's flight loop use it.
 ///
-/// Short, because the EKF is the main filter and a low-pass in front of it
-/// adds a lag its model does not know. Measured (docs/benchmarks.md,
-/// "Low-pass time constant"): flying the demo (Fig. 8, camera in the
-/// loop) on it, 0.03 s gives 1.2 % height error on the fine texture and
-/// 1.1 % on grass, the best of 0, 0.01, 0.03, 0.05 and 0.1 s over both
-/// (0.1 s: 10.1 % and 11.1 %); fed from `looming divergence` into
-/// `looming estimate` on a rendered oscillation, 3.0 % against 6.2 % for
-/// 0.1 s (the raw column, 1.6 %, is better still off line).
+/// Not for the EKF: the flight loop gives the estimator the raw divergence,
+/// because a low-pass adds a lag its model does not know. Measured
+/// (docs/benchmarks.md, "Low-pass time constant"): the demo (Fig. 8,
+/// camera in the loop) gives 3.2 % height error with the EKF on the 0.03 s
+/// low-passed divergence and 1.1 % on the raw one; with the raw EKF the
+/// pilot's τ changes fig6–fig8 by less than 0.1 point between 0 and 0.1 s.
 pub const DIVERGENCE_LOW_PASS_S: f64 = 0.03;
 
 /// First-order low-pass filter with a time constant in seconds.

@@ -230,8 +230,8 @@ mod tests {
         assert!((fit.variance_m2(5.0) - 0.0025).abs() < 1e-12);
     }
 
-    /// Through the origin: the slope minimises the relative residuals
-    /// (checked against the closed form of a brute-force scan), the
+    /// Through the origin: the slope minimises the relative residuals (its
+    /// cost is below that of slopes 0.1 % either side), the
     /// offset is 0, the spread counts n − 1 degrees of freedom, and bad
     /// points are refused as by `fit`.
     #[test]

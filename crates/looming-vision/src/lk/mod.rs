@@ -72,8 +72,10 @@
 //! runs from `to + (½, ½)` to `from + (½, ½)`: its template, interpolated
 //! at `frac δ + ½`, lags by `−λ`, so it lands `2λ` off its start, and half
 //! of that is taken from `to`. What remains is second order (about
-//! `2πk·λ`, a tenth of the bias), the check still rejects wrong matches,
-//! and nothing more is computed.
+//! `2πk·λ`, a tenth of the bias), and the check still rejects wrong
+//! matches. No extra track is run; the backward track, which used to start
+//! on its solution, now starts `2λ` from it and needs about one more
+//! iteration (+4 % instructions per 320×240 frame).
 
 mod narrow;
 mod sampling;
@@ -159,8 +161,9 @@ pub struct LkConfig {
     /// Remove the interpolation bias with the backward track (see
     /// "Interpolation bias" in the module docs): the backward track runs
     /// half a pixel off, from `to + (½, ½)` to `from + (½, ½)`, and half of
-    /// where it lands off that point is taken from `to`. No extra work;
-    /// needs the forward–backward check (`forward_backward_threshold_px`).
+    /// where it lands off that point is taken from `to`. No extra track
+    /// (about one more backward iteration); needs the forward–backward
+    /// check (`forward_backward_threshold_px`).
     pub interpolation_correction: bool,
 }
 

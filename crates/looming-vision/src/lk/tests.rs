@@ -1042,8 +1042,9 @@ fn interpolation_correction_keeps_small_expansions_to_scale() {
     assert!(corrected.abs() < 0.02, "{corrected} (plain {plain})");
 }
 
-/// Without motion the corrected track stays on its start, bit for bit:
-/// the backward track half a pixel off lands back on its own start.
+/// Without motion the corrected track stays on its start (within 0.001
+/// px): the backward track half a pixel off lands back on its own start.
+/// (The sign of the correction is tested on moving frames above.)
 #[test]
 fn interpolation_correction_leaves_still_points_in_place() {
     let texture = Texture::new(6);

@@ -1,5 +1,5 @@
-//! `looming calibrate-oscillation INPUT… [-o CALIBRATION.toml]`: fits the
-//! height-from-onset relation `Z = slope_s · K + offset_m` of a vehicle
+//! `looming calibrate-oscillation INPUT… [--through-origin] [-o CALIBRATION.toml]`:
+//! fits the height-from-onset relation `Z = slope_s · K + offset_m` of a vehicle
 //! from hover tests, each a gain at a detected oscillation onset and the
 //! true height there.
 //!
@@ -177,8 +177,13 @@ pub fn run(args: &CalibrateOscillationArgs) -> Result<()> {
         let mut text = String::new();
         let _ = writeln!(
             text,
-            "# looming calibrate-oscillation {}: {} hover tests",
+            "# looming calibrate-oscillation {}{}: {} hover tests",
             args.inputs.join(" "),
+            if args.through_origin {
+                " --through-origin"
+            } else {
+                ""
+            },
             tests.len()
         );
         let _ = writeln!(text, "[strategy.calibration]");
