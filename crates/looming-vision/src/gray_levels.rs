@@ -49,30 +49,7 @@ pub struct GrayLevelSample {
 impl GrayLevelSample {
     /// Samples `image` (see the module docs).
     pub fn of(image: &GrayImage<'_>) -> Self {
-        let (width, height) = (image.width(), image.height());
-        let step_x = (width / SAMPLE_GRID).max(1);
-        let step_y = (height / SAMPLE_GRID).max(1);
-        let mut seen = [0u64; 4];
-        let (mut pairs, mut changes) = (0usize, 0usize);
-        for y in (0..height).step_by(step_y) {
-            let row = image.row(y);
-            for x in (0..width.saturating_sub(1)).step_by(step_x) {
-                let (value, right) = (row[x], row[x + 1]);
-                for level in [value, right] {
-                    seen[usize::from(level >> 6)] |= 1 << (level & 63);
-                }
-                pairs += 1;
-                changes += usize::from(value != right);
-            }
-        }
-        Self {
-            distinct_levels: seen.iter().map(|bits| bits.count_ones() as usize).sum(),
-            change_fraction: if pairs == 0 {
-                0.0
-            } else {
-                changes as f64 / pairs as f64
-            },
-        }
+        Self::sample(image, usize::MAX)
     }
 
     /// Whether the frame looks dithered or binary: too few gray levels,
@@ -81,6 +58,48 @@ impl GrayLevelSample {
         self.distinct_levels <= MAX_DITHER_LEVELS
             && self.change_fraction >= MIN_DITHER_CHANGE_FRACTION
     }
+
+    /// The grid sample of `image`, stopped at the first sampled pixel that
+    /// brings the distinct levels above `max_levels`: then only
+    /// `distinct_levels` (`max_levels + 1`) is meaningful, and the sample
+    /// is not dithered.
+    fn sample(image: &GrayImage<'_>, max_levels: usize) -> Self {
+        let (width, height) = (image.width(), image.height());
+        let step_x = (width / SAMPLE_GRID).max(1);
+        let step_y = (height / SAMPLE_GRID).max(1);
+        let mut seen = [0u64; 4];
+        let mut distinct_levels = 0usize;
+        let (mut pairs, mut changes) = (0usize, 0usize);
+        for y in (0..height).step_by(step_y) {
+            let row = image.row(y);
+            for x in (0..width.saturating_sub(1)).step_by(step_x) {
+                let (value, right) = (row[x], row[x + 1]);
+                for level in [value, right] {
+                    let (word, bit) = (usize::from(level >> 6), 1u64 << (level & 63));
+                    if seen[word] & bit == 0 {
+                        seen[word] |= bit;
+                        distinct_levels += 1;
+                    }
+                }
+                if distinct_levels > max_levels {
+                    return Self {
+                        distinct_levels,
+                        change_fraction: 0.0,
+                    };
+                }
+                pairs += 1;
+                changes += usize::from(value != right);
+            }
+        }
+        Self {
+            distinct_levels,
+            change_fraction: if pairs == 0 {
+                0.0
+            } else {
+                changes as f64 / pairs as f64
+            },
+        }
+    }
 }
 
 /// `GrayLevelSample::of(image).is_dithered()`, stopping at the first
@@ -88,31 +107,7 @@ impl GrayLevelSample {
 /// [`MAX_DITHER_LEVELS`]: on textured ground a dozen reads instead of the
 /// whole grid (which cost about 8 % of a 320×240 frame's vision).
 pub fn is_dithered(image: &GrayImage<'_>) -> bool {
-    let (width, height) = (image.width(), image.height());
-    let step_x = (width / SAMPLE_GRID).max(1);
-    let step_y = (height / SAMPLE_GRID).max(1);
-    let mut seen = [0u64; 4];
-    let mut distinct = 0usize;
-    let (mut pairs, mut changes) = (0usize, 0usize);
-    for y in (0..height).step_by(step_y) {
-        let row = image.row(y);
-        for x in (0..width.saturating_sub(1)).step_by(step_x) {
-            let (value, right) = (row[x], row[x + 1]);
-            for level in [value, right] {
-                let (word, bit) = (usize::from(level >> 6), 1u64 << (level & 63));
-                if seen[word] & bit == 0 {
-                    seen[word] |= bit;
-                    distinct += 1;
-                    if distinct > MAX_DITHER_LEVELS {
-                        return false;
-                    }
-                }
-            }
-            pairs += 1;
-            changes += usize::from(value != right);
-        }
-    }
-    pairs > 0 && changes as f64 / pairs as f64 >= MIN_DITHER_CHANGE_FRACTION
+    GrayLevelSample::sample(image, MAX_DITHER_LEVELS).is_dithered()
 }
 
 #[cfg(test)]
